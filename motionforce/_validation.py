@@ -1,0 +1,71 @@
+"""Input checks shared by the package (internal)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from .errors import NonFiniteError, ShapeError
+
+FloatArray = npt.NDArray[np.float64]
+
+
+def as_vector(value: Any, size: int, name: str, *, hint: str = "") -> FloatArray:
+    """Return ``value`` as a finite float vector of length ``size`` or raise.
+
+    Raises:
+        ShapeError: if the value is not a 1-D array of ``size`` entries.
+        NonFiniteError: if it contains NaN or inf.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(
+            f"{name} must be a numeric vector of length {size}; got {value!r} ({exc})."
+        ) from None
+    if arr.ndim == 0 and size == 1:
+        arr = arr.reshape(1)
+    if arr.shape != (size,):
+        raise ShapeError(
+            f"{name} must have shape ({size},), got shape {arr.shape}."
+            + (f" {hint}" if hint else "")
+        )
+    check_finite(arr, name)
+    return arr
+
+
+def as_matrix(value: Any, shape: tuple[int, int], name: str) -> FloatArray:
+    """Return ``value`` as a finite float matrix of ``shape`` or raise."""
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ShapeError(f"{name} must be a numeric {shape} matrix; got {value!r} ({exc}).") from None
+    if arr.shape != shape:
+        raise ShapeError(f"{name} must have shape {shape}, got shape {arr.shape}.")
+    check_finite(arr, name)
+    return arr
+
+
+def as_scalar(value: Any, name: str) -> float:
+    """Return ``value`` as a finite float or raise."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ShapeError(f"{name} must be a real number, got {value!r}.") from None
+    if not np.isfinite(x):
+        raise NonFiniteError(f"{name} must be finite, got {x!r}.")
+    return x
+
+
+def check_finite(arr: FloatArray, name: str) -> None:
+    """Raise :class:`NonFiniteError` naming the first bad entry if ``arr`` has NaN/inf."""
+    if not np.all(np.isfinite(arr)):
+        bad = np.argwhere(~np.isfinite(arr))[0]
+        idx = tuple(int(i) for i in bad)
+        where = idx[0] if len(idx) == 1 else idx
+        raise NonFiniteError(
+            f"{name} contains a non-finite value ({arr[tuple(bad)]!r} at index {where}); "
+            "all entries must be finite numbers."
+        )

@@ -1,0 +1,102 @@
+"""Exceptions raised by motionforce.
+
+Every error the package raises on purpose derives from :class:`MotionForceError`, so
+``except motionforce.MotionForceError`` catches all of them. Each message names the bad
+value, what was expected, and how to fix it.
+
+Input errors also derive from :class:`ValueError` (or :class:`FileNotFoundError`) so that
+generic code that catches those keeps working.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "MotionForceError",
+    "RobotModelError",
+    "URDFNotFoundError",
+    "URDFParseError",
+    "FrameNotFoundError",
+    "FloatingBaseError",
+    "ShapeError",
+    "NonFiniteError",
+    "ConstraintError",
+    "ConstraintOutputError",
+    "PartitionError",
+    "SingularPartitionError",
+    "ConvergenceError",
+    "ContactLostError",
+    "GainError",
+    "InvalidReferenceError",
+    "SimulationError",
+]
+
+
+class MotionForceError(Exception):
+    """Base class of every exception raised by motionforce."""
+
+
+class RobotModelError(MotionForceError, ValueError):
+    """The robot model cannot be used (bad source, bad option, unsupported joint)."""
+
+
+class URDFNotFoundError(RobotModelError, FileNotFoundError):
+    """A URDF path that does not exist, or an unknown example-robot-data name."""
+
+
+class URDFParseError(RobotModelError):
+    """A URDF file or string that Pinocchio cannot parse."""
+
+
+class FrameNotFoundError(RobotModelError, KeyError):
+    """A frame name that the model does not have; the message lists the closest names."""
+
+    def __str__(self) -> str:  # KeyError quotes its argument; keep the message readable
+        return str(self.args[0]) if self.args else ""
+
+
+class FloatingBaseError(RobotModelError):
+    """The model has a floating (free-flyer) base; motionforce handles fixed-base arms."""
+
+
+class ShapeError(MotionForceError, ValueError):
+    """An array of the wrong shape (for example ``q`` of length != ``model.nq``)."""
+
+
+class NonFiniteError(MotionForceError, ValueError):
+    """An input or a user function's output contains NaN or inf."""
+
+
+class ConstraintError(MotionForceError, ValueError):
+    """A contact constraint that is ill-defined (bad parameters, too many equations)."""
+
+
+class ConstraintOutputError(ConstraintError):
+    """A user constraint function returned an array of the wrong shape or non-finite values."""
+
+
+class PartitionError(MotionForceError):
+    """The implicit-function partition ``q = [q1; q2]`` cannot be formed or kept."""
+
+
+class SingularPartitionError(PartitionError):
+    """``A2 = dh/dq2`` is singular (or too ill-conditioned) at the current configuration."""
+
+
+class ConvergenceError(PartitionError):
+    """Newton's method on ``h(q1, q2, t) = 0`` did not converge (e.g. the surface is out of reach)."""
+
+
+class ContactLostError(MotionForceError):
+    """The simulated contact would pull on the surface, or the constraint residual grew."""
+
+
+class GainError(MotionForceError, ValueError):
+    """Controller gains that are not positive, finite, or of the right size."""
+
+
+class InvalidReferenceError(MotionForceError, ValueError):
+    """A motion or force reference that is ill-formed, off the surface, or violates limits."""
+
+
+class SimulationError(MotionForceError):
+    """The simulation cannot proceed (e.g. a singular constrained mass matrix)."""
