@@ -41,7 +41,9 @@ def as_matrix(value: Any, shape: tuple[int, int], name: str) -> FloatArray:
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric {shape} matrix; got {value!r} ({exc}).") from None
+        raise ShapeError(
+            f"{name} must be a numeric {shape} matrix; got {value!r} ({exc})."
+        ) from None
     if arr.shape != shape:
         raise ShapeError(f"{name} must have shape {shape}, got shape {arr.shape}.")
     check_finite(arr, name)
