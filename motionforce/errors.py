@@ -83,7 +83,7 @@ class SingularPartitionError(PartitionError):
 
 
 class ConvergenceError(PartitionError):
-    """Newton's method on ``h(q1, q2, t) = 0`` did not converge (e.g. the surface is out of reach)."""
+    """Newton on ``h(q1, q2, t) = 0`` did not converge (e.g. the surface is out of reach)."""
 
 
 class ContactLostError(MotionForceError):
