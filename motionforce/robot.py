@@ -124,7 +124,7 @@ class Robot:
         *,
         workspace: str | Sequence[str] | None = None,
         gravity: Sequence[float] | None = None,
-        q_ref: Sequence[float] | None = None,
+        q_ref: Sequence[float] | FloatArray | None = None,
         name: str | None = None,
         _source: _Source | None = None,
     ) -> None:
@@ -395,7 +395,9 @@ class Robot:
         """A new state object with its own ``pinocchio.Data`` (allocate once, update often)."""
         return RobotState(self)
 
-    def state_at(self, q: Sequence[float], v: Sequence[float] | None = None) -> RobotState:
+    def state_at(
+        self, q: Sequence[float] | FloatArray, v: Sequence[float] | FloatArray | None = None
+    ) -> RobotState:
         """Convenience: a new state updated at ``(q, v)`` (allocates; not for control loops)."""
         return RobotState(self).update(q, np.zeros(self.nv) if v is None else v)
 
@@ -586,7 +588,10 @@ class RobotState:
             pin.forwardKinematics(model, data, q, v, self._zero_a)
             pin.computeJointJacobians(model, data)
             pin.updateFramePlacement(model, data, self._fid)
-            b.J6[:, :] = pin.getFrameJacobian(model, data, self._fid, _LWA)
+            # reshape: for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
+            b.J6[:, :] = np.reshape(
+                pin.getFrameJacobian(model, data, self._fid, _LWA), (6, model.nv)
+            )
             b.drift6[:] = pin.getFrameClassicalAcceleration(model, data, self._fid, _LWA).vector
             np.dot(b.J6, v, out=b.twist6)
             b.placement = pin.SE3(data.oMf[self._fid])
