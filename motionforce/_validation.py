@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -25,8 +26,9 @@ def as_vector(value: Any, size: int, name: str, *, hint: str = "") -> FloatArray
         raise ShapeError(
             f"{name} must be a numeric vector of length {size}; got {value!r} ({exc})."
         ) from None
-    if arr.ndim == 0 and size == 1:
-        arr = arr.reshape(1)
+    if arr.shape != (size,):
+        if arr.ndim == 0 and size == 1:
+            arr = arr.reshape(1)
     if arr.shape != (size,):
         raise ShapeError(
             f"{name} must have shape ({size},), got shape {arr.shape}."
@@ -63,6 +65,9 @@ def as_scalar(value: Any, name: str) -> float:
 
 def check_finite(arr: FloatArray, name: str) -> None:
     """Raise :class:`NonFiniteError` naming the first bad entry if ``arr`` has NaN/inf."""
+    # fast path: the sum of finite entries is finite (|x| near 1e308 aside)
+    if math.isfinite(float(arr.sum())):
+        return
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
         idx = tuple(int(i) for i in bad)

@@ -12,7 +12,7 @@ import difflib
 import os
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -504,23 +504,11 @@ def _lock(
     return reduced, q_red, new_source
 
 
-@dataclass
-class _Buffers:
-    D: FloatArray
-    H: FloatArray
-    J6: FloatArray
-    drift6: FloatArray
-    twist6: FloatArray
-    q: FloatArray
-    v: FloatArray
-    placement: pin.SE3 = field(default_factory=pin.SE3.Identity)
-
-
 class RobotState:
     """Every Pinocchio term of one robot at one ``(q, v)``, computed once by :meth:`update`.
 
-    Attributes after ``update(q, v)`` (read-only views; frames per
-    :mod:`motionforce.conventions`):
+    Attributes after ``update(q, v)`` (read-only arrays, overwritten by the next update;
+    copy what you keep; frames per :mod:`motionforce.conventions`):
 
     * ``D`` (nv x nv): joint-space mass matrix (eqn 2.1), full symmetric, kg m^2.
     * ``H`` (nv): Coriolis, centrifugal and gravity torques, ``nonLinearEffects``.
@@ -540,22 +528,34 @@ class RobotState:
         self._model = model
         self._data = model.createData()
         nv, nq = model.nv, model.nq
-        self._b = _Buffers(
-            D=np.zeros((nv, nv)),
-            H=np.zeros(nv),
-            J6=np.zeros((6, nv)),
-            drift6=np.zeros(6),
-            twist6=np.zeros(6),
-            q=np.zeros(nq),
-            v=np.zeros(nv),
-        )
+        rows = robot.workspace_rows.astype(int)
+        self._rows = rows
+        self._full = len(rows) == 6
+        k = len(rows)
+        # writable buffers (internal) and read-only views of them (what getters return)
+        self._buf = {
+            "q": np.zeros(nq),
+            "v": np.zeros(nv),
+            "D": np.zeros((nv, nv)),
+            "H": np.zeros(nv),
+            "J6": np.zeros((6, nv)),
+            "drift6": np.zeros(6),
+            "twist6": np.zeros(6),
+            "J_E": np.zeros((k, nv)),
+            "drift": np.zeros(k),
+            "twist": np.zeros(k),
+        }
+        self._view = {}
+        for key, arr in self._buf.items():
+            view = arr.view()
+            view.flags.writeable = False
+            self._view[key] = view
+        self._placement = pin.SE3.Identity()
         self._zero_a = np.zeros(nv)
-        self._rows = robot.workspace_rows.astype(int)
-        self._full = len(self._rows) == 6
         self._fid = robot.ee_frame_id
         self._updated = False
-        for arr in (self._b.D, self._b.H, self._b.J6, self._b.drift6, self._b.twist6):
-            arr.flags.writeable = False
+        self._hint_q = f"The robot {robot.name!r} has nq={nq}."
+        self._hint_v = f"The robot {robot.name!r} has nv={nv}."
 
     @property
     def robot(self) -> Robot:
@@ -575,29 +575,26 @@ class RobotState:
             ShapeError: ``q`` or ``v`` of the wrong length.
             NonFiniteError: NaN or inf in ``q`` or ``v``.
         """
-        model, data, b = self._model, self._data, self._b
-        q = as_vector(q, model.nq, "q", hint=f"The robot {self._robot.name!r} has nq={model.nq}.")
-        v = as_vector(v, model.nv, "v", hint=f"The robot {self._robot.name!r} has nv={model.nv}.")
-        for arr in (b.D, b.H, b.J6, b.drift6, b.twist6):
-            arr.flags.writeable = True
-        try:
-            np.copyto(b.q, q)
-            np.copyto(b.v, v)
-            b.D[:, :] = pin.crba(model, data, q)
-            b.H[:] = pin.nonLinearEffects(model, data, q, v)
-            pin.forwardKinematics(model, data, q, v, self._zero_a)
-            pin.computeJointJacobians(model, data)
-            pin.updateFramePlacement(model, data, self._fid)
-            # reshape: for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
-            b.J6[:, :] = np.reshape(
-                pin.getFrameJacobian(model, data, self._fid, _LWA), (6, model.nv)
-            )
-            b.drift6[:] = pin.getFrameClassicalAcceleration(model, data, self._fid, _LWA).vector
-            np.dot(b.J6, v, out=b.twist6)
-            b.placement = pin.SE3(data.oMf[self._fid])
-        finally:
-            for arr in (b.D, b.H, b.J6, b.drift6, b.twist6):
-                arr.flags.writeable = False
+        model, data, b, fid = self._model, self._data, self._buf, self._fid
+        q = as_vector(q, model.nq, "q", hint=self._hint_q)
+        v = as_vector(v, model.nv, "v", hint=self._hint_v)
+        b["q"][:] = q
+        b["v"][:] = v
+        b["D"][:, :] = pin.crba(model, data, q)
+        b["H"][:] = pin.nonLinearEffects(model, data, q, v)
+        pin.forwardKinematics(model, data, q, v, self._zero_a)
+        pin.computeJointJacobians(model, data)
+        pin.updateFramePlacement(model, data, fid)
+        J6 = b["J6"]
+        # reshape: for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
+        J6[:, :] = np.reshape(pin.getFrameJacobian(model, data, fid, _LWA), J6.shape)
+        b["drift6"][:] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        np.dot(J6, v, out=b["twist6"])
+        if not self._full:
+            np.take(J6, self._rows, axis=0, out=b["J_E"])
+            np.take(b["drift6"], self._rows, out=b["drift"])
+            np.take(b["twist6"], self._rows, out=b["twist"])
+        self._placement = pin.SE3(data.oMf[fid])
         self._updated = True
         return self
 
@@ -608,78 +605,78 @@ class RobotState:
     @property
     def q(self) -> FloatArray:
         self._check()
-        return self._b.q
+        return self._view["q"]
 
     @property
     def v(self) -> FloatArray:
         self._check()
-        return self._b.v
+        return self._view["v"]
 
     @property
     def D(self) -> FloatArray:
         """Mass matrix ``D(q)``, (nv, nv)."""
         self._check()
-        return self._b.D
+        return self._view["D"]
 
     @property
     def H(self) -> FloatArray:
         """``H(q, qd)``: Coriolis + centrifugal + gravity, (nv,)."""
         self._check()
-        return self._b.H
+        return self._view["H"]
 
     @property
     def placement(self) -> pin.SE3:
         """End-effector placement ``chi`` in the world (a copy)."""
         self._check()
-        return pin.SE3(self._b.placement)
+        return pin.SE3(self._placement)
 
     @property
     def position(self) -> FloatArray:
         """End-effector origin in the world, m, (3,)."""
         self._check()
-        return np.array(self._b.placement.translation)
+        return np.array(self._placement.translation)
 
     @property
     def rotation(self) -> FloatArray:
         """End-effector orientation (world from local), (3, 3)."""
         self._check()
-        return np.array(self._b.placement.rotation)
+        return np.array(self._placement.rotation)
 
     @property
     def J6(self) -> FloatArray:
         """Frame Jacobian, ``LOCAL_WORLD_ALIGNED``, (6, nv)."""
         self._check()
-        return self._b.J6
+        return self._view["J6"]
 
     @property
     def J_E(self) -> FloatArray:
         """Workspace rows of the frame Jacobian, (k, nv) (eqn 2.5)."""
         self._check()
-        return self._b.J6 if self._full else self._b.J6[self._rows]
+        return self._view["J6"] if self._full else self._view["J_E"]
 
     @property
     def drift6(self) -> FloatArray:
         """Classical drift ``Jdot_E qd``, (6,)."""
         self._check()
-        return self._b.drift6
+        return self._view["drift6"]
 
     @property
     def drift(self) -> FloatArray:
         """Workspace rows of the classical drift, (k,)."""
         self._check()
-        return self._b.drift6 if self._full else self._b.drift6[self._rows]
+        return self._view["drift6"] if self._full else self._view["drift"]
 
     @property
     def twist6(self) -> FloatArray:
         """End-effector twist ``nu = J6 v``, (6,)."""
         self._check()
-        return self._b.twist6
+        return self._view["twist6"]
 
     @property
     def twist(self) -> FloatArray:
         """Workspace rows of the twist, (k,)."""
         self._check()
-        return self._b.twist6 if self._full else self._b.twist6[self._rows]
+        return self._view["twist6"] if self._full else self._view["twist"]
 
     def workspace_dynamics(self) -> WorkspaceDynamics:
         """``M`` and ``V`` of eqns 2.3-2.4, computed on this call from the stored terms.

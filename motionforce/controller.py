@@ -1,0 +1,441 @@
+"""The motion/force controller: eqn 4.24 for any arm, fixed or moving surfaces.
+
+For ``n`` joints, ``m`` constraint equations and ``l = n - m`` independent coordinates
+``q1`` (see :mod:`motionforce.manifold`)::
+
+    u   = q1D_dd + K_P e + K_D e_d + K_I int e,       e = q1D - q1          (eqn 4.17)
+    tau = D (J_g u + Jdot_g qd1 + d gbar/dt) + H
+          + J_E' Pi_f { omega_cD + K_F (omega_cD - Pi_f omega_c) }          (eqns 4.24, 16')
+
+With an exact model and a stiff contact, ``e'' + K_D e' + K_P e + K_I int e = 0``
+(eqn 4.20, decoupled, LTI, poles assignable: :meth:`Gains.from_poles`) and the contact
+wrench tracks ``omega_cD`` with error ``(omega_cD - omega_c)`` decaying through ``K_F``
+(in continuous time the force error is zero; with a model error it shrinks by
+``1 / (1 + K_F)``).
+
+The measured wrench ``omega_c`` is the wrench the end-effector exerts ON the surface,
+workspace components, ``LOCAL_WORLD_ALIGNED`` axes (:mod:`motionforce.conventions`). It is
+projected on the force subspace before use, so friction and noise in motion directions do
+not enter the force loop (eqn 4.6).
+
+**Sampled time.** With the wrench measured at each sample of a digital loop (period
+``T``), the force error is multiplied by ``-K_F`` every period: ``K_F >= 1`` is unstable
+however small ``T`` is. Pass ``control_period`` to be warned, and use a
+:class:`~motionforce.filters.LowPassWrenchFilter` (see :mod:`motionforce.filters`).
+
+Without a constraint (``constraint=None``) the same class is the computed-torque
+controller (Remark 4.1): ``tau = D u + H``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import FloatArray, as_scalar, as_vector
+from .constraints.base import Constraint
+from .errors import InvalidReferenceError
+from .filters import LowPassWrenchFilter, sampled_force_loop_pole
+from .gains import Gains
+from .manifold import ConstraintManifold, ManifoldState
+from .references import ForceReference, MotionReference, ZeroForce
+from .robot import Robot, RobotState
+
+__all__ = [
+    "ControlOutput",
+    "ForceReferenceWarning",
+    "MotionForceController",
+    "SampledForceLoopWarning",
+]
+
+
+class ForceReferenceWarning(UserWarning):
+    """The desired wrench had a component in the motion subspace; it was projected out."""
+
+
+class SampledForceLoopWarning(UserWarning):
+    """``K_F >= 1`` in a sampled loop without a filter: the force loop is unstable."""
+
+
+@dataclass(slots=True)
+class ControlOutput:
+    """One evaluation of the control law; the torque is affine in the measured wrench.
+
+    A plain record (not frozen, for speed in the control loop): treat it as read-only.
+
+    ``tau = tau_free + wrench_gain @ omega_c`` for a measured wrench ``omega_c`` (k,).
+
+    Attributes:
+        t: time, s.
+        tau_free: torque for a zero measured wrench (nv,), N m / N.
+        wrench_gain: ``-J_E' Pi_f K_F Pi_f`` (nv, k).
+        e: motion error ``q1D - q1`` (l,) (eqn 4.18).
+        e_dot: ``q1D_d - qd1`` (l,).
+        integral: ``int e`` used (l,).
+        integral_rate: ``d/dt`` of the joint-space integral state (nv,): ``J_g e``.
+        u: ``q1D_dd + K_P e + K_D e_d + K_I int e`` (l,).
+        qdd_command: ``J_g u + accel_drift`` (nv,): the joint acceleration the law imposes.
+        wrench_desired: ``Pi_f omega_cD`` (k,).
+        wrench_desired_raw: ``omega_cD`` as the reference gave it (k,).
+        manifold: the manifold terms (None in free motion).
+    """
+
+    t: float
+    tau_free: FloatArray
+    wrench_gain: FloatArray
+    e: FloatArray
+    e_dot: FloatArray
+    integral: FloatArray
+    integral_rate: FloatArray
+    u: FloatArray
+    qdd_command: FloatArray
+    wrench_desired: FloatArray
+    wrench_desired_raw: FloatArray
+    manifold: ManifoldState | None
+
+    def torque(self, wrench: FloatArray) -> FloatArray:
+        """``tau`` for the measured wrench ``omega_c`` (k,)."""
+        return np.asarray(self.tau_free + self.wrench_gain @ wrench, dtype=float)
+
+    def force_error(self, wrench: FloatArray) -> FloatArray:
+        """``Pi_f omega_cD - Pi_f omega_c`` (k,)."""
+        if self.manifold is None:
+            return np.zeros_like(self.wrench_desired)
+        return np.asarray(self.wrench_desired - self.manifold.Pi_f @ wrench, dtype=float)
+
+
+class MotionForceController:
+    """Hybrid motion/force controller of eqn 4.24 (with 16' for moving surfaces).
+
+    Args:
+        robot: the arm (its model is the controller's model; the plant may differ).
+        constraint: the contact ``h(chi, t) = 0``; ``None`` for free motion.
+        motion: the joint-space reference ``q_D(t)``.
+        force: the desired wrench ``omega_cD(chi, t)``; default none (pure motion).
+        gains: :class:`Gains`.
+        partition: dependent joints ``q2`` (names or velocity indices); default automatic.
+        surface_motion_terms: keep the moving-surface terms of eqn 16' (default True).
+            False makes the controller treat the surface as frozen at each instant: the
+            surface's velocity and acceleration terms (``2 G_t nu + h_tt`` in the drift,
+            and ``gbar``'s contribution to it) are dropped. For studies only.
+        wrench_filter: low-pass applied to the measured wrench in :meth:`compute`.
+        control_period: the sampling period (s) you will call :meth:`compute` at, if any;
+            with ``K_F >= 1`` and no filter this warns (see the module docstring).
+        manifold_options: keyword arguments for :class:`ConstraintManifold`.
+
+    Raises:
+        GainError: gains of the wrong size.
+        ConstraintError: an ill-posed constraint (e.g. ``m >= nv``).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        constraint: Constraint | None,
+        motion: MotionReference,
+        force: ForceReference | None = None,
+        gains: Gains | None = None,
+        *,
+        partition: Sequence[str | int] | None = None,
+        surface_motion_terms: bool = True,
+        wrench_filter: LowPassWrenchFilter | None = None,
+        control_period: float | None = None,
+        manifold_options: dict[str, Any] | None = None,
+    ) -> None:
+        if not isinstance(motion, MotionReference):
+            raise InvalidReferenceError(
+                "motion must be a MotionReference (e.g. JointFunction), got "
+                f"{type(motion).__name__}."
+            )
+        if force is not None and not isinstance(force, ForceReference):
+            raise InvalidReferenceError(
+                f"force must be a ForceReference (e.g. WrenchFunction, ConstraintForce), got "
+                f"{type(force).__name__}."
+            )
+        if gains is None or not isinstance(gains, Gains):
+            raise InvalidReferenceError(
+                f"gains must be a motionforce.Gains, got {type(gains).__name__}; e.g. "
+                "Gains.from_poles([-5, -5, -5], kf=0.5)."
+            )
+        self._robot = robot
+        self._model = robot.model
+        self._state: RobotState = robot.create_state()
+        self._motion = motion
+        self._force: ForceReference = force if force is not None else ZeroForce()
+        self._gains = gains
+        self._k = robot.workspace_dim
+        self._nv = robot.nv
+        self._manifold: ConstraintManifold | None = None
+        if constraint is not None:
+            self._manifold = ConstraintManifold(
+                robot, constraint, partition=partition, **(manifold_options or {})
+            )
+            self._l = self._manifold.l
+        else:
+            self._l = robot.nv
+        gains.check_size(self._l, self._k)
+        self._surface_terms = bool(surface_motion_terms)
+        self._filter = wrench_filter
+        self._period = (
+            None if control_period is None else as_scalar(control_period, "control_period")
+        )
+        self._kf = gains.kf if gains.kf.size == self._k else np.full(self._k, gains.kf[0])
+        self._kfi = gains.kfi if gains.kfi.size == self._k else np.full(self._k, gains.kfi[0])
+        self._integral = np.zeros(self._nv)
+        self._force_integral = np.zeros(self._k)
+        self._last: tuple[float, FloatArray, FloatArray] | None = None
+        self._warned_projection = False
+        if self._period is not None:
+            self.check_sampled_stability(self._period)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def robot(self) -> Robot:
+        return self._robot
+
+    @property
+    def manifold(self) -> ConstraintManifold | None:
+        return self._manifold
+
+    @property
+    def gains(self) -> Gains:
+        return self._gains
+
+    @property
+    def l(self) -> int:  # noqa: E743 - the paper's name
+        """Number of independent coordinates (``nv`` in free motion)."""
+        return self._l
+
+    @property
+    def state(self) -> RobotState:
+        """The robot state of the last evaluation (read-only use)."""
+        return self._state
+
+    @property
+    def integral_state(self) -> FloatArray:
+        """Joint-space integral state ``Z`` (nv,); ``int e = Z[q1 indices]``.
+
+        Kept in joint space so that a re-partition keeps it continuous.
+        """
+        return self._integral.copy()
+
+    @integral_state.setter
+    def integral_state(self, value: Any) -> None:
+        self._integral = as_vector(value, self._nv, "integral_state").copy()
+
+    @property
+    def force_integral_state(self) -> FloatArray:
+        """Integral of the projected force error (k,), used when ``kfi > 0``."""
+        return self._force_integral.copy()
+
+    @force_integral_state.setter
+    def force_integral_state(self, value: Any) -> None:
+        self._force_integral = as_vector(value, self._k, "force_integral_state").copy()
+
+    def reset(self) -> None:
+        """Zero the integrals, forget the previous call's time and the filter state."""
+        self._integral[:] = 0.0
+        self._force_integral[:] = 0.0
+        self._last = None
+        if self._filter is not None:
+            self._filter.reset()
+
+    def check_sampled_stability(self, period: float) -> float:
+        """Warn if the sampled force loop at this period is unstable; return its pole."""
+        alpha = 1.0 if self._filter is None else self._filter.alpha
+        kf = float(np.max(self._kf)) if self._k else 0.0
+        pole = sampled_force_loop_pole(kf, alpha)
+        if abs(pole) >= 1.0 and self._manifold is not None:
+            warnings.warn(
+                f"sampled force loop (period {period} s) with K_F = {kf} and filter alpha = "
+                f"{alpha}: the force error is multiplied by {pole:.3g} each period, so it "
+                f"{'does not decay' if abs(pole) == 1.0 else 'diverges'}. Use K_F < 1 or a "
+                f"LowPassWrenchFilter with alpha < {2.0 / (1.0 + kf):.3g} "
+                "(LowPassWrenchFilter.deadbeat(K_F) cancels the pole).",
+                SampledForceLoopWarning,
+                stacklevel=3,
+            )
+        return pole
+
+    # ------------------------------------------------------------------ the law
+    def evaluate(
+        self,
+        t: float,
+        q: Any,
+        v: Any,
+        integral: Any | None = None,
+        force_integral: Any | None = None,
+    ) -> ControlOutput:
+        """Evaluate eqn 4.24 at ``(t, q, v)``; the torque is affine in the measured wrench.
+
+        Pure apart from the manifold's partition choice: the integral state is taken from
+        the arguments (or the controller's own state) and not advanced.
+
+        Raises:
+            ShapeError / NonFiniteError: bad ``q``, ``v``.
+            InvalidReferenceError: a reference returning a wrong shape or NaN.
+            SingularPartitionError: the partition became singular.
+        """
+        t = as_scalar(t, "t")
+        state = self._state.update(q, v)
+        Z = self._integral if integral is None else as_vector(integral, self._nv, "integral")
+        Wi = (
+            self._force_integral
+            if force_integral is None
+            else as_vector(force_integral, self._k, "force_integral")
+        )
+        ref = self._motion.sample(t)
+        if ref.q.shape != (self._robot.nq,) or ref.v.shape != (self._nv,):
+            raise InvalidReferenceError(
+                f"the motion reference gave q_D of shape {ref.q.shape} and qd_D of shape "
+                f"{ref.v.shape}; the robot has nq = {self._robot.nq}, nv = {self._nv}."
+            )
+        err_full = pin.difference(self._model, state.q, ref.q)  # q_D (-) q, tangent (nv,)
+        errd_full = ref.v - state.v
+        g = self._gains
+        D, H = state.D, state.H
+        man = self._manifold
+        if man is None:
+            e, ed, z = err_full, errd_full, Z
+            u = ref.a + g.kp * e + g.kd * ed + g.ki * z
+            qdd = u
+            rate = e
+            tau_free = D @ qdd + H
+            return ControlOutput(
+                t=t,
+                tau_free=tau_free,
+                wrench_gain=np.zeros((self._nv, self._k)),
+                e=e,
+                e_dot=ed,
+                integral=np.array(z),
+                integral_rate=rate,
+                u=u,
+                qdd_command=qdd,
+                wrench_desired=np.zeros(self._k),
+                wrench_desired_raw=np.zeros(self._k),
+                manifold=None,
+            )
+        ms = man.evaluate(state, t)
+        accel = ms.accel_drift if self._surface_terms else self._frozen_drift(man, state, ms, t)
+        ind = man._index_arrays(ms.partition)[0]
+        e = err_full[ind]
+        ed = errd_full[ind]
+        z = Z[ind]
+        u = ref.a[ind] + g.kp * e + g.kd * ed + g.ki * z
+        qdd = ms.J_g @ u + accel
+        placement = state.placement
+        w_raw = self._force.wrench(placement, t, ms.G_w)
+        Pi_f = ms.Pi_f
+        w_des = Pi_f @ w_raw
+        self._warn_projection(w_raw, w_des, t)
+        f0 = (1.0 + self._kf) * w_des
+        if np.any(self._kfi):
+            f0 = f0 + self._kfi * (Pi_f @ Wi)
+        J_E = state.J_E
+        tau_free = D @ qdd + H + J_E.T @ (Pi_f @ f0)
+        wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
+        return ControlOutput(
+            t=t,
+            tau_free=tau_free,
+            wrench_gain=wrench_gain,
+            e=e,
+            e_dot=ed,
+            integral=z,
+            integral_rate=ms.J_g @ e,
+            u=u,
+            qdd_command=qdd,
+            wrench_desired=w_des,
+            wrench_desired_raw=w_raw,
+            manifold=ms,
+        )
+
+    def _frozen_drift(
+        self, man: ConstraintManifold, state: RobotState, ms: ManifoldState, t: float
+    ) -> FloatArray:
+        """Acceleration drift with the surface's time terms removed (ablation of eqn 16').
+
+        The constraint drift ``c(nu, t)`` is a quadratic form in ``(nu, 1)``; its pure
+        curvature part is ``(c(nu) + c(-nu)) / 2 - c(0)``, which is what a controller
+        designed for a stationary surface uses.
+        """
+        c = man.constraint
+        pl, nu = state.placement, state.twist6
+        curv = 0.5 * (c.drift(pl, t, nu) + c.drift(pl, t, -nu)) - c.drift(pl, t, np.zeros(6))
+        gamma = ms.G @ state.drift6 + curv
+        dep = man._index_arrays(ms.partition)[1]
+        A2 = ms.A[:, dep]
+        out = np.zeros(self._nv)
+        out[dep] = -np.linalg.solve(A2, gamma)
+        return out
+
+    def _warn_projection(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> None:
+        if self._warned_projection:
+            return
+        d = w_raw - w_des
+        leak = math.sqrt(float(d @ d))
+        if leak > 1e-6 * max(1.0, math.sqrt(float(w_raw @ w_raw))):
+            self._warned_projection = True
+            warnings.warn(
+                f"the desired wrench {np.round(w_raw, 6).tolist()} at t = {t} has a component "
+                f"of norm {leak:.3g} in the motion subspace; it was projected onto the force "
+                "subspace (a wrench there would fight the motion, eqn 4.6). Define omega_cD "
+                "along the constraint normals (e.g. ConstraintForce) to silence this.",
+                ForceReferenceWarning,
+                stacklevel=3,
+            )
+
+    def compute(self, t: float, q: Any, v: Any, wrench: Any | None = None) -> FloatArray:
+        """Joint torques for one control step (the call a real-time loop makes).
+
+        Args:
+            t: time, s (increasing between calls; the integrals advance by the elapsed
+                time with the previous call's error, forward Euler).
+            q: measured configuration (nq,).
+            v: measured velocity (nv,).
+            wrench: measured ``omega_c`` (k,): the wrench the end-effector exerts ON the
+                surface, ``LOCAL_WORLD_ALIGNED``, ``[force; torque]`` workspace components.
+                Filtered by ``wrench_filter`` if one is set. May be None in free motion.
+
+        Returns:
+            ``tau`` (nv,), N m or N.
+
+        Raises:
+            ShapeError / NonFiniteError: bad inputs (never a NaN torque).
+        """
+        t = as_scalar(t, "t")
+        if wrench is None:
+            if self._manifold is not None:
+                raise InvalidReferenceError(
+                    "a constrained controller needs the measured wrench omega_c (k values); "
+                    "pass zeros if no sensor is available (the force loop then runs open-loop)."
+                )
+            w = np.zeros(self._k)
+        else:
+            w = as_vector(wrench, self._k, "wrench", hint="(workspace components [force; torque])")
+        if self._last is not None:
+            t_prev, rate_prev, ferr_prev = self._last
+            dt = t - t_prev
+            if dt < 0:
+                raise InvalidReferenceError(
+                    f"compute() was called at t = {t} after t = {t_prev}: time must not go back. "
+                    "Call reset() to restart."
+                )
+            self._integral += dt * rate_prev
+            self._force_integral += dt * ferr_prev
+        if self._filter is not None:
+            w = self._filter.update(w)
+        out = self.evaluate(t, q, v)
+        tau = out.torque(w)
+        self._last = (t, out.integral_rate, out.force_error(w))
+        if not np.all(np.isfinite(tau)):  # defensive: inputs were finite, so report loudly
+            raise InvalidReferenceError(
+                f"the control law produced a non-finite torque {tau.tolist()} at t = {t}; "
+                "check the references and gains."
+            )
+        return tau

@@ -1,0 +1,590 @@
+"""The constraint manifold: implicit-function partition and motion/force subspaces.
+
+Section 3 of the paper, done numerically for any arm and any constraint, fixed or moving
+(eqns 3.1-3.9 and 3.1'-3.7''). With ``h(q, t) = h(f(q), t)`` (m equations) and
+``A = dh/dq = G J_E`` (m x nv):
+
+* the joints split into ``q1`` (l = nv - m independent ones) and ``q2`` (m dependent ones),
+  chosen by column-pivoted QR on ``A`` so that ``A2 = dh/dq2`` is well conditioned;
+* ``q2 = g(q1, t)`` is solved by Newton's method on ``h = 0`` (eqn 3.3, 3.4');
+* ``grad g = -A2^-1 A1``, ``J_g = [I; grad g]`` (eqn 3.5), ``gbar = [0; -A2^-1 h_t]``
+  (eqn 3.7''), so ``qd = J_g qd1 + gbar`` (eqn 3.5');
+* the acceleration drift ``Jdot_g qd1 + d gbar/dt = [0; -A2^-1 gamma]`` with
+  ``hddot = A qdd + gamma``, so ``qdd = J_g qdd1 + drift`` on the manifold;
+* ``J = J_E J_g`` (eqn 3.6) and the projectors ``Pi_m``, ``Pi_f`` (eqns 3.8, 3.9) acting on
+  workspace twists and wrenches.
+
+Joint indices are indices into the velocity vector ``v`` (they coincide with ``q`` for
+revolute and prismatic joints; configurations are moved with ``pinocchio.integrate``).
+See :mod:`motionforce.conventions` for frames and signs.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import FloatArray, as_scalar, as_vector, check_finite
+from .constraints.base import Constraint
+from .errors import (
+    ConstraintError,
+    ConstraintOutputError,
+    ConvergenceError,
+    PartitionError,
+    SingularPartitionError,
+)
+from .robot import Robot, RobotState
+
+__all__ = [
+    "ConstraintManifold",
+    "ManifoldState",
+    "Partition",
+    "choose_partition",
+    "projectors_from_motion_jacobian",
+]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True)
+class Partition:
+    """Which velocity indices are independent (``q1``) and dependent (``q2``).
+
+    Attributes:
+        independent: indices into ``v`` of ``q1``, increasing, length ``l = nv - m``.
+        dependent: indices into ``v`` of ``q2``, increasing, length ``m``.
+    """
+
+    independent: tuple[int, ...]
+    dependent: tuple[int, ...]
+
+    @property
+    def l(self) -> int:  # noqa: E743 - the paper's name
+        return len(self.independent)
+
+    @property
+    def m(self) -> int:
+        return len(self.dependent)
+
+
+def choose_partition(A: FloatArray) -> Partition:
+    """Pick the ``m`` dependent joints by column-pivoted QR (Businger-Golub) on ``A``.
+
+    At each of the ``m`` steps the column of largest norm, after removing its components
+    along the columns already chosen, becomes dependent: this maximises the volume spanned
+    by ``A2`` greedily, a standard rank-revealing choice.
+
+    Args:
+        A: ``dh/dq``, shape (m, nv).
+
+    Raises:
+        SingularPartitionError: ``A`` does not have full row rank (the constraint gradients
+            are dependent or the arm cannot move along some constraint direction).
+    """
+    A = np.asarray(A, dtype=float)
+    m, n = A.shape
+    R = A.copy()
+    chosen: list[int] = []
+    scale = max(float(np.linalg.norm(A)), np.finfo(float).tiny)
+    for _ in range(m):
+        norms = np.einsum("ij,ij->j", R, R)
+        norms[chosen] = -1.0
+        j = int(np.argmax(norms))
+        if norms[j] <= (1e-12 * scale) ** 2:
+            raise SingularPartitionError(
+                f"A = dh/dq (shape {A.shape}) has rank {len(chosen)} < m = {m}: no choice of "
+                f"{m} dependent joints makes A2 invertible. The constraint rows are dependent "
+                "or the arm is at a singularity along a constraint direction."
+            )
+        u = R[:, j] / np.sqrt(norms[j])
+        R -= np.outer(u, u @ R)
+        chosen.append(j)
+    dep = tuple(sorted(chosen))
+    ind = tuple(i for i in range(n) if i not in chosen)
+    return Partition(independent=ind, dependent=dep)
+
+
+def projectors_from_motion_jacobian(
+    J: FloatArray, rtol: float = 1e-9
+) -> tuple[FloatArray, FloatArray, int]:
+    """``Pi_m`` and ``Pi_f`` from the motion Jacobian ``J`` by a rank-revealing SVD.
+
+    ``Pi_m = U_r U_r'`` with ``r`` the number of singular values above ``rtol * s_max``;
+    where ``J'J`` is invertible this is exactly ``J (J'J)^-1 J'`` (eqn 3.8). For a
+    redundant arm (``J'J`` singular) it is still the orthogonal projector onto the range
+    of ``J``. ``Pi_f = I - Pi_m`` (eqn 3.9).
+
+    Returns:
+        ``(Pi_m, Pi_f, rank)``.
+    """
+    J = np.asarray(J, dtype=float)
+    k = J.shape[0]
+    if J.size == 0:
+        return np.zeros((k, k)), np.eye(k), 0
+    U, s, _ = np.linalg.svd(J, full_matrices=False)
+    r = int(np.sum(s > rtol * (s[0] if s.size else 0.0)))
+    Ur = U[:, :r]
+    Pm = Ur @ Ur.T
+    return Pm, np.eye(k) - Pm, r
+
+
+@dataclass(slots=True)
+class ManifoldState:
+    """All manifold terms at one ``(q, v, t)`` (shapes: m equations, k workspace, l = nv - m).
+
+    A plain record (not frozen, for speed in the control loop): treat it as read-only.
+
+    Attributes:
+        t: time, s.
+        h: constraint value (m,), zero on the manifold.
+        G: ``dh/dchi`` (m, 6), ``LOCAL_WORLD_ALIGNED`` twist.
+        G_w: workspace columns of ``G`` (m, k): constraint wrenches are ``G_w' lambda``.
+        h_t: partial time derivative (m,).
+        A: ``dh/dq = G J_E`` (m, nv).
+        gamma: ``hddot - A qdd`` at the measured ``v`` (m,).
+        partition: the ``q1``/``q2`` split used.
+        grad_g: ``-A2^-1 A1`` (m, l).
+        J_g: ``[I; grad g]`` in the model's joint order (nv, l) (eqn 3.5).
+        gbar: ``[0; dg/dt]`` in the model's joint order (nv,) (eqn 3.7'').
+        accel_drift: ``Jdot_g qd1 + d gbar/dt`` (nv,): ``qdd = J_g qdd1 + accel_drift``.
+        J: ``J_E J_g`` (k, l) (eqn 3.6).
+        Pi_m: motion-subspace projector (k, k) (eqn 3.8).
+        Pi_f: force-subspace projector ``I - Pi_m`` (k, k) (eqn 3.9).
+        conditioning: ``|A|_F |A2^-1|_F`` (>= 1), large near a singular partition.
+        repartitioned: True if this evaluation changed the partition.
+    """
+
+    t: float
+    h: FloatArray
+    G: FloatArray
+    G_w: FloatArray
+    h_t: FloatArray
+    A: FloatArray
+    gamma: FloatArray
+    partition: Partition
+    grad_g: FloatArray
+    J_g: FloatArray
+    gbar: FloatArray
+    accel_drift: FloatArray
+    J: FloatArray
+    Pi_m: FloatArray
+    Pi_f: FloatArray
+    conditioning: float
+    repartitioned: bool
+
+    def q1(self, v_or_q_tangent: FloatArray) -> FloatArray:
+        """The ``q1`` components of a velocity-sized vector."""
+        return np.asarray(v_or_q_tangent)[list(self.partition.independent)]
+
+
+class ConstraintManifold:
+    """The manifold ``h(f(q), t) = 0`` of a robot and a constraint (Section 3).
+
+    Args:
+        robot: the arm.
+        constraint: the contact constraint, ``m = constraint.dim < robot.nv``.
+        partition: the dependent joints ``q2`` (names or velocity indices, ``m`` of them);
+            default: chosen by column-pivoted QR at the first evaluation.
+        auto_repartition: re-choose the partition when the conditioning
+            ``|A|_F |A2^-1|_F`` exceeds ``repartition_threshold``. The quantities a user
+            sees (``J_g qd1``, ``accel_drift``, the projectors) are partition-independent,
+            so the change is continuous in them.
+        repartition_threshold: conditioning that triggers a re-partition (default 1e3).
+        singular_threshold: conditioning beyond which even the best partition is reported
+            as singular (default 1e10).
+        newton_tol: Newton stops when ``max |h| <= newton_tol`` (units of ``h``).
+        newton_max_iter: Newton iteration limit.
+        max_newton_step: largest joint step of one Newton iteration (rad or m).
+
+    Raises:
+        ConstraintError: ``m >= nv`` (no motion left), or a bad option.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        constraint: Constraint,
+        *,
+        partition: Sequence[str | int] | None = None,
+        auto_repartition: bool = True,
+        repartition_threshold: float = 1e3,
+        singular_threshold: float = 1e10,
+        newton_tol: float = 1e-13,
+        newton_max_iter: int = 50,
+        max_newton_step: float = 0.5,
+    ) -> None:
+        if not isinstance(constraint, Constraint):
+            raise ConstraintError(
+                f"constraint must be a motionforce.constraints.Constraint, got "
+                f"{type(constraint).__name__}; wrap a function with FunctionConstraint."
+            )
+        m, nv = int(constraint.dim), robot.nv
+        if m >= nv:
+            raise ConstraintError(
+                f"the constraint has m = {m} equations but the robot has only nv = {nv} joints: "
+                f"no motion is left (need m < nv). Use fewer constraint rows or a robot with "
+                "more joints."
+            )
+        if not 1.0 < repartition_threshold < singular_threshold:
+            raise ConstraintError(
+                "thresholds must satisfy 1 < repartition_threshold < singular_threshold, got "
+                f"{repartition_threshold} and {singular_threshold}."
+            )
+        self._robot = robot
+        self._constraint = constraint
+        self._m = m
+        self._nv = nv
+        self._auto = bool(auto_repartition)
+        self._rep_thr = float(repartition_threshold)
+        self._sing_thr = float(singular_threshold)
+        self._tol = float(newton_tol)
+        self._max_iter = int(newton_max_iter)
+        self._max_step = float(max_newton_step)
+        rows = robot.workspace_rows.astype(int)
+        self._rows = rows
+        self._off_rows = np.array([i for i in range(6) if i not in rows], dtype=int)
+        self._partition: Partition | None = (
+            None if partition is None else self._partition_from_user(partition)
+        )
+        self._user_partition = partition is not None
+        self._model = robot.model
+        self._data = robot.model.createData()  # for Newton; never the controller's Data
+        self._workspace_checked = False
+        self._index_cache: dict[Any, Any] = {}
+        self._shapes_ok = False  # set by the first full check of the constraint's outputs
+        self._arange_l = np.arange(nv - m)
+        self._eye_k = np.eye(len(rows))
+        self._eye_k.flags.writeable = False
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def robot(self) -> Robot:
+        return self._robot
+
+    @property
+    def constraint(self) -> Constraint:
+        return self._constraint
+
+    @property
+    def m(self) -> int:
+        """Number of constraint equations."""
+        return self._m
+
+    @property
+    def l(self) -> int:  # noqa: E743 - the paper's name
+        """Number of independent coordinates ``l = nv - m``."""
+        return self._nv - self._m
+
+    @property
+    def partition(self) -> Partition | None:
+        """The current partition (None before the first evaluation without a user choice)."""
+        return self._partition
+
+    def set_partition(self, partition: Sequence[str | int] | Partition) -> None:
+        """Fix the dependent joints (names or velocity indices)."""
+        self._partition = (
+            partition if isinstance(partition, Partition) else self._partition_from_user(partition)
+        )
+
+    def _partition_from_user(self, dependent: Sequence[str | int]) -> Partition:
+        idx: list[int] = []
+        for d in dependent:
+            if isinstance(d, str):
+                idx.append(self._robot.velocity_index(d))
+            elif isinstance(d, (int, np.integer)) and 0 <= int(d) < self._nv:
+                idx.append(int(d))
+            else:
+                raise PartitionError(
+                    f"partition entry {d!r} is neither a joint name nor a velocity index in "
+                    f"[0, {self._nv})."
+                )
+        if len(set(idx)) != self._m:
+            raise PartitionError(
+                f"partition must name exactly m = {self._m} distinct dependent joints, got "
+                f"{list(dependent)}."
+            )
+        dep = tuple(sorted(idx))
+        return Partition(tuple(i for i in range(self._nv) if i not in dep), dep)
+
+    # ------------------------------------------------------------------ helpers
+    def _terms(self, placement: pin.SE3, t: float, twist6: FloatArray) -> Any:
+        terms = self._constraint.evaluate(placement, t, twist6)
+        # one cheap finiteness test per step; the full diagnosis only when it fails
+        total = (
+            float(terms.h.sum() + terms.G.sum() + terms.h_t.sum() + terms.drift.sum())
+            if (self._shapes_ok)
+            else math.nan
+        )
+        if not math.isfinite(total):
+            self._diagnose(terms, placement, t)
+        return terms
+
+    def _diagnose(self, terms: Any, placement: pin.SE3, t: float) -> None:
+        m = self._m
+        for name, shape in (("h", (m,)), ("G", (m, 6)), ("h_t", (m,)), ("drift", (m,))):
+            arr = np.asarray(getattr(terms, name, None))
+            if arr.shape != shape:
+                raise ConstraintOutputError(
+                    f"{type(self._constraint).__name__}.{name} has shape {np.shape(arr)}, "
+                    f"expected {shape}."
+                )
+        for name in ("h", "G", "h_t", "drift"):
+            arr = np.asarray(getattr(terms, name))
+            if not np.all(np.isfinite(arr)):
+                raise ConstraintOutputError(
+                    f"{type(self._constraint).__name__} returned a non-finite {name} = "
+                    f"{arr.tolist()} at t = {t} and position "
+                    f"{np.asarray(placement.translation).tolist()}."
+                )
+        self._shapes_ok = True
+
+    def _check_workspace(self, G: FloatArray) -> None:
+        if self._off_rows.size and np.any(
+            np.abs(G[:, self._off_rows]) > 1e-12 * (1 + np.abs(G).max())
+        ):
+            from .conventions import AXES
+
+            used = [AXES[i] for i in self._off_rows if np.any(np.abs(G[:, i]) > 1e-12)]
+            raise ConstraintError(
+                f"the constraint depends on pose coordinates {used} outside the robot's "
+                f"workspace {list(self._robot.workspace)}; enlarge the workspace or use a "
+                "constraint of the workspace coordinates only."
+            )
+
+    def _index_arrays(self, part: Partition) -> tuple[Any, Any]:
+        cached = self._index_cache.get(part)
+        if cached is None:
+            cached = (np.array(part.independent, dtype=int), np.array(part.dependent, dtype=int))
+            self._index_cache[part] = cached
+        return cached
+
+    def _J_g_template(self, part: Partition) -> FloatArray:
+        key = ("J_g", part)
+        tpl = self._index_cache.get(key)
+        if tpl is None:
+            tpl = np.zeros((self._nv, self.l))
+            tpl[list(part.independent), self._arange_l] = 1.0
+            self._index_cache[key] = tpl
+        return tpl
+
+    def _conditioning(self, A: FloatArray, A2inv: FloatArray) -> float:
+        return math.sqrt(float(np.vdot(A, A)) * float(np.vdot(A2inv, A2inv)))
+
+    def _invert_A2(self, A: FloatArray, part: Partition) -> tuple[FloatArray, float]:
+        A2 = A[:, self._index_arrays(part)[1]]
+        if self._m == 1:
+            a = float(A2[0, 0])
+            if a == 0.0:
+                return np.full((1, 1), np.inf), np.inf
+            inv = np.array([[1.0 / a]])
+        else:
+            try:
+                inv = np.linalg.inv(A2)
+            except np.linalg.LinAlgError:
+                return np.full_like(A2, np.inf), np.inf
+        return inv, self._conditioning(A, inv)
+
+    # ------------------------------------------------------------------ hot path
+    def evaluate(self, state: RobotState, t: float) -> ManifoldState:
+        """All manifold terms at the state's ``(q, v)`` and time ``t`` (one call per step).
+
+        The state must be up to date (``state.update(q, v)`` called). May re-partition (see
+        the class docstring); the returned :class:`ManifoldState` says so.
+
+        Raises:
+            SingularPartitionError: no partition gives an invertible ``A2``.
+            ConstraintOutputError: the constraint returned a wrong shape or NaN.
+            ConstraintError: the constraint depends on coordinates outside the workspace.
+        """
+        placement = state.placement
+        terms = self._terms(placement, t, state.twist6)
+        G = terms.G
+        if self._off_rows.size and not self._workspace_checked:
+            self._check_workspace(G)  # structural: checked on first use and re-partition
+            self._workspace_checked = True
+        A = G @ state.J6
+        gamma = G @ state.drift6 + terms.drift
+        repartitioned = False
+        part = self._partition
+        if part is None:
+            part = choose_partition(A)
+            self._partition = part
+        A2inv, cond = self._invert_A2(A, part)
+        if cond > self._rep_thr and self._auto:
+            best = choose_partition(A)
+            if best != part:
+                inv_b, cond_b = self._invert_A2(A, best)
+                if cond_b < 0.5 * cond:
+                    part, A2inv, cond = best, inv_b, cond_b
+                    self._partition = part
+                    repartitioned = True
+                    self._workspace_checked = False
+        if not np.isfinite(cond) or cond > self._sing_thr:
+            raise SingularPartitionError(
+                f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
+                f"(conditioning {cond:.3g} > {self._sing_thr:.3g}, dependent joints "
+                f"{[self._robot.joint_names[i] for i in part.dependent]}). The arm is at a "
+                "configuration where it cannot move along a constraint direction; choose a "
+                "start or path away from it."
+            )
+        ind, dep = self._index_arrays(part)
+        grad_g = -A2inv @ A[:, ind]
+        J_g = self._J_g_template(part).copy()
+        J_g[dep] = grad_g
+        nv, k = self._nv, len(self._rows)
+        gbar = np.zeros(nv)
+        accel = np.zeros(nv)
+        if not self._constraint.is_stationary:
+            gbar[dep] = -A2inv @ terms.h_t
+        accel[dep] = -A2inv @ gamma
+        J = state.J_E @ J_g
+        G_w = G if k == 6 else G[:, self._rows]
+        # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
+        # I - J (J'J)^-1 J' whenever J has rank k - m (see projectors_from_motion_jacobian).
+        if self._m == 1:
+            g0 = G_w[0]
+            Pi_f = np.outer(g0, g0 / float(g0 @ g0))
+        else:
+            Pi_f = G_w.T @ np.linalg.solve(G_w @ G_w.T, G_w)
+        Pi_m = self._eye_k - Pi_f
+        return ManifoldState(
+            t=t,
+            h=terms.h,
+            G=G,
+            G_w=G_w,
+            h_t=terms.h_t,
+            A=A,
+            gamma=gamma,
+            partition=part,
+            grad_g=grad_g,
+            J_g=J_g,
+            gbar=gbar,
+            accel_drift=accel,
+            J=J,
+            Pi_m=Pi_m,
+            Pi_f=Pi_f,
+            conditioning=cond,
+            repartitioned=repartitioned,
+        )
+
+    # ------------------------------------------------------------------ Newton
+    def _h_and_A(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
+        model, data, fid = self._model, self._data, self._robot.ee_frame_id
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        placement = data.oMf[fid]
+        h = np.asarray(self._constraint.value(placement, t), dtype=float)
+        if h.shape != (self._m,) or not np.all(np.isfinite(h)):
+            raise ConstraintOutputError(
+                f"{type(self._constraint).__name__}.value returned {h.tolist()} (shape "
+                f"{h.shape}) at t = {t}; expected {self._m} finite values."
+            )
+        G = np.asarray(self._constraint.jacobian(placement, t), dtype=float)
+        J6 = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+        return h, G @ J6
+
+    def solve(self, q: Any, t: float = 0.0, *, partition: Partition | None = None) -> FloatArray:
+        """``q`` with its ``q2`` part replaced by ``g(q1, t)`` (eqns 3.3, 3.4'), by Newton.
+
+        ``q`` is both the source of ``q1`` (kept) and the warm start of ``q2``.
+
+        Raises:
+            ConvergenceError: no convergence within the iteration limit (e.g. the surface
+                is out of reach with these ``q1``).
+            SingularPartitionError: ``A2`` singular during the iteration.
+        """
+        q = as_vector(q, self._robot.nq, "q")
+        t = as_scalar(t, "t")
+        h, A = self._h_and_A(q, t)
+        part = partition or self._partition or choose_partition(A)
+        if self._partition is None:
+            self._partition = part
+        dep = list(part.dependent)
+        best = float(np.max(np.abs(h)))
+        for _ in range(self._max_iter):
+            if best <= self._tol:
+                return q
+            A2 = A[:, dep]
+            try:
+                step = -np.linalg.solve(A2, h)
+            except np.linalg.LinAlgError:
+                raise SingularPartitionError(
+                    f"A2 = dh/dq2 became singular during Newton at q = {q.tolist()}, t = {t}."
+                ) from None
+            norm = float(np.max(np.abs(step)))
+            if norm > self._max_step:
+                step *= self._max_step / norm
+            dq = np.zeros(self._nv)
+            dq[dep] = step
+            q = pin.integrate(self._model, q, dq)
+            h, A = self._h_and_A(q, t)
+            best = float(np.max(np.abs(h)))
+        if best <= self._tol:
+            return q
+        raise ConvergenceError(
+            f"Newton on h(q1, q2, t) = 0 did not converge in {self._max_iter} iterations at "
+            f"t = {t}: residual max|h| = {best:.3g} > tol {self._tol:.1e} with dependent joints "
+            f"{[self._robot.joint_names[i] for i in dep]}. The surface may be out of reach for "
+            "these q1; start closer to the surface or use project()."
+        )
+
+    def project(
+        self, q: Any, t: float = 0.0, v: Any | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Project an arbitrary configuration (and velocity) onto the manifold.
+
+        The configuration moves by damped Gauss-Newton steps of least norm in all joints
+        (``dq = -A^+ h``), so it lands near ``q``; the velocity is then corrected by the
+        least-norm change that makes ``A v + h_t = 0`` (eqn 3.5').
+
+        Returns:
+            ``(q_on_manifold, v_admissible)``; ``v`` defaults to zero (then the result is
+            ``-A^+ h_t``, the surface's own motion).
+
+        Raises:
+            ConvergenceError: no configuration near ``q`` satisfies the constraint (for
+                example a plane out of reach); the message gives the remaining residual.
+        """
+        q = as_vector(q, self._robot.nq, "q")
+        t = as_scalar(t, "t")
+        v = np.zeros(self._nv) if v is None else as_vector(v, self._nv, "v")
+        h, A = self._h_and_A(q, t)
+        res = float(np.max(np.abs(h)))
+        for _ in range(self._max_iter * 4):
+            if res <= self._tol:
+                break
+            step = -np.linalg.lstsq(A, h, rcond=None)[0]
+            norm = float(np.max(np.abs(step)))
+            if norm > self._max_step:
+                step *= self._max_step / norm
+            # backtracking on |h|
+            alpha = 1.0
+            while True:
+                q_try = pin.integrate(self._model, q, alpha * step)
+                h_try, A_try = self._h_and_A(q_try, t)
+                r_try = float(np.max(np.abs(h_try)))
+                if r_try < res or alpha < 1e-4:
+                    break
+                alpha *= 0.5
+            if r_try >= res:
+                break
+            q, h, A, res = q_try, h_try, A_try, r_try
+        if res > self._tol:
+            raise ConvergenceError(
+                f"no configuration near the start satisfies the constraint at t = {t}: the "
+                f"residual stalled at max|h| = {res:.3g} (tolerance {self._tol:.1e}) at q = "
+                f"{np.round(q, 6).tolist()}. The surface is probably out of reach; move it or "
+                "start the arm nearer to it."
+            )
+        state = self._robot.state_at(q, np.zeros(self._nv))
+        terms = self._terms(state.placement, t, state.twist6)
+        A = terms.G @ state.J6
+        resid = A @ v + terms.h_t
+        v = v - np.linalg.lstsq(A, resid, rcond=None)[0]
+        check_finite(v, "projected v")
+        return q, v

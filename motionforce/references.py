@@ -1,0 +1,214 @@
+"""Motion and force references for the controller (eqns 4.10, 4.17, 4.22).
+
+* A motion reference gives the desired joint trajectory ``q_D(t)``, ``qd_D(t)``,
+  ``qdd_D(t)`` (full-size vectors: ``nq``, ``nv``, ``nv``); the controller uses the ``q1``
+  components of its partition (eqn 4.13).
+* A force reference gives the desired contact wrench ``omega_cD(chi, t)`` as a function of
+  the ACTUAL end-effector pose (the paper's key formulation, eqn 2.11), in workspace
+  components, ``LOCAL_WORLD_ALIGNED`` axes, the wrench exerted ON the surface
+  (:mod:`motionforce.conventions`).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import FloatArray
+from .errors import InvalidReferenceError
+
+__all__ = [
+    "ConstraintForce",
+    "FixedJoint",
+    "ForceReference",
+    "JointFunction",
+    "JointSample",
+    "MotionReference",
+    "WrenchFunction",
+    "ZeroForce",
+]
+
+
+@dataclass(frozen=True)
+class JointSample:
+    """The desired joint trajectory at one time.
+
+    Attributes:
+        q: desired configuration ``q_D`` (nq,).
+        v: desired velocity ``qd_D`` (nv,), rad/s or m/s.
+        a: desired acceleration ``qdd_D`` (nv,).
+    """
+
+    q: FloatArray
+    v: FloatArray
+    a: FloatArray
+
+
+def _checked(arr: Any, size: int, what: str, t: float) -> FloatArray:
+    out = np.asarray(arr, dtype=float)
+    if out.shape != (size,):
+        out = out.reshape(-1)
+    if out.shape != (size,):
+        raise InvalidReferenceError(
+            f"the motion reference returned {what} of shape {np.shape(arr)} at t = {t}; "
+            f"expected ({size},)."
+        )
+    if not math.isfinite(float(out.sum())):
+        raise InvalidReferenceError(
+            f"the motion reference returned a non-finite {what} = {out.tolist()} at t = {t}."
+        )
+    return out
+
+
+class MotionReference(ABC):
+    """A desired joint trajectory (eqn 4.10)."""
+
+    @abstractmethod
+    def sample(self, t: float) -> JointSample:
+        """``(q_D, qd_D, qdd_D)`` at time ``t`` (s)."""
+
+
+class JointFunction(MotionReference):
+    """A joint trajectory from a user callable ``fn(t) -> (q_D, qd_D, qdd_D)``.
+
+    Args:
+        fn: returns three arrays of sizes ``nq``, ``nv``, ``nv``.
+        nq, nv: sizes to validate against (the robot's).
+    """
+
+    def __init__(
+        self, fn: Callable[[float], tuple[Any, Any, Any]], nq: int, nv: int | None = None
+    ) -> None:
+        if not callable(fn):
+            raise InvalidReferenceError(f"fn must be callable t -> (q, qd, qdd), got {fn!r}.")
+        self._fn = fn
+        self._nq = int(nq)
+        self._nv = int(nq if nv is None else nv)
+
+    def sample(self, t: float) -> JointSample:
+        out = self._fn(t)
+        if not isinstance(out, (tuple, list)) or len(out) != 3:
+            raise InvalidReferenceError(
+                "the motion reference must return (q, qd, qdd), got "
+                f"{type(out).__name__} at t = {t}."
+            )
+        q, v, a = out
+        return JointSample(
+            _checked(q, self._nq, "q_D", t),
+            _checked(v, self._nv, "qd_D", t),
+            _checked(a, self._nv, "qdd_D", t),
+        )
+
+
+class FixedJoint(MotionReference):
+    """Hold a configuration: ``q_D = q``, ``qd_D = qdd_D = 0``."""
+
+    def __init__(self, q: Sequence[float], nv: int | None = None) -> None:
+        self._q = np.asarray(q, dtype=float).copy()
+        if not np.all(np.isfinite(self._q)):
+            raise InvalidReferenceError(f"q must be finite, got {self._q.tolist()}.")
+        n = self._q.size if nv is None else int(nv)
+        self._zero = np.zeros(n)
+
+    def sample(self, t: float) -> JointSample:
+        return JointSample(self._q, self._zero, self._zero)
+
+
+class ForceReference(ABC):
+    """A desired contact wrench ``omega_cD(chi, t)`` (workspace components, ON the surface)."""
+
+    @abstractmethod
+    def wrench(self, placement: pin.SE3, t: float, G_w: FloatArray) -> FloatArray:
+        """Desired wrench at the actual placement, shape (k,).
+
+        ``G_w`` (m x k) is the constraint gradient in workspace columns at this pose, for
+        references defined in constraint space.
+        """
+
+
+class WrenchFunction(ForceReference):
+    """``omega_cD`` from a user callable ``fn(placement, t) -> array(k)``.
+
+    The paper's example (Section 5), with ``x, y = M.translation[:2]``, is
+    ``alpha (l^2 + y^2) / l^3 [x, y]``.
+    """
+
+    def __init__(self, fn: Callable[[pin.SE3, float], Any]) -> None:
+        if not callable(fn):
+            raise InvalidReferenceError(
+                f"fn must be callable (placement, t) -> wrench, got {fn!r}."
+            )
+        self._fn = fn
+
+    def wrench(self, placement: pin.SE3, t: float, G_w: FloatArray) -> FloatArray:
+        w = np.asarray(self._fn(placement, t), dtype=float).reshape(-1)
+        k = G_w.shape[1]
+        if w.shape != (k,):
+            raise InvalidReferenceError(
+                f"the force reference returned shape {w.shape} at t = {t}; expected ({k},) "
+                "(one component per workspace coordinate, [force; torque])."
+            )
+        if not np.all(np.isfinite(w)):
+            raise InvalidReferenceError(f"the force reference returned {w.tolist()} at t = {t}.")
+        return w
+
+
+class ConstraintForce(ForceReference):
+    """Constant magnitudes along the constraint normals: ``omega_cD = -G_hat' f``.
+
+    ``G_hat`` is ``G_w`` with unit rows, so for a surface row ``f_i`` is the force in N the
+    end-effector presses INTO the surface with (surface rows are positive on the free side,
+    see :mod:`motionforce.constraints.base`); for an orientation row it is a moment in N m
+    about the row's direction (usually 0).
+
+    Args:
+        magnitudes: one value per constraint row (m,), or a scalar for all rows.
+        ramp_time: s; if > 0 the magnitudes rise from 0 with a smooth quintic over this
+            time (what careful users do on real arms).
+    """
+
+    def __init__(self, magnitudes: float | Sequence[float], *, ramp_time: float = 0.0) -> None:
+        f = np.atleast_1d(np.asarray(magnitudes, dtype=float))
+        if f.ndim != 1 or not np.all(np.isfinite(f)):
+            raise InvalidReferenceError(f"magnitudes must be finite numbers, got {magnitudes!r}.")
+        if not np.isfinite(ramp_time) or ramp_time < 0:
+            raise InvalidReferenceError(f"ramp_time must be >= 0 s, got {ramp_time!r}.")
+        self._f = f
+        self._ramp = float(ramp_time)
+
+    @property
+    def magnitudes(self) -> FloatArray:
+        return self._f.copy()
+
+    def scale(self, t: float) -> float:
+        """Ramp factor in [0, 1] at time ``t`` (quintic ``10 s^3 - 15 s^4 + 6 s^5``)."""
+        if self._ramp <= 0.0 or t >= self._ramp:
+            return 1.0
+        if t <= 0.0:
+            return 0.0
+        s = t / self._ramp
+        return float(s**3 * (10.0 - 15.0 * s + 6.0 * s * s))
+
+    def wrench(self, placement: pin.SE3, t: float, G_w: FloatArray) -> FloatArray:
+        m = G_w.shape[0]
+        if self._f.size not in (1, m):
+            raise InvalidReferenceError(
+                f"ConstraintForce has {self._f.size} magnitudes but the constraint has m = {m} "
+                "rows; give one per row or a scalar."
+            )
+        norms = np.linalg.norm(G_w, axis=1)
+        G_hat = G_w / norms[:, None]
+        return np.asarray(-(G_hat.T @ (self._f * self.scale(t))), dtype=float)
+
+
+class ZeroForce(ForceReference):
+    """No desired wrench (free motion, or pure position control on the surface)."""
+
+    def wrench(self, placement: pin.SE3, t: float, G_w: FloatArray) -> FloatArray:
+        return np.zeros(G_w.shape[1])
