@@ -1,7 +1,66 @@
-"""motionforce: hybrid motion/force control of manipulators in stiff contact."""
+"""motionforce: hybrid motion/force control of manipulators in stiff contact.
 
-from . import constraints
+Computed torque + projections on the motion and force subspaces (the paper's eqn 4.24),
+for any URDF, any holonomic contact constraint, fixed or moving surfaces. Conventions
+(units, frames, wrench signs) are documented once in :mod:`motionforce.conventions`.
+"""
+
+from . import constraints, conventions, errors
 from ._version import __version__
+from .controller import (
+    ControlOutput,
+    ForceReferenceWarning,
+    MotionForceController,
+    SampledForceLoopWarning,
+)
 from .errors import MotionForceError
+from .filters import LowPassWrenchFilter, sampled_force_loop_pole
+from .gains import Gains
+from .lti import lti_error_solution
+from .manifold import ConstraintManifold, ManifoldState, Partition
+from .references import (
+    ConstraintForce,
+    FixedJoint,
+    ForceReference,
+    JointFunction,
+    JointSample,
+    MotionReference,
+    WrenchFunction,
+    ZeroForce,
+)
+from .robot import Robot, RobotState, WorkspaceDynamics
+from .simulation import SimulationLog, Simulator
+from .urdf_tools import planar_arm_urdf
 
-__all__ = ["MotionForceError", "__version__", "constraints"]
+__all__ = [
+    "ConstraintForce",
+    "ConstraintManifold",
+    "ControlOutput",
+    "FixedJoint",
+    "ForceReference",
+    "ForceReferenceWarning",
+    "Gains",
+    "JointFunction",
+    "JointSample",
+    "LowPassWrenchFilter",
+    "ManifoldState",
+    "MotionForceController",
+    "MotionForceError",
+    "MotionReference",
+    "Partition",
+    "Robot",
+    "RobotState",
+    "SampledForceLoopWarning",
+    "SimulationLog",
+    "Simulator",
+    "WorkspaceDynamics",
+    "WrenchFunction",
+    "ZeroForce",
+    "__version__",
+    "constraints",
+    "conventions",
+    "errors",
+    "lti_error_solution",
+    "planar_arm_urdf",
+    "sampled_force_loop_pole",
+]
