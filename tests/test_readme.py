@@ -22,7 +22,7 @@ def test_readme_example_runs_and_tracks_the_lti_error_law() -> None:
     cwd = os.getcwd()
     try:
         os.chdir(ROOT)
-        exec(compile(code, "README.md", "exec"), ns)  # noqa: S102 - the README's own example
+        exec(compile(code, "README.md", "exec"), ns)
     finally:
         os.chdir(cwd)
     log = ns["log"]
