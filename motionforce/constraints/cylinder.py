@@ -1,0 +1,146 @@
+"""A fixed infinite circular cylinder ``h(chi) = +-(dist(p, axis) - r) = 0`` (eqn 3.1).
+
+Frames and units follow :mod:`motionforce.conventions`; the derivative conventions
+(``G``, ``h_t``, drift) are those of :mod:`motionforce.constraints.base`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .._validation import as_scalar, as_vector
+from ..errors import ConstraintError
+from .base import Constraint, ConstraintTerms, FloatArray
+
+__all__ = ["Cylinder"]
+
+_SIDES = ("outside", "inside")
+
+
+class Cylinder(Constraint):
+    """The end-effector origin on an infinite circular cylinder (eqn 3.1), ``m = 1``.
+
+    Args:
+        point: a point on the cylinder's axis, world frame (m), shape (3,).
+        axis: the axis direction, world frame, shape (3,); normalised here (its sign does
+            not matter).
+        radius: ``r > 0`` (m).
+        side: where the tool (free space) is. ``"outside"``: on a rod or drum,
+            ``h = rho - r``; ``"inside"``: in a pipe, ``h = r - rho``, where ``rho`` is the
+            distance of the end-effector origin to the axis line. ``h > 0`` in free space.
+
+    Terms, with ``P = I - a a'``, ``e = P (p - point)``, ``rho = |e|``, ``u = e / rho`` and
+    ``sigma = +1`` outside / ``-1`` inside:
+        ``h = sigma (rho - r)`` (m); ``G = sigma [u', 0 0 0]``; ``h_t = 0``;
+        drift ``= sigma (|P pdot|^2 - (u . pdot)^2) / rho``.
+
+    Raises:
+        ConstraintError: zero ``axis``, bad ``radius`` or ``side``; and from
+            :meth:`jacobian`, :meth:`drift`, :meth:`evaluate` when ``p`` is on the axis,
+            where the gradient is undefined.
+    """
+
+    def __init__(self, point: Any, axis: Any, radius: float, side: str = "outside") -> None:
+        self._point = as_vector(point, 3, "Cylinder point")
+        a = as_vector(axis, 3, "Cylinder axis")
+        norm = float(np.sqrt(a @ a))
+        if norm < 1e-12:
+            raise ConstraintError(
+                f"Cylinder axis must be a non-zero vector, got {a.tolist()} (norm {norm:.3g}); "
+                "pass the direction of the cylinder's axis, e.g. (0, 0, 1)."
+            )
+        r = as_scalar(radius, "Cylinder radius")
+        if r <= 0.0:
+            raise ConstraintError(
+                f"Cylinder radius must be > 0 (metres), got {r!r}; use a positive radius and "
+                "choose side='outside' or side='inside' for the orientation of the surface."
+            )
+        if side not in _SIDES:
+            raise ConstraintError(
+                f"Cylinder side must be 'outside' (tool outside the rod) or 'inside' (tool "
+                f"inside the pipe), got {side!r}."
+            )
+        self._axis = a / norm
+        self._proj = np.eye(3) - np.outer(self._axis, self._axis)
+        self._radius = r
+        self._side = side
+        self._sign = 1.0 if side == "outside" else -1.0
+
+    @property
+    def point(self) -> FloatArray:
+        """The point on the axis given at construction (m, world frame), shape (3,)."""
+        return self._point.copy()
+
+    @property
+    def axis(self) -> FloatArray:
+        """The unit axis direction (world frame), shape (3,)."""
+        return self._axis.copy()
+
+    @property
+    def radius(self) -> float:
+        """The radius ``r`` (m)."""
+        return self._radius
+
+    @property
+    def side(self) -> str:
+        """``"outside"`` or ``"inside"``: the side of the surface where the tool is."""
+        return self._side
+
+    @property
+    def dim(self) -> int:
+        return 1
+
+    def _radial(self, placement: pin.SE3) -> tuple[FloatArray, float]:
+        e = self._proj @ (placement.translation - self._point)
+        return e, math.sqrt(e @ e)
+
+    def _unit(self, e: FloatArray, rho: float) -> FloatArray:
+        if rho <= 1e-12 * self._radius:
+            raise ConstraintError(
+                f"Cylinder gradient is undefined on the axis (through {self._point.tolist()} "
+                f"along {self._axis.tolist()}): the end-effector origin is {rho:.3g} m from "
+                f"it. Start the end-effector on the surface ({self._radius} m from the axis)."
+            )
+        return e / rho
+
+    def _drift(self, u: FloatArray, rho: float, twist: FloatArray) -> float:
+        v = as_vector(twist, 6, "twist")[:3]
+        pv = self._proj @ v
+        uv = u @ v
+        return float(self._sign * (pv @ pv - uv * uv) / rho)
+
+    def value(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
+        _, rho = self._radial(placement)
+        return np.array([self._sign * (rho - self._radius)])
+
+    def jacobian(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
+        e, rho = self._radial(placement)
+        G = np.zeros((1, 6))
+        G[0, :3] = self._sign * self._unit(e, rho)
+        return G
+
+    def drift(self, placement: pin.SE3, t: float, twist: FloatArray) -> FloatArray:
+        e, rho = self._radial(placement)
+        return np.array([self._drift(self._unit(e, rho), rho, twist)])
+
+    def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
+        e, rho = self._radial(placement)
+        u = self._unit(e, rho)
+        G = np.zeros((1, 6))
+        G[0, :3] = self._sign * u
+        return ConstraintTerms(
+            h=np.array([self._sign * (rho - self._radius)]),
+            G=G,
+            h_t=np.zeros(1),
+            drift=np.array([self._drift(u, rho, twist)]),
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"Cylinder(point={self._point.tolist()}, axis={self._axis.tolist()}, "
+            f"radius={self._radius!r}, side={self._side!r})"
+        )

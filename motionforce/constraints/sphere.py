@@ -1,0 +1,129 @@
+"""A fixed sphere ``h(chi) = +-(|p - c| - r) = 0`` (eqn 3.1), one equation.
+
+Frames and units follow :mod:`motionforce.conventions`; the derivative conventions
+(``G``, ``h_t``, drift) are those of :mod:`motionforce.constraints.base`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .._validation import as_scalar, as_vector
+from ..errors import ConstraintError
+from .base import Constraint, ConstraintTerms, FloatArray
+
+__all__ = ["Sphere"]
+
+_SIDES = ("outside", "inside")
+
+
+class Sphere(Constraint):
+    """The end-effector origin on a sphere (eqn 3.1), ``m = 1``, ``h`` in metres.
+
+    Args:
+        center: the centre ``c``, world frame (m), shape (3,).
+        radius: ``r > 0`` (m).
+        side: where the tool (free space) is. ``"outside"``: the tool presses on the outer
+            surface of a ball, ``h = |p - c| - r``. ``"inside"``: the tool presses on the
+            inner wall of a spherical shell, ``h = r - |p - c|``. Either way ``h > 0`` in
+            free space and the gradient points out of the surface.
+
+    Terms, with ``d = p - c``, ``u = d / |d|``, ``sigma = +1`` outside / ``-1`` inside:
+        ``G = sigma [u', 0 0 0]`` (1 x 6); ``h_t = 0``;
+        drift ``= sigma (|pdot|^2 - (u . pdot)^2) / |d|`` (the sphere's curvature along the
+        linear velocity; rotations do not move the origin).
+
+    Raises:
+        ConstraintError: bad ``radius`` or ``side``; and from :meth:`jacobian`,
+            :meth:`drift`, :meth:`evaluate` when ``p`` is at the centre, where the gradient
+            is undefined.
+    """
+
+    def __init__(self, center: Any, radius: float, side: str = "outside") -> None:
+        self._center = as_vector(center, 3, "Sphere center")
+        r = as_scalar(radius, "Sphere radius")
+        if r <= 0.0:
+            raise ConstraintError(
+                f"Sphere radius must be > 0 (metres), got {r!r}; use a positive radius and "
+                "choose side='outside' or side='inside' for the orientation of the surface."
+            )
+        if side not in _SIDES:
+            raise ConstraintError(
+                f"Sphere side must be 'outside' (tool outside the ball) or 'inside' (tool "
+                f"inside the shell), got {side!r}."
+            )
+        self._radius = r
+        self._side = side
+        self._sign = 1.0 if side == "outside" else -1.0
+
+    @property
+    def center(self) -> FloatArray:
+        """The centre ``c`` (m, world frame), shape (3,)."""
+        return self._center.copy()
+
+    @property
+    def radius(self) -> float:
+        """The radius ``r`` (m)."""
+        return self._radius
+
+    @property
+    def side(self) -> str:
+        """``"outside"`` or ``"inside"``: the side of the surface where the tool is."""
+        return self._side
+
+    @property
+    def dim(self) -> int:
+        return 1
+
+    def _offset(self, placement: pin.SE3) -> tuple[FloatArray, float]:
+        d = placement.translation - self._center
+        return d, math.sqrt(d @ d)
+
+    def _unit(self, d: FloatArray, dist: float) -> FloatArray:
+        if dist <= 1e-12 * self._radius:
+            raise ConstraintError(
+                f"Sphere gradient is undefined at the centre {self._center.tolist()}: the "
+                f"end-effector origin is {dist:.3g} m from it. Start the end-effector on the "
+                f"surface (distance {self._radius} m from the centre)."
+            )
+        return d / dist
+
+    def value(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
+        _, dist = self._offset(placement)
+        return np.array([self._sign * (dist - self._radius)])
+
+    def jacobian(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
+        d, dist = self._offset(placement)
+        G = np.zeros((1, 6))
+        G[0, :3] = self._sign * self._unit(d, dist)
+        return G
+
+    def drift(self, placement: pin.SE3, t: float, twist: FloatArray) -> FloatArray:
+        d, dist = self._offset(placement)
+        u = self._unit(d, dist)
+        v = as_vector(twist, 6, "twist")[:3]
+        uv = u @ v
+        return np.array([self._sign * (v @ v - uv * uv) / dist])
+
+    def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
+        v = as_vector(twist, 6, "twist")[:3]
+        d, dist = self._offset(placement)
+        u = self._unit(d, dist)
+        G = np.zeros((1, 6))
+        G[0, :3] = self._sign * u
+        uv = u @ v
+        return ConstraintTerms(
+            h=np.array([self._sign * (dist - self._radius)]),
+            G=G,
+            h_t=np.zeros(1),
+            drift=np.array([self._sign * (v @ v - uv * uv) / dist]),
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"Sphere(center={self._center.tolist()}, radius={self._radius!r}, side={self._side!r})"
+        )

@@ -1,0 +1,109 @@
+"""Finite differences for the constraint tests, written independently of the package.
+
+Plain 3-point central differences along the twist definition of
+``motionforce.constraints.base``: the placement moves as ``p + s pdot``,
+``exp(s [omega]x) R`` and time as ``t + s``.
+
+Error budget (values and positions of order 1, double precision ``eps = 2.2e-16``):
+
+* first derivatives, step ``EPS1 = 1e-6``: truncation ``EPS1^2 |f'''| / 6 ~ 1e-13``,
+  round-off ``eps |f| / EPS1 ~ 2e-10``, so ``ATOL1 = 1e-8`` leaves a 50x margin;
+* second derivatives, step ``EPS2 = 1e-4`` in ``s``: truncation ``EPS2^2 |f''''| / 12``
+  (``~1e-8`` for ``|f''''| ~ 10``), round-off ``4 eps |f| / EPS2^2 ~ 1e-7``, so
+  ``ATOL2 = 2e-6`` (plus ``RTOL2 = 1e-6`` for large curvatures).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+
+EPS1 = 1e-6
+EPS2 = 1e-4
+ATOL1 = 1e-8
+RTOL1 = 1e-7
+ATOL2 = 2e-6
+RTOL2 = 1e-6
+
+Value = Callable[[pin.SE3, float], np.ndarray]
+
+
+def moved(placement: pin.SE3, twist: np.ndarray, s: float) -> pin.SE3:
+    """The placement after ``s`` along ``twist`` (world-axes angular part)."""
+    twist = np.asarray(twist, dtype=float)
+    rotation = pin.exp3(s * twist[3:]) @ placement.rotation
+    return pin.SE3(rotation, placement.translation + s * twist[:3])
+
+
+def jacobian(value: Value, placement: pin.SE3, t: float) -> np.ndarray:
+    """``dh/dchi`` (m x 6): column j differentiates along the j-th unit twist."""
+    cols = []
+    for j in range(6):
+        e = np.zeros(6)
+        e[j] = 1.0
+        plus = np.asarray(value(moved(placement, e, EPS1), t))
+        minus = np.asarray(value(moved(placement, e, -EPS1), t))
+        cols.append((plus - minus) / (2.0 * EPS1))
+    return np.column_stack(cols)
+
+
+def time_derivative(value: Value, placement: pin.SE3, t: float) -> np.ndarray:
+    """``dh/dt`` at fixed placement."""
+    plus = np.asarray(value(placement, t + EPS1))
+    minus = np.asarray(value(placement, t - EPS1))
+    return (plus - minus) / (2.0 * EPS1)
+
+
+def drift(value: Value, placement: pin.SE3, t: float, twist: np.ndarray) -> np.ndarray:
+    """``d^2/ds^2 h(moved(placement, twist, s), t + s)`` at ``s = 0``."""
+    h0 = np.asarray(value(placement, t))
+    plus = np.asarray(value(moved(placement, twist, EPS2), t + EPS2))
+    minus = np.asarray(value(moved(placement, twist, -EPS2), t - EPS2))
+    return (plus - 2.0 * h0 + minus) / EPS2**2
+
+
+def random_placement(rng: np.random.Generator, scale: float = 1.0) -> pin.SE3:
+    """Translation uniform in ``[-scale, scale]^3``, rotation ``exp`` of a normal vector."""
+    return pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-scale, scale, size=3))
+
+
+def random_twist(rng: np.random.Generator) -> np.ndarray:
+    """A standard-normal twist ``[pdot; omega]``."""
+    return rng.normal(size=6)
+
+
+def assert_terms_match_fd(constraint, placement: pin.SE3, t: float, twist: np.ndarray) -> None:
+    """``G``, ``h_t`` and the drift of ``constraint`` (via ``evaluate``) against FD of its value."""
+    terms = constraint.evaluate(placement, t, twist)
+    np.testing.assert_allclose(
+        terms.G, jacobian(constraint.value, placement, t), rtol=RTOL1, atol=ATOL1, err_msg="G"
+    )
+    np.testing.assert_allclose(
+        terms.h_t,
+        time_derivative(constraint.value, placement, t),
+        rtol=RTOL1,
+        atol=ATOL1,
+        err_msg="h_t",
+    )
+    np.testing.assert_allclose(
+        terms.drift,
+        drift(constraint.value, placement, t, twist),
+        rtol=RTOL2,
+        atol=ATOL2,
+        err_msg="drift",
+    )
+
+
+def assert_evaluate_matches_methods(constraint, placement: pin.SE3, t: float, twist) -> None:
+    """``evaluate`` returns exactly what the separate methods return."""
+    terms = constraint.evaluate(placement, t, twist)
+    np.testing.assert_allclose(terms.h, constraint.value(placement, t), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(terms.G, constraint.jacobian(placement, t), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(
+        terms.h_t, constraint.time_derivative(placement, t), rtol=0, atol=1e-14
+    )
+    np.testing.assert_allclose(
+        terms.drift, constraint.drift(placement, t, twist), rtol=0, atol=1e-14
+    )
