@@ -1,0 +1,121 @@
+"""Cost of one controller step, next to the Pinocchio floor measured in the same run.
+
+Prints a table: microseconds per ``MotionForceController.compute()`` call for the paper's
+planar arm on its circle, the UR5 on a plane and the Panda on a plane, and the floor: the
+Pinocchio calls any computed-torque controller needs (crba + nonLinearEffects + forward
+kinematics + frame Jacobian + classical drift), timed the same way. Ratios are measured in
+this one run, so they do not depend on the machine's speed that day.
+
+Run: ``python benchmarks/bench_step.py [--repeat N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import timeit
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+import motionforce as mf
+from motionforce.constraints import Circle, Plane
+
+PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
+
+
+@dataclass
+class Case:
+    name: str
+    robot: mf.Robot
+    controller: mf.MotionForceController
+    q: np.ndarray
+    v: np.ndarray
+    wrench: np.ndarray
+
+
+def _plane_case(name: str, robot: mf.Robot) -> Case:
+    state = robot.state_at(robot.q_ref)
+    p = state.position
+    plane = Plane(point=p, normal=(0.0, 0.0, 1.0))
+    man = mf.ConstraintManifold(robot, plane)
+    q0, v0 = man.project(robot.q_ref, 0.0, np.full(robot.nv, 0.1))
+    ctrl = mf.MotionForceController(
+        robot,
+        plane,
+        mf.FixedJoint(q0, robot.nv),
+        mf.ConstraintForce(10.0),
+        mf.Gains.from_poles([-10, -10, -10], kf=0.5),
+    )
+    return Case(name, robot, ctrl, q0, v0, np.array([0, 0, -10.0, 0, 0, 0]))
+
+
+def _planar_case() -> Case:
+    robot = mf.Robot.from_urdf(
+        str(mf.__path__[0]) + "/data/planar_2dof.urdf", "ee", workspace="xy", gravity=(0, -9.81, 0)
+    )
+    circle = Circle(radius=1.0)
+    q0, v0 = mf.ConstraintManifold(robot, circle).project([1.0, -2.0], 0.0, [0.3, 0.0])
+    ctrl = mf.MotionForceController(
+        robot,
+        circle,
+        mf.FixedJoint(q0, robot.nv),
+        mf.WrenchFunction(lambda M, t: 5.0 * M.translation[:2]),
+        mf.Gains.from_poles([-5, -5, -5], kf=0.5),
+    )
+    return Case("planar 2-DOF on circle", robot, ctrl, q0, v0, np.array([5.0, 0.0]))
+
+
+def _floor(robot: mf.Robot, q: np.ndarray, v: np.ndarray) -> Callable[[], None]:
+    model = robot.model
+    data = model.createData()
+    fid = robot.ee_frame_id
+    zero = np.zeros(robot.nv)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+    def run() -> None:
+        pin.crba(model, data, q)
+        pin.nonLinearEffects(model, data, q, v)
+        pin.forwardKinematics(model, data, q, v, zero)
+        pin.computeJointJacobians(model, data)
+        pin.updateFramePlacement(model, data, fid)
+        pin.getFrameJacobian(model, data, fid, lwa)
+        pin.getFrameClassicalAcceleration(model, data, fid, lwa)
+
+    return run
+
+
+def _time(fn: Callable[[], object], repeat: int, number: int) -> float:
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeat", type=int, default=5, help="timing repeats (best is kept)")
+    parser.add_argument("--number", type=int, default=2000, help="calls per repeat")
+    args = parser.parse_args(argv)
+    cases = [
+        _planar_case(),
+        _plane_case("UR5 on plane", mf.Robot.from_example("ur5", "tool0")),
+        _plane_case(
+            "Panda on plane",
+            mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK),
+        ),
+    ]
+    print(f"{'case':<26}{'floor [us]':>12}{'compute() [us]':>16}{'ratio':>8}")
+    for c in cases:
+        floor = _time(_floor(c.robot, c.q, c.v), args.repeat, args.number)
+        clock = [0.0]
+
+        def step(c: Case = c, clock: list[float] = clock) -> None:
+            clock[0] += 1e-3
+            c.controller.compute(clock[0], c.q, c.v, c.wrench)
+
+        cost = _time(step, args.repeat, args.number)
+        print(f"{c.name:<26}{floor:>12.1f}{cost:>16.1f}{cost / floor:>8.1f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
