@@ -1,0 +1,523 @@
+"""Task-space references on a contact surface, turned into joint references.
+
+"Follow a path on the surface while holding a force": the user gives an end-effector path
+on the surface (:mod:`motionforce.paths`), a time scaling (:mod:`motionforce.timing`) and
+an orientation rule; :class:`TaskReference` turns it into ``q_D(t)``, ``qd_D(t)``,
+``qdd_D(t)`` for :class:`~motionforce.MotionForceController` (whose error law, eqn 4.20,
+then holds exactly in continuous mode).
+
+Method (constrained inverse kinematics on the manifold, consistent to second order):
+
+1. On a time grid (``grid_step``, plus the scaling's and path's breakpoints) the desired
+   pose ``chi_D(t)`` is built: position ``p_D(t) = M_s(t) p(s(t))`` (``M_s`` the surface
+   frame of a :class:`~motionforce.constraints.Moving` constraint, else the identity) and
+   the orientation rule. Each ``chi_D`` is checked to lie on the surface
+   (``|h(chi_D, t)| <= surface_tolerance``).
+2. At each node, damped Gauss-Newton inverse kinematics solves the task equations
+   (position, and 3 or 2 orientation rows) warm-started from the previous node; the
+   redundancy left (7-DOF Panda, or the spin about a tool axis) is resolved by the posture
+   objective: the least change from ``posture`` (default ``robot.q_ref``) in the task's
+   null space, iterated to its constrained minimum.
+3. Joint velocities and accelerations at the nodes come from 7-point finite differences
+   along the grid (never across a breakpoint), and ``q_D(t)`` between nodes is the
+   piecewise-quintic Hermite interpolant of ``(q, qd, qdd)``: C2, and ``qd_D``, ``qdd_D``
+   are its exact derivatives.
+4. Joint position and velocity limits of the URDF are checked at every node; a path that
+   leaves the surface, leaves the workspace (IK does not converge) or crosses a limit is
+   rejected before the run with :class:`~motionforce.errors.InvalidReferenceError` saying
+   when and where.
+
+Before ``t0`` and after ``t0 + duration`` the reference holds its end configuration.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import FloatArray, as_scalar, as_vector
+from .constraints.base import Constraint
+from .constraints.moving import Moving
+from .errors import InvalidReferenceError
+from .paths import Path
+from .references import JointSample, MotionReference
+from .robot import Robot
+from .timing import QuinticScaling, TimeScaling
+
+__all__ = ["IKSettings", "TaskReference", "hermite_quintic"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+OrientationRule = Literal["normal", "fixed"] | Callable[[float, FloatArray], FloatArray]
+
+
+@dataclass(frozen=True)
+class IKSettings:
+    """Settings of the node-wise inverse kinematics.
+
+    Attributes:
+        tolerance: task residual (m, rad) at which a node is accepted.
+        posture_tolerance: norm of the null-space posture gradient at convergence.
+        max_iterations: per node.
+        max_step: largest joint step per iteration (rad or m).
+        damping: Levenberg-Marquardt damping of the task step (0: none). The null-space
+            projector of the posture step is always undamped, so the posture step cannot
+            leak into the task.
+    """
+
+    tolerance: float = 1e-12
+    posture_tolerance: float = 1e-9
+    max_iterations: int = 200
+    max_step: float = 0.2
+    damping: float = 0.0
+
+
+def _fd_weights(offsets: FloatArray, order: int) -> FloatArray:
+    """Finite-difference weights of the ``order``-th derivative at 0 on ``offsets`` (units
+    of the step): solves the Vandermonde system ``sum_j w_j x_j^k / k! = delta_{k,order}``."""
+    n = offsets.size
+    V = (
+        np.vander(offsets, n, increasing=True).T
+        / np.array([math.factorial(k) for k in range(n)])[:, None]
+    )
+    rhs = np.zeros(n)
+    rhs[order] = 1.0
+    return np.linalg.solve(V, rhs)
+
+
+def hermite_quintic(
+    h: float,
+    p0: FloatArray,
+    v0: FloatArray,
+    a0: FloatArray,
+    p1: FloatArray,
+    v1: FloatArray,
+    a1: FloatArray,
+    u: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Quintic Hermite interpolation on an interval of length ``h`` at ``u in [0, 1]``.
+
+    Matches value, first and second derivative at both ends; returns the value and its
+    first two derivatives with respect to time.
+    """
+    u2 = u * u
+    u3 = u2 * u
+    u4 = u3 * u
+    u5 = u4 * u
+    # basis functions and derivatives (w.r.t. u)
+    H0 = 1 - 10 * u3 + 15 * u4 - 6 * u5
+    H1 = u - 6 * u3 + 8 * u4 - 3 * u5
+    H2 = 0.5 * u2 - 1.5 * u3 + 1.5 * u4 - 0.5 * u5
+    H5 = 10 * u3 - 15 * u4 + 6 * u5
+    H4 = -4 * u3 + 7 * u4 - 3 * u5
+    H3 = 0.5 * u3 - u4 + 0.5 * u5
+    dH0 = -30 * u2 + 60 * u3 - 30 * u4
+    dH1 = 1 - 18 * u2 + 32 * u3 - 15 * u4
+    dH2 = u - 4.5 * u2 + 6 * u3 - 2.5 * u4
+    dH5 = -dH0
+    dH4 = -12 * u2 + 28 * u3 - 15 * u4
+    dH3 = 1.5 * u2 - 4 * u3 + 2.5 * u4
+    ddH0 = -60 * u + 180 * u2 - 120 * u3
+    ddH1 = -36 * u + 96 * u2 - 60 * u3
+    ddH2 = 1 - 9 * u + 18 * u2 - 10 * u3
+    ddH5 = -ddH0
+    ddH4 = -24 * u + 84 * u2 - 60 * u3
+    ddH3 = 3 * u - 12 * u2 + 10 * u3
+    hv0, ha0, hv1, ha1 = h * v0, h * h * a0, h * v1, h * h * a1
+    q = H0 * p0 + H1 * hv0 + H2 * ha0 + H5 * p1 + H4 * hv1 + H3 * ha1
+    qd = (dH0 * p0 + dH1 * hv0 + dH2 * ha0 + dH5 * p1 + dH4 * hv1 + dH3 * ha1) / h
+    qdd = (ddH0 * p0 + ddH1 * hv0 + ddH2 * ha0 + ddH5 * p1 + ddH4 * hv1 + ddH3 * ha1) / (h * h)
+    return q, qd, qdd
+
+
+class TaskReference(MotionReference):
+    """A joint reference that makes the end-effector follow a path on a surface.
+
+    Args:
+        robot: the arm.
+        constraint: the contact surface (the path must lie on it).
+        path: a :class:`~motionforce.paths.Path` or a callable ``s -> (3,)``, in the
+            surface's frame (the moving frame of a ``Moving`` constraint).
+        scaling: a :class:`~motionforce.timing.TimeScaling`, or a duration in s (quintic).
+        orientation: ``"normal"`` (the tool axis along the surface's inward normal, spin
+            about it free), ``"fixed"`` (the end-effector orientation at the start of the
+            path, kept), or a callable ``(t, p) -> (3, 3)`` rotation (world from tool).
+        tool_axis: the tool axis in the end-effector frame for ``"normal"``.
+        q_start: a configuration near the path's start (IK warm start); default ``posture``.
+        posture: redundancy objective, least change from this configuration.
+        t0: start time, s.
+        grid_step: IK grid spacing, s.
+        surface_tolerance: largest ``|h(chi_D, t)|`` accepted (units of ``h``).
+        check_limits: check joint position and velocity limits along the reference.
+        limit_margin: rad (or m) kept from position limits.
+        ik: :class:`IKSettings`.
+
+    Raises:
+        InvalidReferenceError: a path off the surface, outside the workspace, or crossing
+            a joint limit (the message gives the time, the point and the joint).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        constraint: Constraint,
+        path: Path | Callable[[float], Any],
+        scaling: TimeScaling | float,
+        *,
+        orientation: OrientationRule = "normal",
+        tool_axis: Sequence[float] = (0.0, 0.0, 1.0),
+        q_start: Sequence[float] | FloatArray | None = None,
+        posture: Sequence[float] | FloatArray | None = None,
+        t0: float = 0.0,
+        grid_step: float = 5e-3,
+        surface_tolerance: float = 1e-9,
+        check_limits: bool = True,
+        limit_margin: float = 0.0,
+        ik: IKSettings | None = None,
+    ) -> None:
+        self._robot = robot
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._c = constraint
+        self._path = path if isinstance(path, Path) else Path(path)
+        self._scaling = (
+            scaling if isinstance(scaling, TimeScaling) else QuinticScaling(float(scaling))
+        )
+        self._t0 = as_scalar(t0, "t0")
+        self._ik = ik or IKSettings()
+        if not (
+            isinstance(orientation, str) and orientation in ("normal", "fixed")
+        ) and not callable(orientation):
+            raise InvalidReferenceError(
+                "orientation must be 'normal', 'fixed' or a callable (t, p) -> R, got "
+                f"{orientation!r}."
+            )
+        self._orientation = orientation
+        ax = as_vector(tool_axis, 3, "tool_axis")
+        self._axis = ax / np.linalg.norm(ax)
+        self._posture = (
+            robot.q_ref if posture is None else as_vector(posture, robot.nq, "posture").copy()
+        )
+        q_init = self._posture if q_start is None else as_vector(q_start, robot.nq, "q_start")
+        self._surface_tol = float(surface_tolerance)
+        self._R_fixed: FloatArray | None = None
+        step = as_scalar(grid_step, "grid_step")
+        if step <= 0:
+            raise InvalidReferenceError(f"grid_step must be > 0 s, got {grid_step!r}.")
+        self._build_grid(step)
+        self._solve_nodes(np.array(q_init, dtype=float))
+        self._differentiate()
+        if check_limits:
+            self._check_limits(float(limit_margin))
+
+    # ------------------------------------------------------------------ desired pose
+    @property
+    def duration(self) -> float:
+        return self._scaling.duration
+
+    @property
+    def t0(self) -> float:
+        return self._t0
+
+    @property
+    def nodes(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``(t, q, qd, qdd)`` at the grid nodes (copies)."""
+        return self._t.copy(), self._q.copy(), self._qd.copy(), self._qdd.copy()
+
+    def desired_position(self, t: float) -> FloatArray:
+        """``p_D(t)`` in the world, m."""
+        s = self._scaling(min(max(t - self._t0, 0.0), self.duration))[0]
+        p = self._path(s)
+        if isinstance(self._c, Moving):
+            M = self._c.motion.placement(t)
+            return np.asarray(M.act(p), dtype=float)
+        return p
+
+    def _surface_normal(self, p: FloatArray, R: FloatArray, t: float) -> FloatArray:
+        G = np.asarray(self._c.jacobian(pin.SE3(R, p), t), dtype=float)
+        rows = [i for i, u in enumerate(self._c.unilateral) if u] or [0]
+        n = G[rows[0], :3]
+        nrm = float(np.linalg.norm(n))
+        if nrm < 1e-12:
+            raise InvalidReferenceError(
+                f"the surface normal is undefined at p = {p.tolist()}, t = {t} (zero gradient)."
+            )
+        return n / nrm
+
+    def desired_rotation(self, t: float, p: FloatArray, R_current: FloatArray) -> FloatArray | None:
+        """Target rotation for ``"fixed"`` and callables; None for ``"normal"``."""
+        rule = self._orientation
+        if rule == "normal":
+            return None
+        if rule == "fixed":
+            if self._R_fixed is None:
+                self._R_fixed = np.array(R_current, dtype=float)
+            return self._R_fixed
+        if not callable(rule):  # pragma: no cover - validated in __init__
+            raise InvalidReferenceError(f"unknown orientation rule {rule!r}")
+        R = np.asarray(rule(t, p), dtype=float)
+        if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9):
+            raise InvalidReferenceError(
+                f"the orientation function returned a non-rotation at t = {t}: {R.tolist()}."
+            )
+        return R
+
+    # ------------------------------------------------------------------ grid
+    def _build_grid(self, step: float) -> None:
+        T = self.duration
+        bps = list(self._scaling.breakpoints)
+        for sb in self._path.breakpoints:  # path breakpoints: invert s(t) by bisection
+            lo, hi = 0.0, T
+            for _ in range(80):
+                mid = 0.5 * (lo + hi)
+                if self._scaling(mid)[0] < sb:
+                    lo = mid
+                else:
+                    hi = mid
+            bps.append(0.5 * (lo + hi))
+        bps = sorted(b for b in bps if 0.0 < b < T)
+        # segments between breakpoints, each with its own uniform grid
+        edges = [0.0, *bps, T]
+        times: list[float] = []
+        seg_id: list[int] = []
+        for k in range(len(edges) - 1):
+            a, b = edges[k], edges[k + 1]
+            m = max(math.ceil((b - a) / step), 6)
+            ts = np.linspace(a, b, m + 1)
+            if k > 0:
+                ts = ts[1:]  # the breakpoint node is stored once, with the segment before it
+            times.extend(ts.tolist())
+            seg_id.extend([k] * len(ts))
+        self._t = np.array(times) + self._t0
+        self._seg = np.array(seg_id)
+        self._edges = np.array(edges) + self._t0
+
+    # ------------------------------------------------------------------ IK
+    def _task(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Residual (k,), task Jacobian (k, nv) and the EE position at ``q``."""
+        model, data, fid = self._model, self._data, self._robot.ee_frame_id
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        M = data.oMf[fid]
+        p, R = np.array(M.translation), np.array(M.rotation)
+        J6 = np.reshape(pin.computeFrameJacobian(model, data, q, fid, _LWA), (6, model.nv))
+        pD = self.desired_position(t)
+        res = [p - pD]
+        jac = [J6[:3]]
+        Rd = self.desired_rotation(t, pD, R)
+        if Rd is None:  # tool axis along the inward normal: two rows t_i . (R a) = 0
+            n_in = -self._surface_normal(pD, R, t)
+            e = np.eye(3)[int(np.argmin(np.abs(n_in)))]
+            t1 = e - (e @ n_in) * n_in
+            t1 /= np.linalg.norm(t1)
+            t2 = np.cross(n_in, t1)
+            Ra = R @ self._axis
+            if float(Ra @ n_in) <= 0.0:
+                raise InvalidReferenceError(
+                    f"the tool axis points away from the surface at t = {t:.4g} s "
+                    f"(cos = {float(Ra @ n_in):.3g}); start (q_start) with the tool facing the "
+                    "surface."
+                )
+            res.append(np.array([t1 @ Ra, t2 @ Ra]))
+            # d/dt (t_i . R a) = omega . (R a x t_i)
+            jac.append(np.vstack([np.cross(Ra, t1), np.cross(Ra, t2)]) @ J6[3:])
+        else:
+            E = R @ Rd.T
+            res.append(np.asarray(pin.log3(E), dtype=float))
+            jac.append(np.asarray(pin.Jlog3(E), dtype=float) @ E.T @ J6[3:])
+        return np.concatenate(res), np.vstack(jac), p
+
+    def _solve_node(self, q: FloatArray, t: float) -> FloatArray:
+        ik = self._ik
+        model = self._model
+        for _ in range(ik.max_iterations):
+            r, J, _ = self._task(q, t)
+            JJt = J @ J.T
+            k = JJt.shape[0]
+            try:
+                y = np.linalg.solve(JJt + ik.damping * np.eye(k), r)
+            except np.linalg.LinAlgError:
+                break
+            dq_task = -J.T @ y
+            # null-space posture step: least change from the posture in the task null space
+            try:
+                JJt_inv_J = np.linalg.solve(JJt, J)
+            except np.linalg.LinAlgError:
+                break
+            N = np.eye(model.nv) - J.T @ JJt_inv_J
+            grad = pin.difference(model, q, self._posture)
+            dq_post = N @ grad
+            res_norm = float(np.max(np.abs(r)))
+            post_norm = float(np.max(np.abs(dq_post)))
+            if res_norm <= ik.tolerance and post_norm <= ik.posture_tolerance:
+                return q
+            dq = dq_task + dq_post
+            big = float(np.max(np.abs(dq)))
+            if big > ik.max_step:
+                dq *= ik.max_step / big
+            q = pin.integrate(model, q, dq)
+        r, _, p = self._task(q, t)
+        raise InvalidReferenceError(
+            f"the path leaves the workspace at t = {t:.4g} s: inverse kinematics did not reach "
+            f"the point {np.round(self.desired_position(t), 6).tolist()} m (residual "
+            f"{float(np.max(np.abs(r))):.3g}, end-effector at {np.round(p, 6).tolist()}). "
+            "Move the path closer to the robot or give a better q_start."
+        )
+
+    def _solve_nodes(self, q: FloatArray) -> None:
+        qs = []
+        for t in self._t:
+            pD = self.desired_position(float(t))
+            self._check_on_surface(q, float(t), pD)
+            q = self._solve_node(q, float(t))
+            self._check_on_surface_pose(q, float(t))
+            qs.append(q.copy())
+        self._q_nodes = np.array(qs)
+        # tangent coordinates along the grid (continuous joints unwrap)
+        x = np.zeros((len(qs), self._model.nv))
+        for i in range(1, len(qs)):
+            x[i] = x[i - 1] + pin.difference(self._model, qs[i - 1], qs[i])
+        self._x = x
+        self._q = self._q_nodes
+
+    def _check_on_surface(self, q: FloatArray, t: float, pD: FloatArray) -> None:
+        model, data, fid = self._model, self._data, self._robot.ee_frame_id
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        R = np.array(data.oMf[fid].rotation)
+        Rd = self.desired_rotation(t, pD, R)
+        h = np.asarray(self._c.value(pin.SE3(R if Rd is None else Rd, pD), t), dtype=float)
+        rows = [i for i, u in enumerate(self._c.unilateral) if u] if Rd is None else range(h.size)
+        bad = max((abs(float(h[i])) for i in rows), default=0.0)
+        if bad > self._surface_tol:
+            raise InvalidReferenceError(
+                f"the path leaves the surface at t = {t:.4g} s: the point "
+                f"{np.round(pD, 6).tolist()} m has |h| = {bad:.3g} > {self._surface_tol:.1e}. "
+                "Give a path on the surface "
+                "(see motionforce.paths) in the surface's frame."
+            )
+
+    def _check_on_surface_pose(self, q: FloatArray, t: float) -> None:
+        model, data, fid = self._model, self._data, self._robot.ee_frame_id
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        h = np.asarray(self._c.value(data.oMf[fid], t), dtype=float)
+        if float(np.max(np.abs(h))) > max(self._surface_tol, 1e3 * self._ik.tolerance):
+            raise InvalidReferenceError(
+                f"at t = {t:.4g} s the pose the path asks for violates the constraint (|h| = "
+                f"{float(np.max(np.abs(h))):.3g}): the orientation rule and the constraint "
+                "disagree (e.g. 'fixed' orientation with a tilt-constraining FlatFaceOnPlane)."
+            )
+
+    # ------------------------------------------------------------------ derivatives
+    def _differentiate(self) -> None:
+        """Node derivatives by 7-point differences inside each smooth segment, and the
+        per-interval Hermite data (a breakpoint node has one set per side)."""
+        t, x, seg = self._t, self._x, self._seg
+        nv = x.shape[1]
+        starts, P0, V0, A0, P1, V1, A1, H = [], [], [], [], [], [], [], []
+        qd_nodes = np.zeros_like(x)
+        for k in range(len(self._edges) - 1):
+            idx = np.nonzero(seg == k)[0]
+            if k > 0:  # the breakpoint node ends segment k-1 and starts segment k
+                idx = np.concatenate([[idx[0] - 1], idx])
+            m = len(idx)
+            h = float(t[idx[1]] - t[idx[0]])
+            width = min(7, m)
+            d1 = np.zeros((m, nv))
+            d2 = np.zeros((m, nv))
+            for j in range(m):
+                lo = min(max(j - width // 2, 0), m - width)
+                offs = (np.arange(lo, lo + width) - j).astype(float)
+                block = x[idx[lo : lo + width]]
+                d1[j] = (_fd_weights(offs, 1) / h) @ block
+                d2[j] = (_fd_weights(offs, 2) / (h * h)) @ block
+            qd_nodes[idx] = d1
+            for j in range(m - 1):
+                starts.append(t[idx[j]])
+                H.append(float(t[idx[j + 1]] - t[idx[j]]))
+                P0.append(x[idx[j]])
+                V0.append(d1[j])
+                A0.append(d2[j])
+                P1.append(x[idx[j + 1]])
+                V1.append(d1[j + 1])
+                A1.append(d2[j + 1])
+        self._starts = np.array(starts)
+        self._H = np.array(H)
+        self._P0, self._V0, self._A0 = np.array(P0), np.array(V0), np.array(A0)
+        self._P1, self._V1, self._A1 = np.array(P1), np.array(V1), np.array(A1)
+        self._qd = qd_nodes
+        # node accelerations (right-sided at breakpoints) for inspection
+        self._qdd = np.vstack([self._A0, self._A1[-1:]])
+
+    # ------------------------------------------------------------------ limits
+    def _check_limits(self, margin: float) -> None:
+        model = self._model
+        lo = np.array(model.lowerPositionLimit, dtype=float)
+        hi = np.array(model.upperPositionLimit, dtype=float)
+        vmax = np.array(model.velocityLimit, dtype=float)
+        names = self._robot.joint_names
+        for jid in range(1, model.njoints):
+            j = model.joints[jid]
+            if j.nq != 1 or j.nv != 1:
+                continue
+            iq, iv = j.idx_q, j.idx_v
+            if not (np.isfinite(lo[iq]) and np.isfinite(hi[iq]) and hi[iq] - lo[iq] < 1e9):
+                continue
+            qs = self._q_nodes[:, iq]
+            bad = np.nonzero((qs < lo[iq] + margin) | (qs > hi[iq] - margin))[0]
+            if bad.size:
+                i = int(bad[0])
+                where = np.round(self.desired_position(self._t[i]), 4).tolist()
+                raise InvalidReferenceError(
+                    f"the reference crosses the position limit of joint {names[jid - 1]!r} at t = "
+                    f"{self._t[i]:.4g} s (q = {qs[i]:.4g}, limits [{lo[iq]:.4g}, {hi[iq]:.4g}] "
+                    f"with margin {margin}) near the point {where} m."
+                )
+            if vmax[iv] > 0:
+                badv = np.nonzero(np.abs(self._qd[:, iv]) > vmax[iv])[0]
+                if badv.size:
+                    i = int(badv[0])
+                    raise InvalidReferenceError(
+                        f"the reference exceeds the velocity limit of joint {names[jid - 1]!r} at "
+                        f"t = {self._t[i]:.4g} s (|qd| = {abs(self._qd[i, iv]):.4g} > "
+                        f"{vmax[iv]:.4g} rad/s); slow the path down (longer duration)."
+                    )
+
+    # ------------------------------------------------------------------ sampling
+    def sample(self, t: float) -> JointSample:
+        """``(q_D, qd_D, qdd_D)`` at ``t`` (quintic Hermite between grid nodes).
+
+        Raises:
+            InvalidReferenceError: ``t`` outside ``[t0, t0 + duration]`` on a moving
+                surface (the reference is only defined while the path is followed).
+        """
+        ts = self._t
+        if t <= ts[0] or t >= ts[-1]:
+            if isinstance(self._c, Moving) and not (ts[0] - 1e-12 <= t <= ts[-1] + 1e-12):
+                raise InvalidReferenceError(
+                    f"t = {t} s is outside the reference's window [{ts[0]}, {ts[-1]}] s: on a "
+                    "moving surface the end-effector must keep moving with it; give a longer "
+                    "duration (or a later t0)."
+                )
+            # a stationary surface: the reference rests at its ends
+            zero = np.zeros(self._model.nv)
+            if t < ts[0] or t > ts[-1]:
+                q_end = self._q_nodes[0] if t < ts[0] else self._q_nodes[-1]
+                return JointSample(q_end.copy(), zero, zero.copy())
+            if t == ts[0]:
+                return JointSample(self._q_nodes[0].copy(), self._V0[0].copy(), self._A0[0].copy())
+            return JointSample(self._q_nodes[-1].copy(), self._V1[-1].copy(), self._A1[-1].copy())
+        i = int(np.searchsorted(self._starts, t, side="right")) - 1
+        h = float(self._H[i])
+        u = (t - float(self._starts[i])) / h
+        x, v, a = hermite_quintic(
+            h, self._P0[i], self._V0[i], self._A0[i], self._P1[i], self._V1[i], self._A1[i], u
+        )
+        q = pin.integrate(self._model, self._q_nodes[0], x)
+        return JointSample(np.asarray(q, dtype=float), v, a)
