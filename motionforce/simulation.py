@@ -85,6 +85,11 @@ class SimulationLog:
     joint_names: tuple[str, ...] = ()
 
     @property
+    def saturation_count(self) -> int:
+        """Number of logged instants where at least one joint torque hit its limit."""
+        return int(np.count_nonzero(np.any(self.saturated, axis=1)))
+
+    @property
     def force_error(self) -> FloatArray:
         """``wrench_desired - wrench`` (N, k)."""
         return self.wrench_desired - self.wrench
@@ -169,6 +174,10 @@ class Simulator:
             row's multiplier says the end-effector pulls on the surface (contact lost) or
             the residual ``|h|`` exceeds ``residual_limit``.
         residual_limit: largest admissible ``max |h|`` (units of ``h``).
+        torque_limits: ``"clip"`` (default): the plant applies the commanded torque clipped
+            to the plant URDF's effort limits; ``"ignore"``: no limit. Either way every
+            instant where ``|tau|`` exceeds a limit is flagged in ``SimulationLog.saturated``
+            and :attr:`SimulationLog.saturation_count` (never silently).
         pull_tolerance: largest admissible pull force on a surface row, N.
     """
 
@@ -186,6 +195,7 @@ class Simulator:
         contact_check: Literal["raise", "warn", "ignore"] = "raise",
         residual_limit: float = 1e-6,
         pull_tolerance: float = 1e-9,
+        torque_limits: Literal["clip", "ignore"] = "clip",
     ) -> None:
         if mode not in ("continuous", "sampled"):
             raise SimulationError(f"mode must be 'continuous' or 'sampled', got {mode!r}.")
@@ -230,6 +240,11 @@ class Simulator:
         )
         eff = np.array(self._plant.model.effortLimit, dtype=float)
         self._effort = np.where(eff > 0, eff, np.inf)
+        if torque_limits not in ("clip", "ignore"):
+            raise SimulationError(
+                f"torque_limits must be 'clip' or 'ignore', got {torque_limits!r}."
+            )
+        self._clip = torque_limits == "clip"
         if mode == "sampled":
             controller.check_sampled_stability(self._Tc)
 
@@ -380,7 +395,19 @@ class Simulator:
         finally:
             if bar is not None:
                 bar.close()
-        return self._make_log(rows)
+        log = self._make_log(rows)
+        if log.saturation_count:
+            import warnings
+
+            first = float(log.t[np.argmax(np.any(log.saturated, axis=1))])
+            warnings.warn(
+                f"actuator torque limits were reached at {log.saturation_count} logged instants "
+                f"(first at t = {first:.4g} s); see SimulationLog.saturated. The error law of "
+                "eqn 4.20 does not hold while a torque saturates.",
+                RuntimeWarning,
+                stacklevel=2,
+            )
+        return log
 
     def _record(
         self,
@@ -415,7 +442,7 @@ class Simulator:
             motion_leak=leak,
             position=self._pos,
             dependent=dep,
-            saturated=np.abs(tau) > self._effort,
+            saturated=np.abs(tau) >= self._effort,
         )
 
     def _rhs(
@@ -427,6 +454,10 @@ class Simulator:
         P = self._plant_terms(q, v, t, out)
         qdd, lam, wrench = self._solve(P, out.tau_free, out.wrench_gain)
         tau = out.torque(wrench)
+        if self._clip and np.any(np.abs(tau) > self._effort):
+            # the actuators saturate: the plant gets the clipped torque (logged as saturated)
+            tau = np.clip(tau, -self._effort, self._effort)
+            qdd, lam, wrench = self._solve(P, tau, None)
         return qdd, out.integral_rate, out.force_error(wrench), out, wrench, lam, tau, P
 
     def _run_continuous(
@@ -475,7 +506,8 @@ class Simulator:
         P = self._plant_terms(q, v, t)
         _, _, measured = self._solve(P, out0.tau_free, out0.wrench_gain)
         for i in range(n + 1):
-            tau = ctrl.compute(t, q, v, measured)
+            tau_cmd = ctrl.compute(t, q, v, measured)
+            tau = np.clip(tau_cmd, -self._effort, self._effort) if self._clip else tau_cmd
             out = ctrl.evaluate(t, q, v)  # for the log: same integrals as compute() used
             P = self._plant_terms(q, v, t)
             _, lam, wrench = self._solve(P, tau, None)
