@@ -72,7 +72,7 @@ class Partition:
         return len(self.dependent)
 
 
-def choose_partition(A: FloatArray) -> Partition:
+def choose_partition(A: FloatArray, scale: float | None = None) -> Partition:
     """Pick the ``m`` dependent joints by column-pivoted QR (Businger-Golub) on ``A``.
 
     At each of the ``m`` steps the column of largest norm, after removing its components
@@ -81,6 +81,9 @@ def choose_partition(A: FloatArray) -> Partition:
 
     Args:
         A: ``dh/dq``, shape (m, nv).
+        scale: the size ``A`` has away from singularities (``|G|_F |J_E|_F``); a pivot
+            below ``1e-12 * scale`` counts as zero. Default ``|A|_F`` (then only an exactly
+            rank-deficient ``A`` is detected).
 
     Raises:
         SingularPartitionError: ``A`` does not have full row rank (the constraint gradients
@@ -90,7 +93,9 @@ def choose_partition(A: FloatArray) -> Partition:
     m, n = A.shape
     R = A.copy()
     chosen: list[int] = []
-    scale = max(float(np.linalg.norm(A)), np.finfo(float).tiny)
+    if scale is None:
+        scale = float(np.linalg.norm(A))
+    scale = max(float(scale), np.finfo(float).tiny)
     for _ in range(m):
         norms = np.einsum("ij,ij->j", R, R)
         norms[chosen] = -1.0
@@ -191,12 +196,16 @@ class ConstraintManifold:
         partition: the dependent joints ``q2`` (names or velocity indices, ``m`` of them);
             default: chosen by column-pivoted QR at the first evaluation.
         auto_repartition: re-choose the partition when the conditioning
-            ``|A|_F |A2^-1|_F`` exceeds ``repartition_threshold``. The quantities a user
-            sees (``J_g qd1``, ``accel_drift``, the projectors) are partition-independent,
-            so the change is continuous in them.
+            ``|A|_F |A2^-1|_F`` exceeds ``repartition_threshold``. The joint velocity
+            ``J_g qd1 + gbar`` and acceleration ``J_g qdd1 + accel_drift`` of a given motion
+            and the projectors do not depend on the partition, so they stay continuous;
+            ``accel_drift`` alone is the particular solution with zero ``q1`` entries and
+            jumps (by a vector of the null space of ``A``).
         repartition_threshold: conditioning that triggers a re-partition (default 1e3).
-        singular_threshold: conditioning beyond which even the best partition is reported
-            as singular (default 1e10).
+        singular_threshold: the partition is reported singular when
+            ``|G|_F |J_E|_F |A2^-1|_F`` exceeds it (default 1e10): ``A2`` is small compared
+            with the size ``A`` has away from singularities (so an arm stretched to full
+            reach on a surface is caught, though its ``A`` is round-off).
         newton_tol: Newton stops when ``max |h| <= newton_tol`` (units of ``h``).
         newton_max_iter: Newton iteration limit.
         max_newton_step: largest joint step of one Newton iteration (rad or m).
@@ -256,7 +265,7 @@ class ConstraintManifold:
         self._data = robot.model.createData()  # for Newton; never the controller's Data
         self._workspace_checked = False
         self._index_cache: dict[Any, Any] = {}
-        self._shapes_ok = False  # set by the first full check of the constraint's outputs
+        self._last_scale = 1.0  # |G| |J_E| at the last Newton evaluation
         self._arange_l = np.arange(nv - m)
         self._eye_k = np.eye(len(rows))
         self._eye_k.flags.writeable = False
@@ -314,13 +323,21 @@ class ConstraintManifold:
     # ------------------------------------------------------------------ helpers
     def _terms(self, placement: pin.SE3, t: float, twist6: FloatArray) -> Any:
         terms = self._constraint.evaluate(placement, t, twist6)
-        # one cheap finiteness test per step; the full diagnosis only when it fails
-        total = (
-            float(terms.h.sum() + terms.G.sum() + terms.h_t.sum() + terms.drift.sum())
-            if (self._shapes_ok)
-            else math.nan
-        )
-        if not math.isfinite(total):
+        # cheap shape and finiteness tests per step; the full diagnosis only when one fails
+        m = self._m
+        try:
+            ok = (
+                terms.G.shape == (m, 6)
+                and terms.h.shape == (m,)
+                and terms.h_t.shape == (m,)
+                and terms.drift.shape == (m,)
+                and math.isfinite(
+                    float(terms.h.sum() + terms.G.sum() + terms.h_t.sum() + terms.drift.sum())
+                )
+            )
+        except AttributeError:
+            ok = False
+        if not ok:
             self._diagnose(terms, placement, t)
         return terms
 
@@ -341,7 +358,6 @@ class ConstraintManifold:
                     f"{arr.tolist()} at t = {t} and position "
                     f"{np.asarray(placement.translation).tolist()}."
                 )
-        self._shapes_ok = True
 
     def _check_workspace(self, G: FloatArray) -> None:
         if self._off_rows.size and np.any(
@@ -407,16 +423,18 @@ class ConstraintManifold:
         if self._off_rows.size and not self._workspace_checked:
             self._check_workspace(G)  # structural: checked on first use and re-partition
             self._workspace_checked = True
-        A = G @ state.J6
+        J6 = state.J6
+        A = G @ J6
         gamma = G @ state.drift6 + terms.drift
+        scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
         repartitioned = False
         part = self._partition
         if part is None:
-            part = choose_partition(A)
+            part = choose_partition(A, scale)
             self._partition = part
         A2inv, cond = self._invert_A2(A, part)
         if cond > self._rep_thr and self._auto:
-            best = choose_partition(A)
+            best = choose_partition(A, scale)
             if best != part:
                 inv_b, cond_b = self._invert_A2(A, best)
                 if cond_b < 0.5 * cond:
@@ -424,10 +442,11 @@ class ConstraintManifold:
                     self._partition = part
                     repartitioned = True
                     self._workspace_checked = False
-        if not np.isfinite(cond) or cond > self._sing_thr:
+        singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv))) if np.isfinite(cond) else np.inf
+        if not singular <= self._sing_thr:
             raise SingularPartitionError(
                 f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
-                f"(conditioning {cond:.3g} > {self._sing_thr:.3g}, dependent joints "
+                f"(|G| |J_E| |A2^-1| = {singular:.3g} > {self._sing_thr:.3g}, dependent joints "
                 f"{[self._robot.joint_names[i] for i in part.dependent]}). The arm is at a "
                 "configuration where it cannot move along a constraint direction; choose a "
                 "start or path away from it."
@@ -485,7 +504,13 @@ class ConstraintManifold:
                 f"{h.shape}) at t = {t}; expected {self._m} finite values."
             )
         G = np.asarray(self._constraint.jacobian(placement, t), dtype=float)
-        J6 = pin.computeFrameJacobian(model, data, q, fid, _LWA)
+        if G.shape != (self._m, 6) or not np.all(np.isfinite(G)):
+            raise ConstraintOutputError(
+                f"{type(self._constraint).__name__}.jacobian returned shape {G.shape} (values "
+                f"{G.tolist()}) at t = {t}; expected a finite ({self._m}, 6) matrix."
+            )
+        J6 = np.reshape(pin.computeFrameJacobian(model, data, q, fid, _LWA), (6, model.nv))
+        self._last_scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
         return h, G @ J6
 
     def solve(self, q: Any, t: float = 0.0, *, partition: Partition | None = None) -> FloatArray:
@@ -501,7 +526,7 @@ class ConstraintManifold:
         q = as_vector(q, self._robot.nq, "q")
         t = as_scalar(t, "t")
         h, A = self._h_and_A(q, t)
-        part = partition or self._partition or choose_partition(A)
+        part = partition or self._partition or choose_partition(A, self._last_scale)
         if self._partition is None:
             self._partition = part
         dep = list(part.dependent)
@@ -511,11 +536,19 @@ class ConstraintManifold:
                 return q
             A2 = A[:, dep]
             try:
-                step = -np.linalg.solve(A2, h)
+                A2inv = np.linalg.inv(A2)
             except np.linalg.LinAlgError:
+                A2inv = np.full_like(A2, np.inf)
+            singular = self._last_scale * math.sqrt(float(np.vdot(A2inv, A2inv)))
+            if not singular <= self._sing_thr:
                 raise SingularPartitionError(
-                    f"A2 = dh/dq2 became singular during Newton at q = {q.tolist()}, t = {t}."
-                ) from None
+                    f"A2 = dh/dq2 is singular during Newton at q = {np.round(q, 6).tolist()}, "
+                    f"t = {t} (|G| |J_E| |A2^-1| = {singular:.3g}); the dependent joints "
+                    f"{[self._robot.joint_names[i] for i in dep]} cannot move the end-effector "
+                    "along the constraint there. Start away from the singularity or choose "
+                    "another partition."
+                )
+            step = -(A2inv @ h)
             norm = float(np.max(np.abs(step)))
             if norm > self._max_step:
                 step *= self._max_step / norm
