@@ -418,6 +418,8 @@ class MotionForceController:
             w = np.zeros(self._k)
         else:
             w = as_vector(wrench, self._k, "wrench", hint="(workspace components [force; torque])")
+        # the step is transactional: state (integrals, filter) changes only on success
+        Z, W = self._integral, self._force_integral
         if self._last is not None:
             t_prev, rate_prev, ferr_prev = self._last
             dt = t - t_prev
@@ -426,16 +428,23 @@ class MotionForceController:
                     f"compute() was called at t = {t} after t = {t_prev}: time must not go back. "
                     "Call reset() to restart."
                 )
-            self._integral += dt * rate_prev
-            self._force_integral += dt * ferr_prev
-        if self._filter is not None:
-            w = self._filter.update(w)
-        out = self.evaluate(t, q, v)
-        tau = out.torque(w)
+            Z = Z + dt * rate_prev
+            W = W + dt * ferr_prev
+        saved = None if self._filter is None else self._filter.state
+        try:
+            if self._filter is not None:
+                w = self._filter.update(w)
+            out = self.evaluate(t, q, v, Z, W)
+            tau = out.torque(w)
+            if not math.isfinite(float(tau.sum())):  # inputs were finite: report loudly
+                raise InvalidReferenceError(
+                    f"the control law produced a non-finite torque {tau.tolist()} at t = {t}; "
+                    "check the references and gains."
+                )
+        except BaseException:
+            if self._filter is not None:
+                self._filter.state = saved
+            raise
+        self._integral, self._force_integral = Z, W
         self._last = (t, out.integral_rate, out.force_error(w))
-        if not np.all(np.isfinite(tau)):  # defensive: inputs were finite, so report loudly
-            raise InvalidReferenceError(
-                f"the control law produced a non-finite torque {tau.tolist()} at t = {t}; "
-                "check the references and gains."
-            )
         return tau

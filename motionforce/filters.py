@@ -15,6 +15,7 @@ changes the loop to ``eta_k = (1 - alpha (1 + K_F)) eta_{k-1}``: one real pole
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -34,10 +35,10 @@ def sampled_force_loop_pole(kf: float, alpha: float = 1.0) -> float:
     Returns:
         ``1 - alpha (1 + kf)``; the loop is stable iff its magnitude is < 1.
     """
-    if not 0.0 < alpha <= 1.0:
+    if not 0.0 < alpha <= 1.0:  # also rejects NaN
         raise GainError(f"alpha must be in (0, 1], got {alpha!r}.")
-    if kf < 0:
-        raise GainError(f"kf must be >= 0, got {kf!r}.")
+    if not (kf >= 0 and math.isfinite(kf)):
+        raise GainError(f"kf must be a finite number >= 0, got {kf!r}.")
     return 1.0 - alpha * (1.0 + kf)
 
 
@@ -51,9 +52,12 @@ class LowPassWrenchFilter:
     """
 
     def __init__(self, alpha: float) -> None:
-        if not (isinstance(alpha, (int, float)) and 0.0 < float(alpha) <= 1.0):
+        if not isinstance(alpha, numbers.Real):  # numpy scalars included, strings not
             raise GainError(f"alpha must be a number in (0, 1], got {alpha!r}.")
-        self._alpha = float(alpha)
+        a = float(alpha)
+        if not 0.0 < a <= 1.0:  # also rejects NaN
+            raise GainError(f"alpha must be a number in (0, 1], got {alpha!r}.")
+        self._alpha = a
         self._y: FloatArray | None = None
 
     @classmethod
@@ -78,6 +82,15 @@ class LowPassWrenchFilter:
     def reset(self) -> None:
         """Forget the filter state (the next sample initialises it)."""
         self._y = None
+
+    @property
+    def state(self) -> FloatArray | None:
+        """The filtered value ``y`` (a copy), None before the first sample."""
+        return None if self._y is None else self._y.copy()
+
+    @state.setter
+    def state(self, value: FloatArray | None) -> None:
+        self._y = None if value is None else np.array(value, dtype=float)
 
     def update(self, x: FloatArray) -> FloatArray:
         """Feed one measurement, return the filtered value."""

@@ -21,7 +21,10 @@ __all__ = ["LTIErrorSolution", "expm", "lti_error_solution"]
 def expm(A: FloatArray) -> FloatArray:
     """Matrix exponential of a small square matrix (scaling and squaring, Taylor series).
 
-    Accurate to a few ulps relative for the 2x2/3x3 companion matrices used here.
+    Each squaring adds round-off: for the 3x3 companion matrices here the relative error is
+    ~1e-14 for ``|A| t`` of order 10 and grows to ~1e-10 when ``e^{A t}`` has decayed by
+    ``e^{-50}``. :func:`lti_error_solution` therefore propagates a uniform grid one step
+    at a time (error ~ number of steps x 1e-16).
     """
     A = np.asarray(A, dtype=float)
     norm = float(np.max(np.sum(np.abs(A), axis=1))) if A.size else 0.0

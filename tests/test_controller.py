@@ -1,0 +1,573 @@
+"""Tests of :class:`motionforce.MotionForceController` (eqn 4.24, with 16' for moving surfaces).
+
+Every expected torque is assembled here from plain Pinocchio (``crba``,
+``nonLinearEffects``, ``computeFrameJacobian`` in ``LOCAL_WORLD_ALIGNED``,
+``getFrameClassicalAcceleration``, ``rnea``) and from manifold terms derived by hand:
+
+* the paper's planar arm on the circle ``x^2 + y^2 = l^2`` (Section 5, ERRATA 5.5):
+  ``q2 = -2 pi / 3``, ``J_g = [1 0]'``, ``Jdot_g = 0``, force subspace = the radial line;
+* a UR5 on a plane oscillating along its unit normal ``n``,
+  ``h = n . (p - p0) - a sin(w t)``: ``A = n' J_lin``, ``h_t = -a w cos(w t)``,
+  ``gamma = n . (Jdot_lin qd) + a w^2 sin(w t)``, so ``J_g = [I; -A2^-1 A1]`` and the
+  acceleration drift is ``[0; -A2^-1 gamma]`` (eqns 3.5', 3.7'', 16').
+
+Sign conventions: :mod:`motionforce.conventions` (wrench ON the surface) and
+:mod:`motionforce.constraints.base` (normals into free space).
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from motionforce import (
+    ConstraintForce,
+    ForceReferenceWarning,
+    Gains,
+    JointFunction,
+    LowPassWrenchFilter,
+    MotionForceController,
+    Robot,
+    SampledForceLoopWarning,
+    WrenchFunction,
+    planar_arm_urdf,
+)
+from motionforce.constraints import Circle, Moving, Oscillation, Plane
+from motionforce.errors import GainError, InvalidReferenceError, NonFiniteError, ShapeError
+
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
+Q2_ON_CIRCLE = -2.0 * np.pi / 3.0  # ERRATA 5.5: |p| = l for l = 1
+ALPHA = 5.0  # the paper's force amplitude (Section 5)
+UR5_Q = np.array([0.3, -1.2, 1.5, -1.9, -1.57, 0.2])  # a comfortable, non-singular pose
+AMP, OMEGA = 0.05, 2.0  # surface oscillation a sin(w t)
+# Torques are sums of O(10) products of O(1..10) terms: 1e-10 N m leaves ~1e3 ulps.
+TAU_ATOL = 1e-10
+
+
+# ---------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def planar() -> Robot:
+    return Robot.from_urdf(planar_arm_urdf(2), "ee", workspace="xy", gravity=(0, -9.81, 0))
+
+
+@pytest.fixture(scope="module")
+def ur5() -> Robot:
+    return Robot.from_example("ur5", "tool0")
+
+
+@pytest.fixture(scope="module")
+def panda() -> Robot:
+    return Robot.from_example("panda", "panda_hand", locked_joints=PANDA_FINGERS)
+
+
+def _constant_ref(q: np.ndarray, v: np.ndarray, a: np.ndarray) -> JointFunction:
+    return JointFunction(lambda t: (q, v, a), q.size, v.size)
+
+
+def _paper_force(M: pin.SE3, t: float) -> np.ndarray:
+    x, y = M.translation[:2]
+    return ALPHA * (1.0 + y * y) * np.array([x, y])  # l = 1: radial, outward
+
+
+# ---------------------------------------------------------------------- free motion
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_free_motion_torque_is_rnea_of_the_computed_torque_acceleration(
+    name: str, seed: int, request: pytest.FixtureRequest
+) -> None:
+    robot: Robot = request.getfixturevalue(name)
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(seed)
+    n = robot.nv
+    q = robot.random_configuration(rng)
+    v = rng.uniform(-1.5, 1.5, n)
+    q_d = q + rng.uniform(-0.3, 0.3, n)  # revolute joints: e = q_D - q
+    v_d, a_d = rng.uniform(-1, 1, n), rng.uniform(-2, 2, n)
+    Z = rng.uniform(-0.2, 0.2, n)
+    gains = Gains.from_poles([[-3 - i, -4 - i, -5 - 0.5 * i] for i in range(n)])
+    ctrl = MotionForceController(robot, None, _constant_ref(q_d, v_d, a_d), gains=gains)
+    ctrl.integral_state = Z
+    qdd = a_d + gains.kp * (q_d - q) + gains.kd * (v_d - v) + gains.ki * Z
+    expected = pin.rnea(model, data, q, v, qdd)
+    np.testing.assert_allclose(ctrl.compute(0.2, q, v), expected, rtol=0, atol=TAU_ATOL)
+
+
+# ---------------------------------------------------------------------- planar arm, eqn 24
+def _planar_case(planar: Robot, seed: int, kf: float = 0.7) -> dict[str, Any]:
+    rng = np.random.default_rng(seed)
+    q = np.array([rng.uniform(0.2, 1.8), Q2_ON_CIRCLE])
+    v = np.array([rng.uniform(-1, 1), 0.0])  # admissible: qd2 = 0 on the circle
+    q_d = np.array([q[0] + rng.uniform(-0.2, 0.2), rng.uniform(-3, 3)])  # q2 part is unused
+    v_d = np.array([rng.uniform(-1, 1), rng.uniform(-5, 5)])
+    a_d = np.array([rng.uniform(-2, 2), rng.uniform(-5, 5)])
+    gains = Gains(kp=40.0, kd=11.0, ki=60.0, kf=kf)
+    ref = _constant_ref(q_d, v_d, a_d)
+    ctrl = MotionForceController(
+        planar, Circle(radius=1.0), ref, WrenchFunction(_paper_force), gains
+    )
+    return {"q": q, "v": v, "q_d": q_d, "v_d": v_d, "a_d": a_d, "gains": gains, "ctrl": ctrl}
+
+
+def _planar_eqn24(planar: Robot, case: dict[str, Any], z: float, w: np.ndarray) -> np.ndarray:
+    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (ERRATA 4.24)."""
+    model, data, fid = planar.model, planar.model.createData(), planar.ee_frame_id
+    q, v, g = case["q"], case["v"], case["gains"]
+    D = pin.crba(model, data, q)
+    D = np.triu(D) + np.triu(D, 1).T
+    H = pin.nonLinearEffects(model, data, q, v)
+    J_E = pin.computeFrameJacobian(model, data, q, fid, LWA)[:2]
+    pin.updateFramePlacement(model, data, fid)
+    p = data.oMf[fid].translation[:2]
+    n = p / np.linalg.norm(p)
+    x, y = p
+    w_d = ALPHA * (1.0 + y * y) * np.array([x, y])
+    u = (
+        case["a_d"][0]
+        + g.kp[0] * (case["q_d"][0] - q[0])
+        + g.kd[0] * (case["v_d"][0] - v[0])
+        + g.ki[0] * z
+    )
+    J_g = np.array([1.0, 0.0])
+    kf = g.kf[0]
+    return D @ J_g * u + H + J_E.T @ (w_d + kf * (w_d - n * (n @ w)))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_planar_torque_equals_eqn_24_assembled_from_pinocchio(planar: Robot, seed: int) -> None:
+    case = _planar_case(planar, seed)
+    rng = np.random.default_rng(100 + seed)
+    z = rng.uniform(-0.3, 0.3)
+    w = rng.uniform(-20, 20, 2)
+    ctrl = case["ctrl"]
+    ctrl.integral_state = [z, rng.uniform(-1, 1)]  # Z[q2] is not an integral of e: unused
+    tau = ctrl.compute(0.0, case["q"], case["v"], w)
+    np.testing.assert_allclose(tau, _planar_eqn24(planar, case, z, w), rtol=0, atol=TAU_ATOL)
+
+
+def test_motion_error_is_measured_in_the_independent_coordinate(planar: Robot) -> None:
+    case = _planar_case(planar, 7)
+    out = case["ctrl"].evaluate(0.0, case["q"], case["v"])
+    np.testing.assert_allclose(
+        [out.e[0], out.e_dot[0]],
+        [case["q_d"][0] - case["q"][0], case["v_d"][0] - case["v"][0]],
+        rtol=0,
+        atol=1e-15,
+    )
+
+
+def test_desired_wrench_outside_the_force_subspace_is_projected_with_a_warning(
+    planar: Robot,
+) -> None:
+    case = _planar_case(planar, 3)
+    q = case["q"]
+    c, s = np.cos(q[0]) + np.cos(q[0] + q[1]), np.sin(q[0]) + np.sin(q[0] + q[1])
+    n, tangent = np.array([c, s]), np.array([-s, c])  # |p| = 1 on the circle
+    force = WrenchFunction(lambda M, t: 6.0 * n + 2.5 * tangent)
+    ctrl = MotionForceController(
+        planar,
+        Circle(radius=1.0),
+        _constant_ref(q, case["v"], np.zeros(2)),
+        force,
+        case["gains"],
+    )
+    with pytest.warns(ForceReferenceWarning, match="projected onto the force subspace"):
+        out = ctrl.evaluate(0.0, q, case["v"])
+    np.testing.assert_allclose(out.wrench_desired, 6.0 * n, rtol=0, atol=1e-12)
+
+
+def test_radial_desired_wrench_is_used_without_a_warning(planar: Robot) -> None:
+    case = _planar_case(planar, 4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = case["ctrl"].evaluate(0.0, case["q"], case["v"])
+    np.testing.assert_allclose(out.wrench_desired, out.wrench_desired_raw, rtol=0, atol=1e-14)
+
+
+# ---------------------------------------------------------------------- integral state
+def _e_at(case: dict[str, Any], q1: float) -> float:
+    return float(case["q_d"][0] - q1)
+
+
+def _integral_run(
+    planar: Robot,
+) -> tuple[dict[str, Any], list[np.ndarray], list[list[float]], float]:
+    case = _planar_case(planar, 5)
+    rng = np.random.default_rng(55)
+    ctrl = case["ctrl"]
+    times = 0.1 + np.cumsum(rng.uniform(1e-4, 5e-3, 12))
+    q1s = rng.uniform(0.3, 1.5, times.size)
+    zs, expected = [], []
+    total = 0.0
+    for k, (t, q1) in enumerate(zip(times, q1s, strict=True)):
+        if k > 0:
+            total += _e_at(case, q1s[k - 1]) * (t - times[k - 1])  # forward Euler
+        ctrl.compute(t, [q1, Q2_ON_CIRCLE], case["v"], np.zeros(2))
+        zs.append(ctrl.integral_state)
+        expected.append([total, 0.0])  # J_g = [1 0]': the q2 row does not integrate
+    case["q"] = np.array([q1s[-1], Q2_ON_CIRCLE])
+    return case, zs, expected, float(times[-1])
+
+
+def test_integral_advances_by_forward_euler_with_the_previous_error(planar: Robot) -> None:
+    _, zs, expected, _ = _integral_run(planar)
+    np.testing.assert_allclose(zs, expected, rtol=0, atol=1e-15)
+
+
+def test_torque_uses_the_advanced_integral(planar: Robot) -> None:
+    case, zs, _, t_last = _integral_run(planar)
+    w = np.array([3.0, -1.0])
+    ctrl = case["ctrl"]
+    tau = ctrl.compute(t_last, case["q"], case["v"], w)  # dt = 0: integral unchanged
+    np.testing.assert_allclose(
+        tau, _planar_eqn24(planar, case, zs[-1][0], w), rtol=0, atol=TAU_ATOL
+    )
+
+
+def test_reset_zeros_the_integral_and_forgets_the_time(planar: Robot) -> None:
+    case, zs, _, _ = _integral_run(planar)
+    assert abs(zs[-1][0]) > 1e-4  # the run did integrate something
+    ctrl = case["ctrl"]
+    ctrl.reset()
+    np.testing.assert_allclose(ctrl.integral_state, [0.0, 0.0], rtol=0, atol=0)
+    w = np.array([1.0, 2.0])
+    tau = ctrl.compute(0.0, case["q"], case["v"], w)  # earlier time: allowed after reset
+    np.testing.assert_allclose(tau, _planar_eqn24(planar, case, 0.0, w), rtol=0, atol=TAU_ATOL)
+
+
+def test_time_going_backwards_raises(planar: Robot) -> None:
+    case = _planar_case(planar, 6)
+    ctrl = case["ctrl"]
+    ctrl.compute(1.0, case["q"], case["v"], np.zeros(2))
+    with pytest.raises(InvalidReferenceError, match="time must not go back"):
+        ctrl.compute(0.999, case["q"], case["v"], np.zeros(2))
+
+
+# ---------------------------------------------------------------------- UR5, moving plane
+def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8) -> dict[str, Any]:
+    """A UR5 state on a tilted plane oscillating along its normal, with q2 = joint 1."""
+    model, data, fid = ur5.model, ur5.model.createData(), ur5.ee_frame_id
+    rng = np.random.default_rng(seed)
+    t = float(rng.uniform(0.0, 3.0))
+    n = np.array([0.2, -0.3, 1.0]) + rng.uniform(-0.2, 0.2, 3)
+    n /= np.linalg.norm(n)
+    q = UR5_Q + rng.uniform(-0.15, 0.15, 6)
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacement(model, data, fid)
+    p = data.oMf[fid].translation.copy()
+    p0 = p - AMP * np.sin(OMEGA * t) * n  # the plane passes through p at time t
+    J = pin.computeFrameJacobian(model, data, q, fid, LWA)
+    A = n @ J[:3]
+    dep, ind = 1, [0, 2, 3, 4, 5]
+    h_t = -AMP * OMEGA * np.cos(OMEGA * t)
+    v = np.zeros(6)
+    v[ind] = rng.uniform(-0.8, 0.8, 5)
+    v[dep] = -(A[ind] @ v[ind] + h_t) / A[dep]  # A v + h_t = 0 (eqn 3.5')
+    pin.forwardKinematics(model, data, q, v, np.zeros(6))
+    drift = pin.getFrameClassicalAcceleration(model, data, fid, LWA).linear
+    gamma = n @ drift + AMP * OMEGA**2 * np.sin(OMEGA * t)
+    J_g = np.zeros((6, 5))
+    J_g[ind, range(5)] = 1.0
+    J_g[dep] = -A[ind] / A[dep]
+    accel = np.zeros(6)
+    accel[dep] = -gamma / A[dep]
+    q_d = q + rng.uniform(-0.1, 0.1, 6)
+    v_d, a_d = rng.uniform(-0.5, 0.5, 6), rng.uniform(-1, 1, 6)
+    gains = Gains.from_poles([[-4 - i, -5, -6 + 0.3 * i] for i in range(5)], kf=kf)
+    surface = Moving(Plane(p0, n), Oscillation(n, AMP, OMEGA))
+    ctrl = MotionForceController(
+        ur5, surface, _constant_ref(q_d, v_d, a_d), ConstraintForce(10.0), gains, partition=[dep]
+    )
+    return {
+        "t": t,
+        "q": q,
+        "v": v,
+        "n": n,
+        "ind": ind,
+        "J_g": J_g,
+        "accel": accel,
+        "q_d": q_d,
+        "v_d": v_d,
+        "a_d": a_d,
+        "gains": gains,
+        "ctrl": ctrl,
+        "surface": surface,
+    }
+
+
+def _ur5_eqn24(ur5: Robot, case: dict[str, Any], Z: np.ndarray, w: np.ndarray) -> np.ndarray:
+    model, data, fid = ur5.model, ur5.model.createData(), ur5.ee_frame_id
+    q, v, g, ind, n = case["q"], case["v"], case["gains"], case["ind"], case["n"]
+    D = pin.crba(model, data, q)
+    D = np.triu(D) + np.triu(D, 1).T
+    H = pin.nonLinearEffects(model, data, q, v)
+    J6 = pin.computeFrameJacobian(model, data, q, fid, LWA)
+    u = (
+        case["a_d"][ind]
+        + g.kp * (case["q_d"][ind] - q[ind])
+        + g.kd * (case["v_d"][ind] - v[ind])
+        + g.ki * Z[ind]
+    )
+    Pi_f = np.zeros((6, 6))
+    Pi_f[:3, :3] = np.outer(n, n)
+    w_d = np.concatenate([-10.0 * n, np.zeros(3)])  # ConstraintForce(10): 10 N into the plane
+    kf = g.kf[0]
+    qdd = case["J_g"] @ u + case["accel"]
+    return D @ qdd + H + J6.T @ (w_d + kf * (w_d - Pi_f @ w))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_ur5_moving_plane_torque_equals_eqn_24_with_16_prime(ur5: Robot, seed: int) -> None:
+    case = _ur5_case(ur5, seed)
+    rng = np.random.default_rng(200 + seed)
+    Z = rng.uniform(-0.1, 0.1, 6)
+    w = rng.uniform(-15, 15, 6)
+    ctrl = case["ctrl"]
+    ctrl.integral_state = Z
+    tau = ctrl.compute(case["t"], case["q"], case["v"], w)
+    np.testing.assert_allclose(tau, _ur5_eqn24(ur5, case, Z, w), rtol=0, atol=TAU_ATOL)
+
+
+def test_ur5_commanded_acceleration_uses_the_manifold_drift(ur5: Robot) -> None:
+    case = _ur5_case(ur5, 9)
+    out = case["ctrl"].evaluate(case["t"], case["q"], case["v"])
+    np.testing.assert_allclose(
+        out.qdd_command, case["J_g"] @ out.u + case["accel"], rtol=0, atol=1e-12
+    )
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_torque_is_affine_in_the_measured_wrench(ur5: Robot, seed: int) -> None:
+    case = _ur5_case(ur5, 20 + seed)
+    ctrl = case["ctrl"]
+    out = ctrl.evaluate(case["t"], case["q"], case["v"])
+    for w in np.random.default_rng(seed).uniform(-30, 30, (4, 6)):
+        ctrl.reset()
+        tau = ctrl.compute(case["t"], case["q"], case["v"], w)
+        np.testing.assert_allclose(tau, out.tau_free + out.wrench_gain @ w, rtol=0, atol=TAU_ATOL)
+
+
+def test_measured_wrench_in_the_motion_subspace_does_not_change_the_torque(
+    ur5: Robot,
+) -> None:
+    case = _ur5_case(ur5, 30)
+    ctrl, n = case["ctrl"], case["n"]
+    rng = np.random.default_rng(31)
+    w0 = rng.uniform(-10, 10, 6)
+    w_m = rng.uniform(-50, 50, 6)
+    w_m[:3] -= n * (n @ w_m[:3])  # tangential force + any moment: motion subspace (eqn 4.6)
+    tau0 = ctrl.compute(case["t"], case["q"], case["v"], w0)
+    ctrl.reset()
+    tau1 = ctrl.compute(case["t"], case["q"], case["v"], w0 + w_m)
+    np.testing.assert_allclose(tau1, tau0, rtol=0, atol=TAU_ATOL)
+
+
+def test_measured_normal_force_changes_the_torque_by_minus_kf_j_transpose(ur5: Robot) -> None:
+    case = _ur5_case(ur5, 32)
+    ctrl, n = case["ctrl"], case["n"]
+    model, data = ur5.model, ur5.model.createData()
+    J6 = pin.computeFrameJacobian(model, data, case["q"], ur5.ee_frame_id, LWA)
+    tau0 = ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
+    ctrl.reset()
+    dw = np.concatenate([4.0 * n, np.zeros(3)])
+    tau1 = ctrl.compute(case["t"], case["q"], case["v"], dw)
+    np.testing.assert_allclose(tau1 - tau0, -case["gains"].kf[0] * J6.T @ dw, rtol=0, atol=1e-11)
+
+
+# ---------------------------------------------------------------------- bad input
+@pytest.fixture(scope="module")
+def ur5_ctrl(ur5: Robot) -> dict[str, Any]:
+    return _ur5_case(ur5, 40)
+
+
+def _args(case: dict[str, Any], **override: Any) -> tuple[Any, Any, Any]:
+    q, v, w = case["q"].copy(), case["v"].copy(), np.zeros(6)
+    return override.get("q", q), override.get("v", v), override.get("w", w)
+
+
+@pytest.mark.parametrize(
+    ("which", "bad", "match"),
+    [
+        ("q", np.zeros(5), r"q must have shape \(6,\)"),
+        ("q", np.zeros((6, 1)), r"q must have shape \(6,\)"),
+        ("v", np.zeros(7), r"v must have shape \(6,\)"),
+        ("w", np.zeros(3), r"wrench must have shape \(6,\)"),
+        ("w", "heavy", "wrench must be a numeric vector"),
+    ],
+)
+def test_wrong_shapes_raise_shape_error(
+    ur5_ctrl: dict[str, Any], which: str, bad: Any, match: str
+) -> None:
+    ctrl = ur5_ctrl["ctrl"]
+    ctrl.reset()
+    q, v, w = _args(ur5_ctrl, **{which: bad})
+    with pytest.raises(ShapeError, match=match):
+        ctrl.compute(ur5_ctrl["t"], q, v, w)
+
+
+@pytest.mark.parametrize("which", ["q", "v", "w"])
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_inputs_raise_instead_of_giving_a_nan_torque(
+    ur5_ctrl: dict[str, Any], which: str, bad: float
+) -> None:
+    ctrl = ur5_ctrl["ctrl"]
+    ctrl.reset()
+    q, v, w = _args(ur5_ctrl)
+    arr = {"q": q, "v": v, "w": w}[which]
+    arr[2] = bad
+    with pytest.raises(NonFiniteError, match="non-finite value"):
+        ctrl.compute(ur5_ctrl["t"], q, v, w)
+
+
+def test_non_finite_time_raises(ur5_ctrl: dict[str, Any]) -> None:
+    ctrl = ur5_ctrl["ctrl"]
+    ctrl.reset()
+    q, v, w = _args(ur5_ctrl)
+    with pytest.raises(NonFiniteError, match="t must be finite"):
+        ctrl.compute(np.nan, q, v, w)
+
+
+def test_a_rejected_call_leaves_the_integral_unchanged(planar: Robot) -> None:
+    case = _planar_case(planar, 8)
+    ctrl = case["ctrl"]
+    ctrl.compute(0.0, case["q"], case["v"], np.zeros(2))
+    with pytest.raises(NonFiniteError):
+        ctrl.compute(1.0, [np.nan, Q2_ON_CIRCLE], case["v"], np.zeros(2))
+    np.testing.assert_allclose(ctrl.integral_state, [0.0, 0.0], rtol=0, atol=0)
+
+
+def test_missing_wrench_for_a_constrained_controller_raises(ur5_ctrl: dict[str, Any]) -> None:
+    ctrl = ur5_ctrl["ctrl"]
+    ctrl.reset()
+    with pytest.raises(InvalidReferenceError, match="needs the measured wrench"):
+        ctrl.compute(ur5_ctrl["t"], ur5_ctrl["q"], ur5_ctrl["v"])
+
+
+def test_non_finite_force_reference_raises(ur5: Robot) -> None:
+    case = _ur5_case(ur5, 41)
+    bad = WrenchFunction(lambda M, t: np.full(6, np.nan))
+    ctrl = MotionForceController(
+        ur5,
+        case["surface"],
+        _constant_ref(case["q_d"], case["v_d"], case["a_d"]),
+        bad,
+        case["gains"],
+    )
+    with pytest.raises(InvalidReferenceError, match="force reference returned"):
+        ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
+
+
+def test_motion_reference_of_the_wrong_size_raises(ur5: Robot) -> None:
+    case = _ur5_case(ur5, 42)
+    ref = JointFunction(lambda t: (np.zeros(5), np.zeros(5), np.zeros(5)), 5)
+    ctrl = MotionForceController(
+        ur5, case["surface"], ref, ConstraintForce(10.0), case["gains"], partition=[1]
+    )
+    with pytest.raises(InvalidReferenceError, match="the robot has nq = 6"):
+        ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
+
+
+@pytest.mark.parametrize(
+    ("gains", "match"),
+    [
+        (Gains(kp=[1.0, 2.0, 3.0], kd=5.0), "kp has 3 entries but the controller has l = 5"),
+        (Gains(kp=1.0, kd=np.ones(6)), "kd has 6 entries but the controller has l = 5"),
+        (Gains(kp=1.0, kd=1.0, kf=[0.5, 0.5]), "kf has 2 entries but the workspace has k = 6"),
+    ],
+    ids=["kp", "kd", "kf"],
+)
+def test_gains_of_the_wrong_size_raise(ur5: Robot, gains: Gains, match: str) -> None:
+    case = _ur5_case(ur5, 43)
+    with pytest.raises(GainError, match=match):
+        MotionForceController(
+            ur5,
+            case["surface"],
+            _constant_ref(case["q_d"], case["v_d"], case["a_d"]),
+            ConstraintForce(10.0),
+            gains,
+        )
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"gains": None}, "gains must be a motionforce.Gains"),
+        ({"gains": (75.0, 15.0)}, "gains must be a motionforce.Gains"),
+        ({"motion": np.zeros(6)}, "motion must be a MotionReference"),
+        ({"force": np.zeros(6)}, "force must be a ForceReference"),
+    ],
+)
+def test_wrong_argument_types_raise(ur5: Robot, kwargs: dict[str, Any], match: str) -> None:
+    args: dict[str, Any] = {
+        "motion": _constant_ref(UR5_Q, np.zeros(6), np.zeros(6)),
+        "force": ConstraintForce(5.0),
+        "gains": Gains(kp=1.0, kd=2.0),
+    }
+    args.update(kwargs)
+    with pytest.raises(InvalidReferenceError, match=match):
+        MotionForceController(ur5, Plane((0, 0, 0.3), (0, 0, 1)), **args)
+
+
+# ---------------------------------------------------------------------- sampled-loop warning
+def _planar_ctrl(planar: Robot, kf: float, **kw: Any) -> MotionForceController:
+    q = np.array([1.0, Q2_ON_CIRCLE])
+    return MotionForceController(
+        planar,
+        Circle(radius=1.0),
+        _constant_ref(q, np.zeros(2), np.zeros(2)),
+        WrenchFunction(_paper_force),
+        Gains(kp=75.0, kd=15.0, ki=125.0, kf=kf),
+        **kw,
+    )
+
+
+@pytest.mark.parametrize(("kf", "word"), [(1.5, "diverges"), (1.0, "does not decay")])
+def test_sampled_loop_with_kf_at_least_one_warns(planar: Robot, kf: float, word: str) -> None:
+    with pytest.warns(SampledForceLoopWarning, match=word):
+        _planar_ctrl(planar, kf, control_period=1e-3)
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        {"control_period": 1e-3},
+        {"control_period": 1e-3, "wrench_filter": LowPassWrenchFilter.deadbeat(1.5)},
+        {"control_period": 1e-3, "wrench_filter": LowPassWrenchFilter(0.79)},
+        {},
+    ],
+    ids=["kf-below-one", "deadbeat", "alpha-below-bound", "continuous"],
+)
+def test_stable_sampled_loops_do_not_warn(planar: Robot, kw: dict[str, Any]) -> None:
+    kf = 0.9 if kw == {"control_period": 1e-3} else 1.5
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _planar_ctrl(planar, kf, **kw)
+
+
+def test_free_motion_controller_does_not_warn_about_the_force_loop(ur5: Robot) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        MotionForceController(
+            ur5,
+            None,
+            _constant_ref(UR5_Q, np.zeros(6), np.zeros(6)),
+            gains=Gains(kp=1.0, kd=2.0, kf=3.0),
+            control_period=1e-3,
+        )
+
+
+@pytest.mark.parametrize(("kf", "alpha"), [(1.5, 1.0), (0.5, 1.0), (1.5, 0.4), (1.5, 0.6)])
+def test_check_sampled_stability_returns_the_predicted_pole(
+    planar: Robot, kf: float, alpha: float
+) -> None:
+    filt = None if alpha == 1.0 else LowPassWrenchFilter(alpha)
+    ctrl = _planar_ctrl(planar, kf, wrench_filter=filt)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SampledForceLoopWarning)
+        pole = ctrl.check_sampled_stability(1e-3)
+    # ERRATA (Remark 4.3): eps_k = -K_F eps_{k-1}; with the low-pass, 1 - alpha (1 + K_F)
+    np.testing.assert_allclose(pole, 1.0 - alpha * (1.0 + kf), rtol=0, atol=1e-15)
