@@ -20,6 +20,11 @@ def as_vector(value: Any, size: int, name: str, *, hint: str = "") -> FloatArray
         ShapeError: if the value is not a 1-D array of ``size`` entries.
         NonFiniteError: if it contains NaN or inf.
     """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        # fast path for the control loop: already a float vector of the right size
+        if math.isfinite(float(value.sum())):
+            return value
+        check_finite(value, name)
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:

@@ -187,6 +187,8 @@ class MotionForceController:
         )
         self._kf = gains.kf if gains.kf.size == self._k else np.full(self._k, gains.kf[0])
         self._kfi = gains.kfi if gains.kfi.size == self._k else np.full(self._k, gains.kfi[0])
+        self._kf_scalar = float(gains.kf[0]) if gains.kf.size == 1 else None
+        self._has_kfi = bool(np.any(self._kfi))
         self._integral = np.zeros(self._nv)
         self._force_integral = np.zeros(self._k)
         self._last: tuple[float, FloatArray, FloatArray] | None = None
@@ -334,12 +336,20 @@ class MotionForceController:
         Pi_f = ms.Pi_f
         w_des = Pi_f @ w_raw
         self._warn_projection(w_raw, w_des, t)
-        f0 = (1.0 + self._kf) * w_des
-        if np.any(self._kfi):
-            f0 = f0 + self._kfi * (Pi_f @ Wi)
         J_E = state.J_E
-        tau_free = D @ qdd + H + J_E.T @ (Pi_f @ f0)
-        wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
+        if self._kf_scalar is not None:
+            # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
+            f0 = (1.0 + self._kf_scalar) * w_des
+            if self._has_kfi:
+                f0 = f0 + Pi_f @ (self._kfi * (Pi_f @ Wi))
+            tau_free = D @ qdd + H + J_E.T @ f0
+            wrench_gain = (-self._kf_scalar) * (J_E.T @ Pi_f)
+        else:
+            f0 = (1.0 + self._kf) * w_des
+            if self._has_kfi:
+                f0 = f0 + self._kfi * (Pi_f @ Wi)
+            tau_free = D @ qdd + H + J_E.T @ (Pi_f @ f0)
+            wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
         return ControlOutput(
             t=t,
             tau_free=tau_free,

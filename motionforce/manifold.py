@@ -392,17 +392,16 @@ class ConstraintManifold:
         return math.sqrt(float(np.vdot(A, A)) * float(np.vdot(A2inv, A2inv)))
 
     def _invert_A2(self, A: FloatArray, part: Partition) -> tuple[FloatArray, float]:
-        A2 = A[:, self._index_arrays(part)[1]]
         if self._m == 1:
-            a = float(A2[0, 0])
+            a = float(A[0, part.dependent[0]])
             if a == 0.0:
                 return np.full((1, 1), np.inf), np.inf
-            inv = np.array([[1.0 / a]])
-        else:
-            try:
-                inv = np.linalg.inv(A2)
-            except np.linalg.LinAlgError:
-                return np.full_like(A2, np.inf), np.inf
+            return np.array([[1.0 / a]]), math.sqrt(float(np.vdot(A, A))) / abs(a)
+        A2 = A[:, self._index_arrays(part)[1]]
+        try:
+            inv = np.linalg.inv(A2)
+        except np.linalg.LinAlgError:
+            return np.full_like(A2, np.inf), np.inf
         return inv, self._conditioning(A, inv)
 
     # ------------------------------------------------------------------ hot path
@@ -442,7 +441,7 @@ class ConstraintManifold:
                     self._partition = part
                     repartitioned = True
                     self._workspace_checked = False
-        singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv))) if np.isfinite(cond) else np.inf
+        singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv))) if cond < np.inf else np.inf
         if not singular <= self._sing_thr:
             raise SingularPartitionError(
                 f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "

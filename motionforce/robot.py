@@ -530,7 +530,6 @@ class RobotState:
         nv, nq = model.nv, model.nq
         rows = robot.workspace_rows.astype(int)
         self._rows = rows
-        self._full = len(rows) == 6
         k = len(rows)
         # writable buffers (internal) and read-only views of them (what getters return)
         self._buf = {
@@ -541,15 +540,22 @@ class RobotState:
             "J6": np.zeros((6, nv)),
             "drift6": np.zeros(6),
             "twist6": np.zeros(6),
-            "J_E": np.zeros((k, nv)),
-            "drift": np.zeros(k),
-            "twist": np.zeros(k),
         }
+        # workspace rows: a slice (no copy per step) when they are contiguous
+        contiguous = bool(np.all(np.diff(rows) == 1)) if k > 1 else True
+        self._row_slice = slice(int(rows[0]), int(rows[-1]) + 1) if contiguous else None
+        if not contiguous:
+            self._buf.update(J_E=np.zeros((k, nv)), drift=np.zeros(k), twist=np.zeros(k))
         self._view = {}
         for key, arr in self._buf.items():
             view = arr.view()
             view.flags.writeable = False
             self._view[key] = view
+        if contiguous:
+            sl = self._row_slice
+            for key, src in (("J_E", "J6"), ("drift", "drift6"), ("twist", "twist6")):
+                self._view[key] = self._view[src][sl]
+        self._nv1 = nv == 1
         self._placement = pin.SE3.Identity()
         self._zero_a = np.zeros(nv)
         self._fid = robot.ee_frame_id
@@ -586,15 +592,17 @@ class RobotState:
         pin.computeJointJacobians(model, data)
         pin.updateFramePlacement(model, data, fid)
         J6 = b["J6"]
-        # reshape: for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
-        J6[:, :] = np.reshape(pin.getFrameJacobian(model, data, fid, _LWA), J6.shape)
+        if self._nv1:  # for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
+            J6[:, 0] = pin.getFrameJacobian(model, data, fid, _LWA).reshape(6)
+        else:
+            J6[:, :] = pin.getFrameJacobian(model, data, fid, _LWA)
         b["drift6"][:] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
         np.dot(J6, v, out=b["twist6"])
-        if not self._full:
+        if self._row_slice is None:
             np.take(J6, self._rows, axis=0, out=b["J_E"])
             np.take(b["drift6"], self._rows, out=b["drift"])
             np.take(b["twist6"], self._rows, out=b["twist"])
-        self._placement = pin.SE3(data.oMf[fid])
+        self._placement = data.oMf[fid]  # a reference into data, refreshed by each update
         self._updated = True
         return self
 
@@ -626,9 +634,13 @@ class RobotState:
 
     @property
     def placement(self) -> pin.SE3:
-        """End-effector placement ``chi`` in the world (a copy)."""
+        """End-effector placement ``chi`` in the world.
+
+        A view into the state's ``pinocchio.Data``, overwritten by the next update (like
+        the arrays): keep a copy with ``pinocchio.SE3(state.placement)``.
+        """
         self._check()
-        return pin.SE3(self._placement)
+        return self._placement
 
     @property
     def position(self) -> FloatArray:
@@ -652,7 +664,7 @@ class RobotState:
     def J_E(self) -> FloatArray:
         """Workspace rows of the frame Jacobian, (k, nv) (eqn 2.5)."""
         self._check()
-        return self._view["J6"] if self._full else self._view["J_E"]
+        return self._view["J_E"]
 
     @property
     def drift6(self) -> FloatArray:
@@ -664,7 +676,7 @@ class RobotState:
     def drift(self) -> FloatArray:
         """Workspace rows of the classical drift, (k,)."""
         self._check()
-        return self._view["drift6"] if self._full else self._view["drift"]
+        return self._view["drift"]
 
     @property
     def twist6(self) -> FloatArray:
@@ -676,7 +688,7 @@ class RobotState:
     def twist(self) -> FloatArray:
         """Workspace rows of the twist, (k,)."""
         self._check()
-        return self._view["twist6"] if self._full else self._view["twist"]
+        return self._view["twist"]
 
     def workspace_dynamics(self) -> WorkspaceDynamics:
         """``M`` and ``V`` of eqns 2.3-2.4, computed on this call from the stored terms.
