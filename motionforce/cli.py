@@ -236,8 +236,35 @@ def _register_inspect(subparsers: _Subparsers) -> None:
     parser.set_defaults(func=_cmd_inspect)
 
 
+# ---------------------------------------------------------------------- paper
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from .paper import config_from_args, run_and_report
+
+    run_and_report(config_from_args(args), args.out, plots=not args.no_plots)
+    return 0
+
+
+def _register_paper(subparsers: _Subparsers) -> None:
+    from .paper import add_arguments
+
+    parser = subparsers.add_parser(
+        "paper",
+        help="reproduce the paper's Section 5 example (planar arm on a circle)",
+        description=(
+            "Simulate the paper's illustration example: a 2-link planar arm pressing on the "
+            "circle x^2 + y^2 = l^2 while moving along it under the motion/force controller "
+            "(eqn 4.24), compare the motion error with the LTI error law (eqn 4.20), run the "
+            "decoupling, model-mismatch and moving-surface studies, write trajectory.csv, "
+            "metrics.json and PNG plots to --out, and print a summary table."
+        ),
+    )
+    add_arguments(parser)
+    parser.set_defaults(func=_cmd_paper)
+
+
 #: Subcommand registration functions, in the order ``--help`` lists them.
 _COMMANDS: list[_Register] = [_register_inspect]
+_COMMANDS.append(_register_paper)
 
 
 # ---------------------------------------------------------------------- entry point

@@ -52,12 +52,13 @@ class LowPassWrenchFilter:
     """
 
     def __init__(self, alpha: float) -> None:
-        if not isinstance(alpha, numbers.Real):  # numpy scalars included, strings not
+        value: object = alpha
+        if not isinstance(value, numbers.Real):  # numpy scalars included, strings not
             raise GainError(f"alpha must be a number in (0, 1], got {alpha!r}.")
-        a = float(alpha)
+        a = float(value)
         if not 0.0 < a <= 1.0:  # also rejects NaN
             raise GainError(f"alpha must be a number in (0, 1], got {alpha!r}.")
-        self._alpha = a
+        self._alpha: float = a
         self._y: FloatArray | None = None
 
     @classmethod

@@ -399,7 +399,7 @@ class ConstraintManifold:
             return np.array([[1.0 / a]]), math.sqrt(float(np.vdot(A, A))) / abs(a)
         A2 = A[:, self._index_arrays(part)[1]]
         try:
-            inv = np.linalg.inv(A2)
+            inv: FloatArray = np.asarray(np.linalg.inv(A2), dtype=float)
         except np.linalg.LinAlgError:
             return np.full_like(A2, np.inf), np.inf
         return inv, self._conditioning(A, inv)
