@@ -265,6 +265,14 @@ class ConstraintManifold:
         self._data = robot.model.createData()  # for Newton; never the controller's Data
         self._workspace_checked = False
         self._index_cache: dict[Any, Any] = {}
+        self._stationary = bool(constraint.is_stationary)
+        # workspace columns of G: None (all six), a slice (contiguous) or an index array
+        if len(rows) == 6:
+            self._G_cols: Any = None
+        elif len(rows) == 1 or bool(np.all(np.diff(rows) == 1)):
+            self._G_cols = slice(int(rows[0]), int(rows[-1]) + 1)
+        else:
+            self._G_cols = rows
         self._last_scale = 1.0  # |G| |J_E| at the last Newton evaluation
         self._arange_l = np.arange(nv - m)
         self._eye_k = np.eye(len(rows))
@@ -441,7 +449,12 @@ class ConstraintManifold:
                     self._partition = part
                     repartitioned = True
                     self._workspace_checked = False
-        singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv))) if cond < np.inf else np.inf
+        if cond == np.inf:
+            singular = np.inf
+        elif self._m == 1:
+            singular = scale * abs(float(A2inv[0, 0]))
+        else:
+            singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv)))
         if not singular <= self._sing_thr:
             raise SingularPartitionError(
                 f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
@@ -454,19 +467,19 @@ class ConstraintManifold:
         grad_g = -A2inv @ A[:, ind]
         J_g = self._J_g_template(part).copy()
         J_g[dep] = grad_g
-        nv, k = self._nv, len(self._rows)
+        nv = self._nv
         gbar = np.zeros(nv)
         accel = np.zeros(nv)
-        if not self._constraint.is_stationary:
+        if not self._stationary:
             gbar[dep] = -A2inv @ terms.h_t
         accel[dep] = -A2inv @ gamma
         J = state.J_E @ J_g
-        G_w = G if k == 6 else G[:, self._rows]
+        G_w = G if self._G_cols is None else G[:, self._G_cols]
         # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
         # I - J (J'J)^-1 J' whenever J has rank k - m (see projectors_from_motion_jacobian).
         if self._m == 1:
             g0 = G_w[0]
-            Pi_f = np.outer(g0, g0 / float(g0 @ g0))
+            Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0 @ g0)))
         else:
             Pi_f = G_w.T @ np.linalg.solve(G_w @ G_w.T, G_w)
         Pi_m = self._eye_k - Pi_f

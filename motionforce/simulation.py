@@ -218,6 +218,7 @@ class Simulator:
         self._reuse = self._plant is r and (man is None or self._constraint is man.constraint)
         self._pos = np.zeros(3)
         self._pstate = self._plant.create_state()
+        self._plant_model = self._plant.model
         self._mode = mode
         self._dt = as_scalar(dt, "dt")
         self._Tc = as_scalar(control_period, "control_period")
@@ -257,7 +258,13 @@ class Simulator:
             # plant == controller model and surface: reuse the terms the controller computed
             st = self._ctrl.state
             self._pos = st.position
-            P: dict[str, Any] = {"D": st.D, "H": st.H, "J_E": st.J_E}
+            P: dict[str, Any] = {
+                "D": st.D,
+                "H": st.H,
+                "J_E": st.J_E,
+                "model": self._plant_model,
+                "data": st.data,
+            }
             if ms is not None:
                 hdot = ms.A @ v + ms.h_t
                 rhs = -ms.gamma - 2 * self._a * hdot - self._a**2 * ms.h
@@ -265,7 +272,13 @@ class Simulator:
             return P
         st = self._pstate.update(q, v)
         self._pos = st.position
-        terms_out: dict[str, Any] = {"D": st.D, "H": st.H, "J_E": st.J_E}
+        terms_out: dict[str, Any] = {
+            "D": st.D,
+            "H": st.H,
+            "J_E": st.J_E,
+            "model": self._plant_model,
+            "data": st.data,
+        }
         if self._m:
             c = self._constraint
             if c is None:  # pragma: no cover - _m > 0 implies a constraint
@@ -281,36 +294,41 @@ class Simulator:
     def _solve(
         self, P: dict[str, Any], tau_free: FloatArray, B: FloatArray | None
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``qdd``, ``lambda`` and the wrench for ``tau = tau_free + B omega`` (exact loop)."""
-        D, H = P["D"], P["H"]
-        nv = D.shape[0]
+        """``qdd``, ``lambda`` and the wrench for ``tau = tau_free + B omega`` (exact loop).
+
+        Schur complement of the KKT system with ``D^-1`` from Pinocchio's Cholesky
+        factorisation of the ``D`` that ``crba`` left in the state's data:
+        ``qdd = D^-1 (tau - H - A' lambda)``, ``A qdd = rhs``; with the measured wrench
+        ``omega = G_w' lambda`` fed back through ``B`` the system stays linear in ``lambda``.
+        """
+        model, data = P["model"], P["data"]
+        pin.cholesky.decompose(model, data)
+        Minv = pin.cholesky.computeMinv(model, data)
+        a0 = Minv @ (tau_free - P["H"])
         if not self._m:
-            return np.linalg.solve(D, tau_free - H), np.zeros(0), np.zeros(self._k)
+            return a0, np.zeros(0), np.zeros(self._k)
         A, G_w = P["A"], P["G_w"]
-        m = self._m
-        K = np.zeros((nv + m, nv + m))
-        K[:nv, :nv] = D
-        K[:nv, nv:] = A.T
-        K[nv:, :nv] = A
-        rhs = np.empty((nv + m, 1 + m))
-        rhs[:nv, 0] = tau_free - H
-        rhs[nv:, 0] = P["rhs"]
-        if B is not None:
-            rhs[:nv, 1:] = B @ G_w.T
-            rhs[nv:, 1:] = 0.0
+        MA = Minv @ A.T
+        C = Minv @ (B @ G_w.T) - MA if B is not None else -MA
+        S = A @ C
+        r = P["rhs"] - A @ a0
+        if self._m == 1:
+            s00 = float(S[0, 0])
+            if not abs(s00) > 1e-300:
+                raise SimulationError(
+                    "the constrained dynamics are singular: A D^-1 A' = 0 (the constraint "
+                    "gradient vanishes in joint space at this configuration)."
+                )
+            lam = r / s00
         else:
-            rhs[:, 1:] = 0.0
-        try:
-            X = np.linalg.solve(K, rhs)
-        except np.linalg.LinAlgError:
-            raise SimulationError(
-                "the constrained mass matrix [[D, A'], [A, 0]] is singular: the constraint "
-                "gradients are dependent at this configuration."
-            ) from None
-        lam0, Lw = X[nv:, 0], X[nv:, 1:]
-        # lambda = lam0 + Lw lambda  (wrench omega = G_w' lambda fed back through B)
-        lam = np.asarray(np.linalg.solve(np.eye(m) - Lw, lam0) if B is not None else lam0, float)
-        qdd: FloatArray = X[:nv, 0] + X[:nv, 1:] @ lam
+            try:
+                lam = np.linalg.solve(S, r)
+            except np.linalg.LinAlgError:
+                raise SimulationError(
+                    "the constrained dynamics are singular: A D^-1 A' is not invertible (the "
+                    "constraint gradients are dependent at this configuration)."
+                ) from None
+        qdd: FloatArray = a0 + C @ lam
         return qdd, lam, np.asarray(G_w.T @ lam, dtype=float)
 
     def _contact_guard(self, t: float, lam: FloatArray, h: FloatArray, G_w: FloatArray) -> None:
