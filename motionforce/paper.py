@@ -54,6 +54,7 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TextIO
@@ -163,6 +164,8 @@ class PaperConfig:
         moving_study: run the moving surface with and without the 16' terms.
         steady_start: start (s) of the window of the "steady" force error; clipped to
             ``t_final / 2`` for short runs.
+        jobs: processes for the studies' simulations (0: one per CPU core, 1: in this
+            process). The main run always runs alone first, so its wall time is honest.
     """
 
     urdf: str = str(PACKAGED_URDF)
@@ -199,6 +202,7 @@ class PaperConfig:
     mismatch_m2_scale: float = 1.2
     moving_study: bool = True
     steady_start: float = 5.0
+    jobs: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "poles", tuple(float(p) for p in self.poles))
@@ -241,6 +245,10 @@ class PaperConfig:
             )
         if self.branch not in (-1, 1):
             raise PaperConfigError(f"branch must be -1 or +1, got {self.branch!r}.")
+        if not (isinstance(self.jobs, int) and self.jobs >= 0):
+            raise PaperConfigError(
+                f"jobs must be an integer >= 0 (0: one process per core), got {self.jobs!r}."
+            )
         if len(self.poles) not in (2, 3) or any(not p < 0 for p in self.poles):
             raise PaperConfigError(
                 f"poles must be 2 or 3 negative reals (1/s), got {list(self.poles)}."
@@ -537,29 +545,64 @@ def compute_metrics(
     }
 
 
-def _try_simulate(config: PaperConfig) -> tuple[SimulationLog | None, str | None]:
+RunResult = tuple[SimulationLog | None, str | None]
+Runner = Callable[[PaperConfig], RunResult]
+
+
+def _try_simulate(config: PaperConfig) -> RunResult:
     try:
         return simulate(config), None
     except MotionForceError as exc:
         return None, " ".join(str(exc).split())
 
 
+def study_configs(config: PaperConfig) -> list[PaperConfig]:
+    """The configurations the enabled studies simulate (in the order they report them)."""
+    out: list[PaperConfig] = []
+    if config.decoupling:
+        out.append(config.replace(alpha=config.decoupling_alpha, kf=config.decoupling_kf))
+    if config.mismatch:
+        out += [
+            config.replace(kf=float(kf), controller_m2_scale=config.mismatch_m2_scale)
+            for kf in config.mismatch_kf
+        ]
+    if config.moving_study:
+        out += [config.replace(moving=True, surface_motion_terms=terms) for terms in (True, False)]
+    return out
+
+
+def run_many(configs: Sequence[PaperConfig], jobs: int = 0) -> dict[PaperConfig, RunResult]:
+    """Simulate independent configurations, in ``jobs`` processes (0: one per core).
+
+    Each result is ``(log, None)`` or ``(None, message)`` for a run that raised a
+    :class:`~motionforce.MotionForceError` (e.g. contact lost).
+    """
+    unique = list(dict.fromkeys(configs))
+    workers = (os.cpu_count() or 1) if jobs == 0 else int(jobs)
+    workers = max(1, min(workers, len(unique)))
+    if workers == 1:
+        return {c: _try_simulate(c) for c in unique}
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        return dict(zip(unique, pool.map(_try_simulate, unique), strict=True))
+
+
 # ---------------------------------------------------------------------- studies
-def decoupling_study(config: PaperConfig, log: SimulationLog | None = None) -> dict[str, Any]:
+def decoupling_study(
+    config: PaperConfig, log: SimulationLog | None = None, runner: Runner = _try_simulate
+) -> dict[str, Any]:
     """Rerun with ``alpha = decoupling_alpha`` and ``K_F = decoupling_kf``; compare ``e(t)``.
 
     Args:
         config: the base configuration.
         log: its simulation, if already run.
+        runner: how to simulate a configuration (default: now, in this process).
 
     Returns:
         ``{"alpha", "kf", "max_diff"}`` (``max_diff`` in rad, None if a run failed, then
         ``"error"`` says why).
     """
     base = simulate(config) if log is None else log
-    other, err = _try_simulate(
-        config.replace(alpha=config.decoupling_alpha, kf=config.decoupling_kf)
-    )
+    other, err = runner(config.replace(alpha=config.decoupling_alpha, kf=config.decoupling_kf))
     out: dict[str, Any] = {"alpha": config.decoupling_alpha, "kf": config.decoupling_kf}
     if other is None:
         out.update(max_diff=None, error=err)
@@ -572,6 +615,7 @@ def mismatch_study(
     config: PaperConfig,
     kf_values: Sequence[float] | None = None,
     m2_scale: float | None = None,
+    runner: Runner = _try_simulate,
 ) -> list[dict[str, Any]]:
     """The controller's ``m2`` scaled (plant exact), one run per ``K_F``.
 
@@ -579,6 +623,7 @@ def mismatch_study(
         config: the base configuration.
         kf_values: default ``config.mismatch_kf`` (e.g. 0, 0.5, 2).
         m2_scale: default ``config.mismatch_m2_scale`` (1.2: 20% too heavy).
+        runner: how to simulate a configuration (default: now, in this process).
 
     Returns:
         One dict per ``K_F``: ``kf``, ``m2_scale``, ``steady_force_error`` (N, ``max
@@ -591,7 +636,7 @@ def mismatch_study(
     rows: list[dict[str, Any]] = []
     for kf in kfs:
         cfg = config.replace(kf=float(kf), controller_m2_scale=scale)
-        log, err = _try_simulate(cfg)
+        log, err = runner(cfg)
         row: dict[str, Any] = {"kf": float(kf), "m2_scale": scale}
         if log is None:
             row.update(steady_force_error=None, max_force_error=None, error=err)
@@ -612,7 +657,7 @@ def mismatch_study(
     return rows
 
 
-def moving_surface_study(config: PaperConfig) -> dict[str, Any]:
+def moving_surface_study(config: PaperConfig, runner: Runner = _try_simulate) -> dict[str, Any]:
     """The circle's centre moving as ``(a sin(w t), 0)``, with and without eqn 16'.
 
     Returns:
@@ -626,7 +671,7 @@ def moving_surface_study(config: PaperConfig) -> dict[str, Any]:
     }
     for terms, sfx in ((True, "with_16prime"), (False, "without_16prime")):
         cfg = config.replace(moving=True, surface_motion_terms=terms)
-        log, err = _try_simulate(cfg)
+        log, err = runner(cfg)
         if log is None:
             out[f"max_abs_error_vs_lti_{sfx}"] = None
             out[f"max_force_error_{sfx}"] = None
@@ -670,12 +715,19 @@ def run_paper(config: PaperConfig | None = None) -> PaperResult:
     metrics["wall_time_s"] = wall
     metrics["decoupling_max_diff"] = None
     metrics["decoupling"] = None
+    done = run_many(study_configs(config), config.jobs)
+
+    def runner(cfg: PaperConfig) -> RunResult:
+        return done[cfg] if cfg in done else _try_simulate(cfg)
+
     if config.decoupling:
-        dec = decoupling_study(config, log)
+        dec = decoupling_study(config, log, runner)
         metrics["decoupling_max_diff"] = dec["max_diff"]
         metrics["decoupling"] = dec
-    metrics["mismatch_study"] = mismatch_study(config) if config.mismatch else None
-    metrics["moving_surface"] = moving_surface_study(config) if config.moving_study else None
+    metrics["mismatch_study"] = mismatch_study(config, runner=runner) if config.mismatch else None
+    metrics["moving_surface"] = (
+        moving_surface_study(config, runner) if config.moving_study else None
+    )
     metrics["total_wall_time_s"] = time.perf_counter() - start
     metrics["config"] = config.to_dict()
     return PaperResult(config=config, log=log, lti=lti, metrics=metrics)
@@ -959,6 +1011,7 @@ _HELP = {
     "mismatch_m2_scale": "mismatch study: controller m2 scale",
     "moving_study": "skip the moving-surface study (with/without eqn 16')",
     "steady_start": "start of the steady force-error window (s), clipped to t_final / 2",
+    "jobs": "processes for the studies (0: one per CPU core, 1: no subprocesses)",
 }
 
 
