@@ -32,7 +32,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     config = paper.config_from_args(args)
-    result, _ = paper.run_and_report(config, args.out, plots=not args.no_plots)
+    result, _ = paper.run_and_report(
+        config, args.out, plots=not args.no_plots, replay=not args.no_replay
+    )
     if not args.no_show:
         import matplotlib.pyplot as plt
 

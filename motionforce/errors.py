@@ -28,6 +28,8 @@ __all__ = [
     "GainError",
     "InvalidReferenceError",
     "SimulationError",
+    "MeshcatServerError",
+    "VisualizationError",
 ]
 
 
@@ -100,3 +102,12 @@ class InvalidReferenceError(MotionForceError, ValueError):
 
 class SimulationError(MotionForceError):
     """The simulation cannot proceed (e.g. a singular constrained mass matrix)."""
+
+
+class MeshcatServerError(MotionForceError, RuntimeError):
+    """The meshcat server could not be started, or was used after ``close()``."""
+
+
+class VisualizationError(MotionForceError, ValueError):
+    """An invalid view option (a rate, scale, frame rate or camera setting out of range, a
+    viewer or scene argument of the wrong type)."""

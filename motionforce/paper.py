@@ -113,6 +113,7 @@ PACKAGED_URDF = Path(__file__).parent / "data" / "planar_2dof.urdf"
 #: Files written by :func:`write_outputs` (the PNGs only when plots are on).
 CSV_NAME = "trajectory.csv"
 METRICS_NAME = "metrics.json"
+REPLAY_NAME = "replay.html"
 PLOT_NAMES = ("error_vs_lti.png", "forces.png", "residual.png", "path.png")
 
 _MODES = ("continuous", "sampled")
@@ -805,9 +806,18 @@ def figures(
 
 
 def write_outputs(
-    result: PaperResult, out_dir: str | os.PathLike[str], *, plots: bool = True
+    result: PaperResult,
+    out_dir: str | os.PathLike[str],
+    *,
+    plots: bool = True,
+    replay: bool = True,
 ) -> dict[str, Path]:
-    """Write ``trajectory.csv``, ``metrics.json`` and (if ``plots``) the PNGs to ``out_dir``.
+    """Write ``trajectory.csv``, ``metrics.json``, (if ``plots``) the PNGs and (if
+    ``replay``) ``replay.html`` to ``out_dir``.
+
+    ``replay.html`` is one standalone page (no server needed) with the arm, the circle, the
+    measured and desired force arrows and the tip trail, animated over the run
+    (:func:`motionforce.viz.write_replay_html`).
 
     ``trajectory.csv`` starts with ``t,q1,q2,dq1,dq2,tau1,tau2,fx,fy,fdx,fdy,e,de,int_e``
     (:meth:`SimulationLog.columns`; then ``h``, ``lambda``, ``motion_leak``). The PNGs are
@@ -833,6 +843,14 @@ def write_outputs(
             path = out / name
             fig.savefig(path, dpi=120)
             written[name] = path
+    if replay:
+        from .viz import write_replay_html  # meshcat is imported only when a view is asked
+
+        path = out / REPLAY_NAME
+        write_replay_html(
+            build_robots(result.config)[0], make_constraint(result.config), result.log, path
+        )
+        written[REPLAY_NAME] = path
     return written
 
 
@@ -946,6 +964,7 @@ def run_and_report(
     out_dir: str | os.PathLike[str],
     *,
     plots: bool = True,
+    replay: bool = True,
     stream: TextIO | None = None,
 ) -> tuple[PaperResult, dict[str, Path]]:
     """:func:`run_paper`, :func:`write_outputs`, then print the summary and the files written.
@@ -954,7 +973,7 @@ def run_and_report(
     """
     out = sys.stdout if stream is None else stream
     result = run_paper(config)
-    written = write_outputs(result, out_dir, plots=plots)
+    written = write_outputs(result, out_dir, plots=plots, replay=replay)
     print(format_summary(result.metrics), file=out)
     print("", file=out)
     print(f"wrote {', '.join(written)} to {Path(out_dir)}", file=out)
@@ -1025,6 +1044,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="output folder (created; default out/paper)",
     )
     parser.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
+    parser.add_argument(
+        "--no-replay", action="store_true", help="do not write replay.html (meshcat animation)"
+    )
     for f in dataclasses.fields(PaperConfig):
         name = f.name
         flag = _OPTION_NAMES.get(name, _flag(name))

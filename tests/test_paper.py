@@ -30,6 +30,7 @@ from motionforce.paper import (
     METRICS_NAME,
     PACKAGED_URDF,
     PLOT_NAMES,
+    REPLAY_NAME,
     PaperConfig,
     PaperConfigError,
     PaperResult,
@@ -311,7 +312,7 @@ def test_config_defaults_and_validation() -> None:
 
 # ---------------------------------------------------------------------- outputs and CLI
 def test_csv_header_and_metrics_file(default_run: PaperResult, tmp_path: Path) -> None:
-    written = write_outputs(default_run, tmp_path, plots=False)
+    written = write_outputs(default_run, tmp_path, plots=False, replay=False)
     assert set(written) == {CSV_NAME, METRICS_NAME}
     with open(tmp_path / CSV_NAME, newline="") as fh:
         reader = csv.reader(fh)
@@ -340,9 +341,13 @@ def test_cli_paper_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixtu
     code = main(["paper", "--out", str(out), "--t-final", "0.4", "--steady-start", "0.2"])
     captured = capsys.readouterr()
     assert code == 0
-    for name in (CSV_NAME, METRICS_NAME, *PLOT_NAMES):
+    for name in (CSV_NAME, METRICS_NAME, REPLAY_NAME, *PLOT_NAMES):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
     assert (out / PLOT_NAMES[0]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # the replay is one standalone page: the meshcat viewer and the scene are inlined
+    html = (out / REPLAY_NAME).read_text()
+    assert html.lstrip().lower().startswith("<!doctype html") or "<html" in html[:200].lower()
+    assert "http://" not in html.split("<script", 1)[0] and 'src="http' not in html
     metrics = json.loads((out / METRICS_NAME).read_text())
     assert metrics["max_abs_error_vs_lti"] <= 1e-9
     assert [r["kf"] for r in metrics["mismatch_study"]] == [0.0, 0.5, 2.0]
