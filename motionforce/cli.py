@@ -240,7 +240,9 @@ def _register_inspect(subparsers: _Subparsers) -> None:
 def _cmd_paper(args: argparse.Namespace) -> int:
     from .paper import config_from_args, run_and_report
 
-    run_and_report(config_from_args(args), args.out, plots=not args.no_plots)
+    run_and_report(
+        config_from_args(args), args.out, plots=not args.no_plots, replay=not args.no_replay
+    )
     return 0
 
 
@@ -265,6 +267,38 @@ def _register_paper(subparsers: _Subparsers) -> None:
 #: Subcommand registration functions, in the order ``--help`` lists them.
 _COMMANDS: list[_Register] = [_register_inspect]
 _COMMANDS.append(_register_paper)
+
+
+# ---------------------------------------------------------------------- example
+def _cmd_example(args: argparse.Namespace) -> int:
+    from .scenarios import options_from_args, run_and_report
+
+    run_and_report(args.name, options_from_args(args), args.out, plots=not args.no_plots)
+    return 0
+
+
+def _register_example(subparsers: _Subparsers) -> None:
+    from .scenarios import EXAMPLES, add_arguments
+
+    listing = "; ".join(f"{name}: {ex.summary}" for name, ex in EXAMPLES.items())
+    parser = subparsers.add_parser(
+        "example",
+        help="run a task-space example (a path on a surface with a contact force)",
+        description=(
+            "Run one of the task-space examples of motionforce.scenarios (the same code as "
+            "examples/NAME.py): a path on a contact surface turned into a joint reference, "
+            "the motion/force controller (eqn 4.24), continuous or sampled simulation. "
+            "Prints the task-space position and orientation errors and the force error "
+            "after the transient; with --out also writes trajectory.csv, figures.json and "
+            f"PNG plots. Examples: {listing}."
+        ),
+    )
+    parser.add_argument("name", metavar="NAME", choices=sorted(EXAMPLES), help="the example")
+    add_arguments(parser)
+    parser.set_defaults(func=_cmd_example)
+
+
+_COMMANDS.append(_register_example)
 
 
 # ---------------------------------------------------------------------- entry point

@@ -1,0 +1,133 @@
+"""Tracking and force figures of the task-space examples, continuous and sampled at 1 kHz.
+
+For each example of :mod:`motionforce.scenarios` (built once: the reference's inverse
+kinematics), three runs from the same initial state:
+
+* ``continuous``: RK4 at 1 ms, the force loop solved exactly (the paper's setting);
+* ``sampled``: the controller at 1 kHz with the wrench measured at the sample instant
+  (one period late), zero-order hold, 4 plant substeps, no measurement filter;
+* ``sampled+filter``: the same with :meth:`LowPassWrenchFilter.deadbeat(K_F)
+  <motionforce.LowPassWrenchFilter.deadbeat>` on the measured wrench.
+
+The table gives, after the transient (the end of the force ramp, or the time at which the
+LTI law of eqn 4.20 predicts ``|e| <= 1e-7`` rad from the initial error, whichever is
+later): the task-space position error RMS and max (micrometres), the orientation error RMS
+(microradians), the normal-force error RMS and max (N), the tilt-moment error RMS (N m,
+flat face only), the largest deviation of the motion error from the LTI law (rad, whole
+run) and the wall time per simulated second. Step-cost timing is in ``bench_step.py``.
+
+Run (the full paths take a few minutes on one core)::
+
+    python benchmarks/bench_examples.py                  # 2 s of each example
+    python benchmarks/bench_examples.py --full           # the whole paths
+    python benchmarks/bench_examples.py --examples panda_polish_table --raster
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from dataclasses import replace
+
+from motionforce import scenarios
+from motionforce.scenarios import Scenario, ScenarioOptions, ScenarioResult
+
+RUNS: tuple[tuple[str, ScenarioOptions], ...] = (
+    ("continuous", ScenarioOptions(mode="continuous")),
+    ("sampled", ScenarioOptions(mode="sampled")),
+    ("sampled+filter", ScenarioOptions(mode="sampled", wrench_filter=True)),
+)
+
+HEADER = (
+    "example",
+    "run",
+    "pos RMS um",
+    "pos max um",
+    "ori RMS urad",
+    "force RMS N",
+    "force max N",
+    "moment RMS N m",
+    "|e-e_LTI| rad",
+    "wall s / sim s",
+)
+
+
+def _g(x: float, scale: float = 1.0, spec: str = ".3g") -> str:
+    return "n/a" if math.isnan(x) else format(x * scale, spec)
+
+
+def row(label: str, run: str, result: ScenarioResult) -> list[str]:
+    """One table row of a run's figures."""
+    f = result.figures
+    simulated = float(result.metadata["t_final"])
+    moment = _g(f.moment_rms) if result.scenario.constraint.dim > 1 else "-"
+    return [
+        label,
+        run,
+        _g(f.position_rms, 1e6),
+        _g(f.position_max, 1e6),
+        _g(f.orientation_rms, 1e6),
+        _g(f.force_rms),
+        _g(f.force_max),
+        moment,
+        _g(f.lti_deviation),
+        f"{result.runtime / simulated:.2f}",
+    ]
+
+
+def table(rows: list[list[str]]) -> str:
+    """Left-aligned columns."""
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    return "\n".join(
+        "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in rows
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument(
+        "--t-final", type=float, default=2.0, metavar="S", help="simulated time (default 2 s)"
+    )
+    parser.add_argument("--full", action="store_true", help="simulate each whole path")
+    parser.add_argument(
+        "--examples",
+        nargs="+",
+        choices=sorted(scenarios.EXAMPLES),
+        default=list(scenarios.EXAMPLES),
+        metavar="NAME",
+        help="which examples (default: all)",
+    )
+    parser.add_argument(
+        "--raster",
+        action="store_true",
+        help="also run the flat face on its raster (a C1 path: see build_ur5_flat_face)",
+    )
+    parser.add_argument(
+        "--initial-error",
+        type=float,
+        default=ScenarioOptions().initial_error,
+        metavar="RAD",
+        help="initial joint error on every q1 (default 1e-3 rad)",
+    )
+    args = parser.parse_args(argv)
+    cases: list[tuple[str, Scenario]] = [
+        (name, scenarios.EXAMPLES[name].build()) for name in args.examples
+    ]
+    if args.raster:
+        cases.append(("ur5_flat_face (raster)", scenarios.build_ur5_flat_face(path="raster")))
+    rows = [list(HEADER)]
+    for label, scenario in cases:
+        t_final = None if args.full else min(args.t_final, scenario.reference.duration)
+        for run, base in RUNS:
+            opts = replace(base, t_final=t_final, initial_error=args.initial_error)
+            rows.append(row(label, run, scenarios.run_scenario(scenario, opts)))
+        print(f"done: {label}", file=sys.stderr, flush=True)
+    span = "whole paths" if args.full else f"first {args.t_final:g} s"
+    print(f"task-space examples, {span}, initial error {args.initial_error:g} rad")
+    print(table(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
