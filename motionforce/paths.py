@@ -15,6 +15,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ._validation import FloatArray, as_scalar, as_vector
+
+#: A 3-vector argument: a sequence of floats or a numpy array.
+Vec3 = Sequence[float] | FloatArray
 from .errors import InvalidReferenceError
 
 __all__ = [
@@ -78,7 +81,7 @@ def _frame(normal: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     return u, np.cross(n, u), n
 
 
-def _unit(vec: Sequence[float], name: str) -> FloatArray:
+def _unit(vec: Vec3, name: str) -> FloatArray:
     v = as_vector(vec, 3, name)
     nrm = float(np.linalg.norm(v))
     if nrm < 1e-12:
@@ -94,13 +97,13 @@ def _positive(x: float, name: str) -> float:
 
 
 def circle_on_plane(
-    center: Sequence[float],
-    normal: Sequence[float],
+    center: Vec3,
+    normal: Vec3,
     radius: float,
     *,
     start_angle: float = 0.0,
     turns: float = 1.0,
-    u_axis: Sequence[float] | None = None,
+    u_axis: Vec3 | None = None,
 ) -> Path:
     """A circle of ``radius`` (m) about ``center`` in the plane with ``normal``.
 
@@ -130,9 +133,9 @@ def circle_on_plane(
 
 
 def raster_on_plane(
-    origin: Sequence[float],
-    normal: Sequence[float],
-    direction: Sequence[float],
+    origin: Vec3,
+    normal: Vec3,
+    direction: Vec3,
     length: float,
     spacing: float,
     lines: int,
@@ -181,11 +184,11 @@ def raster_on_plane(
 
 
 def latitude_circle(
-    center: Sequence[float],
+    center: Vec3,
     radius: float,
     polar_angle: float,
     *,
-    axis: Sequence[float] = (0.0, 0.0, 1.0),
+    axis: Vec3 = (0.0, 0.0, 1.0),
     start_angle: float = 0.0,
     turns: float = 1.0,
 ) -> Path:
@@ -206,13 +209,13 @@ def latitude_circle(
 
 
 def spiral_on_sphere(
-    center: Sequence[float],
+    center: Vec3,
     radius: float,
     polar_start: float,
     polar_end: float,
     turns: float,
     *,
-    axis: Sequence[float] = (0.0, 0.0, 1.0),
+    axis: Vec3 = (0.0, 0.0, 1.0),
     start_angle: float = 0.0,
 ) -> Path:
     """A spherical spiral: the polar angle goes linearly from ``polar_start`` to
@@ -232,8 +235,8 @@ def spiral_on_sphere(
 
 
 def line_on_cylinder(
-    point: Sequence[float],
-    axis: Sequence[float],
+    point: Vec3,
+    axis: Vec3,
     radius: float,
     angle: float,
     start: float,

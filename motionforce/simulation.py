@@ -26,6 +26,7 @@ error) for robustness studies.
 from __future__ import annotations
 
 import csv
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -398,7 +399,7 @@ class Simulator:
                     "v0) to get a consistent initial state."
                 )
         step = self._dt if self._mode == "continuous" else self._Tc
-        n = round((t_final - t0) / step)
+        n = math.floor((t_final - t0) / step + 1e-9)  # never step past t_final
         rows = _Rows()
         bar = None
         if progress:

@@ -205,6 +205,10 @@ class TaskReference(MotionReference):
         )
         q_init = self._posture if q_start is None else as_vector(q_start, robot.nq, "q_start")
         self._surface_tol = float(surface_tolerance)
+        ws = robot.workspace  # task rows: only the workspace's coordinates
+        self._pos_rows = [i for i, a in enumerate(("x", "y", "z")) if a in ws]
+        self._rot_rows = [i for i, a in enumerate(("rx", "ry", "rz")) if a in ws]
+        self._tilt_in_workspace = "rx" in ws and "ry" in ws
         self._R_fixed: FloatArray | None = None
         step = as_scalar(grid_step, "grid_step")
         if step <= 0:
@@ -307,10 +311,13 @@ class TaskReference(MotionReference):
         p, R = np.array(M.translation), np.array(M.rotation)
         J6 = np.reshape(pin.computeFrameJacobian(model, data, q, fid, _LWA), (6, model.nv))
         pD = self.desired_position(t)
-        res = [p - pD]
-        jac = [J6[:3]]
+        pos = self._pos_rows
+        res = [(p - pD)[pos]]
+        jac = [J6[pos]]
         Rd = self.desired_rotation(t, pD, R)
-        if Rd is None:  # tool axis along the inward normal: two rows t_i . (R a) = 0
+        if Rd is None and not self._tilt_in_workspace:
+            pass  # a planar workspace has no tilt: the "normal" rule adds no rows
+        elif Rd is None:  # tool axis along the inward normal: two rows t_i . (R a) = 0
             n_in = -self._surface_normal(pD, R, t)
             e = np.eye(3)[int(np.argmin(np.abs(n_in)))]
             t1 = e - (e @ n_in) * n_in
@@ -328,17 +335,26 @@ class TaskReference(MotionReference):
             jac.append(np.vstack([np.cross(Ra, t1), np.cross(Ra, t2)]) @ J6[3:])
         else:
             E = R @ Rd.T
-            res.append(np.asarray(pin.log3(E), dtype=float))
-            jac.append(np.asarray(pin.Jlog3(E), dtype=float) @ E.T @ J6[3:])
+            rot = self._rot_rows
+            res.append(np.asarray(pin.log3(E), dtype=float)[rot])
+            jac.append((np.asarray(pin.Jlog3(E), dtype=float) @ E.T @ J6[3:])[rot])
         return np.concatenate(res), np.vstack(jac), p
 
     def _solve_node(self, q: FloatArray, t: float) -> FloatArray:
         ik = self._ik
         model = self._model
         for _ in range(ik.max_iterations):
-            r, J, _ = self._task(q, t)
+            r, J, p = self._task(q, t)
             JJt = J @ J.T
             k = JJt.shape[0]
+            if np.linalg.cond(JJt) > 1e14:
+                raise InvalidReferenceError(
+                    f"the task Jacobian is singular at t = {t:.4g} s near the point "
+                    f"{np.round(self.desired_position(t), 6).tolist()} m (end-effector at "
+                    f"{np.round(p, 6).tolist()}): the arm is at a singularity or cannot realise "
+                    f"the {k} task rows (workspace {list(self._robot.workspace)}). Start from "
+                    "another q_start or change the orientation rule."
+                )
             try:
                 y = np.linalg.solve(JJt + ik.damping * np.eye(k), r)
             except np.linalg.LinAlgError:
@@ -451,6 +467,13 @@ class TaskReference(MotionReference):
         self._H = np.array(H)
         self._P0, self._V0, self._A0 = np.array(P0), np.array(V0), np.array(A0)
         self._P1, self._V1, self._A1 = np.array(P1), np.array(V1), np.array(A1)
+        # at a breakpoint the two one-sided velocity estimates agree to the FD error; use
+        # their mean on both sides so that q_D is exactly C1 (qdd_D may jump there)
+        for i in range(1, len(starts)):  # consecutive intervals share their node
+            if not np.array_equal(self._V1[i - 1], self._V0[i]):
+                mean = 0.5 * (self._V1[i - 1] + self._V0[i])
+                self._V1[i - 1] = mean
+                self._V0[i] = mean
         self._qd = qd_nodes
         # node accelerations (right-sided at breakpoints) for inspection
         self._qdd = np.vstack([self._A0, self._A1[-1:]])

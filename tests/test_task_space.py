@@ -251,3 +251,33 @@ def test_a_path_crossing_a_joint_limit_is_rejected_with_the_joint() -> None:
     assert where is not None
     point = np.array([float(x) for x in where.group(1).split(",")])
     np.testing.assert_allclose(point, path(scaling(t)[0]), atol=2e-3)  # 4 decimals, t rounded
+
+
+def test_planar_workspace_reference_follows_the_path() -> None:
+    """A planar arm (workspace "xyrz"): the task rows are the workspace's (x, y, rz), so the
+    3-DOF arm on a line of the plane has a square task; FK of q_D(t) is on the path with the
+    start orientation."""
+    robot = mf.Robot.from_urdf(mf.planar_arm_urdf(3, 0.4), "ee", workspace="xyrz")
+    q0 = np.array([0.3, 1.2, 0.8])
+    model = robot.model
+    data = model.createData()
+    fid = robot.ee_frame_id
+    pin.forwardKinematics(model, data, q0)
+    pin.updateFramePlacement(model, data, fid)
+    p0 = np.array(data.oMf[fid].translation)
+    R0 = np.array(data.oMf[fid].rotation)
+
+    def line(s: float) -> np.ndarray:
+        return p0 + np.array([-0.1 * s, 0.0, 0.0])
+
+    ref = TaskReference(
+        robot, Plane(p0, (0.0, 1.0, 0.0)), line, 1.0, orientation="fixed", q_start=q0, posture=q0
+    )
+    for t in np.linspace(0.0, 1.0, 23):
+        q = ref.sample(float(t)).q
+        pin.forwardKinematics(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        np.testing.assert_allclose(
+            data.oMf[fid].translation, ref.desired_position(float(t)), rtol=0, atol=1e-9
+        )
+        np.testing.assert_allclose(data.oMf[fid].rotation, R0, rtol=0, atol=1e-9)
