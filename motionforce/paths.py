@@ -15,10 +15,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from ._validation import FloatArray, as_scalar, as_vector
+from .errors import InvalidReferenceError
 
 #: A 3-vector argument: a sequence of floats or a numpy array.
 Vec3 = Sequence[float] | FloatArray
-from .errors import InvalidReferenceError
 
 __all__ = [
     "Path",
