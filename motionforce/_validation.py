@@ -12,6 +12,14 @@ from .errors import NonFiniteError, ShapeError
 
 FloatArray = npt.NDArray[np.float64]
 
+# np.add.reduce directly: ndarray.sum adds a Python-level wrapper call per use
+_add_reduce = np.add.reduce
+
+
+def fast_sum(arr: FloatArray) -> float:
+    """Sum of all entries of a float array (NaN or inf if any entry is)."""
+    return float(_add_reduce(arr, None))
+
 
 def as_vector(value: Any, size: int, name: str, *, hint: str = "") -> FloatArray:
     """Return ``value`` as a finite float vector of length ``size`` or raise.
@@ -22,7 +30,7 @@ def as_vector(value: Any, size: int, name: str, *, hint: str = "") -> FloatArray
     """
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
         # fast path for the control loop: already a float vector of the right size
-        if math.isfinite(float(value.sum())):
+        if math.isfinite(fast_sum(value)):
             return value
         check_finite(value, name)
     try:
@@ -71,7 +79,7 @@ def as_scalar(value: Any, name: str) -> float:
 def check_finite(arr: FloatArray, name: str) -> None:
     """Raise :class:`NonFiniteError` naming the first bad entry if ``arr`` has NaN/inf."""
     # fast path: the sum of finite entries is finite (|x| near 1e308 aside)
-    if math.isfinite(float(arr.sum())):
+    if math.isfinite(fast_sum(arr)):
         return
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]

@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._validation import FloatArray, as_scalar, as_vector
+from ._validation import FloatArray, as_scalar, as_vector, fast_sum
 from .constraints.base import Constraint
 from .errors import InvalidReferenceError
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
@@ -285,13 +285,17 @@ class MotionForceController:
             SingularPartitionError: the partition became singular.
         """
         t = as_scalar(t, "t")
-        state = self._state.update(q, v)
         Z = self._integral if integral is None else as_vector(integral, self._nv, "integral")
         Wi = (
             self._force_integral
             if force_integral is None
             else as_vector(force_integral, self._k, "force_integral")
         )
+        return self._evaluate(t, q, v, Z, Wi)
+
+    def _evaluate(self, t: float, q: Any, v: Any, Z: FloatArray, Wi: FloatArray) -> ControlOutput:
+        """:meth:`evaluate` with ``t`` and the integral states already validated."""
+        state = self._state.update(q, v)
         ref = self._motion.sample(t)
         if ref.q.shape != (self._robot.nq,) or ref.v.shape != (self._nv,):
             raise InvalidReferenceError(
@@ -444,9 +448,9 @@ class MotionForceController:
         try:
             if self._filter is not None:
                 w = self._filter.update(w)
-            out = self.evaluate(t, q, v, Z, W)
+            out = self._evaluate(t, q, v, Z, W)
             tau = out.torque(w)
-            if not math.isfinite(float(tau.sum())):  # inputs were finite: report loudly
+            if not math.isfinite(fast_sum(tau)):  # inputs were finite: report loudly
                 raise InvalidReferenceError(
                     f"the control law produced a non-finite torque {tau.tolist()} at t = {t}; "
                     "check the references and gains."

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._validation import FloatArray, as_scalar, as_vector, check_finite
+from ._validation import FloatArray, as_scalar, as_vector, check_finite, fast_sum
 from .constraints.base import Constraint
 from .errors import (
     ConstraintError,
@@ -340,7 +340,10 @@ class ConstraintManifold:
                 and terms.h_t.shape == (m,)
                 and terms.drift.shape == (m,)
                 and math.isfinite(
-                    float(terms.h.sum() + terms.G.sum() + terms.h_t.sum() + terms.drift.sum())
+                    fast_sum(terms.h)
+                    + fast_sum(terms.G)
+                    + fast_sum(terms.h_t)
+                    + fast_sum(terms.drift)
                 )
             )
         except AttributeError:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._validation import FloatArray
+from ._validation import FloatArray, fast_sum
 from .errors import InvalidReferenceError
 
 __all__ = [
@@ -59,7 +59,7 @@ def _checked(arr: Any, size: int, what: str, t: float) -> FloatArray:
             f"the motion reference returned {what} of shape {np.shape(arr)} at t = {t}; "
             f"expected ({size},)."
         )
-    if not math.isfinite(float(out.sum())):
+    if not math.isfinite(fast_sum(out)):
         raise InvalidReferenceError(
             f"the motion reference returned a non-finite {what} = {out.tolist()} at t = {t}."
         )
@@ -202,9 +202,13 @@ class ConstraintForce(ForceReference):
                 f"ConstraintForce has {self._f.size} magnitudes but the constraint has m = {m} "
                 "rows; give one per row or a scalar."
             )
-        norms = np.linalg.norm(G_w, axis=1)
+        scale = self.scale(t)
+        if m == 1:
+            g = G_w[0]
+            return np.asarray(g * (-(float(self._f[0]) * scale) / math.sqrt(float(g @ g))))
+        norms = np.sqrt(np.einsum("ij,ij->i", G_w, G_w))
         G_hat = G_w / norms[:, None]
-        return np.asarray(-(G_hat.T @ (self._f * self.scale(t))), dtype=float)
+        return np.asarray(-(G_hat.T @ (self._f * scale)), dtype=float)
 
 
 class ZeroForce(ForceReference):

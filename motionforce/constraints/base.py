@@ -36,9 +36,12 @@ FloatArray = npt.NDArray[np.float64]
 __all__ = ["Constraint", "ConstraintTerms"]
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ConstraintTerms:
     """All terms of a constraint at one placement, time and twist.
+
+    A plain record (not frozen, for speed in the control loop): treat it as read-only;
+    built-in constraints may return shared read-only arrays (e.g. a constant ``G``).
 
     Attributes:
         h: value ``h(chi, t)``, shape (m,).

@@ -17,6 +17,9 @@ from .base import Constraint, ConstraintTerms, FloatArray
 
 __all__ = ["Plane"]
 
+_ZERO1 = np.zeros(1)
+_ZERO1.flags.writeable = False
+
 
 class Plane(Constraint):
     """The end-effector origin on a plane: ``h = n . (p - p0)`` (m), ``m = 1`` (eqn 3.1).
@@ -49,6 +52,8 @@ class Plane(Constraint):
         self._offset = float(self._normal @ p0)
         self._G = np.zeros((1, 6))
         self._G[0, :3] = self._normal
+        self._G_ro = self._G.view()
+        self._G_ro.flags.writeable = False
 
     @property
     def point(self) -> FloatArray:
@@ -76,9 +81,8 @@ class Plane(Constraint):
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
         as_vector(twist, 6, "twist")
-        return ConstraintTerms(
-            h=self.value(placement, t), G=self._G.copy(), h_t=np.zeros(1), drift=np.zeros(1)
-        )
+        # G, h_t and the drift are constant: shared read-only arrays, no allocation per step
+        return ConstraintTerms(h=self.value(placement, t), G=self._G_ro, h_t=_ZERO1, drift=_ZERO1)
 
     def __repr__(self) -> str:
         return f"Plane(point={self._point.tolist()}, normal={self._normal.tolist()})"
