@@ -6,6 +6,14 @@ Subcommands:
     Load a URDF file or an example-robot-data robot and print its joints, frames, total
     mass and the dynamic terms ``D``, ``H`` and ``J_E`` at the reference configuration.
 
+``paper --out DIR``
+    The paper's Section 5 reproduction (:mod:`motionforce.paper`): CSV, metrics, plots,
+    ``replay.html`` and a summary table.
+
+``example NAME``
+    One of the worked examples (:mod:`motionforce.scenarios`): a real arm following a path
+    on a surface while pressing on it, with its tracking and force figures.
+
 Adding a subcommand takes two small functions: ``_cmd_NAME(args) -> int`` doing the work
 and ``_register_NAME(subparsers)`` declaring its arguments with
 ``parser.set_defaults(func=_cmd_NAME)``; then append ``_register_NAME`` to
