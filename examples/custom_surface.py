@@ -24,7 +24,6 @@ Run::
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from motionforce import scenarios
@@ -34,24 +33,15 @@ NAME = "custom_surface"
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run, print the figures; show the plots unless ``--no-show``."""
-    parser = argparse.ArgumentParser(description=scenarios.EXAMPLES[NAME].summary)
-    scenarios.add_arguments(parser)
+    parser = scenarios.script_parser(NAME)
     parser.add_argument(
         "--numerical",
         action="store_true",
         help="let FunctionConstraint differentiate h numerically (no analytic G, drift)",
     )
-    parser.add_argument(
-        "--no-show", action="store_true", help="headless: do not open the plot windows"
-    )
     args = parser.parse_args(argv)
     scenario = scenarios.build_custom_surface(numerical_derivatives=args.numerical)
-    result = scenarios.run_and_report(
-        scenario, scenarios.options_from_args(args), args.out, plots=not args.no_plots
-    )
-    if not args.no_show:
-        scenarios.show(result)
-    return 0
+    return scenarios.run_script(scenario, args)
 
 
 if __name__ == "__main__":

@@ -18,7 +18,6 @@ Run::
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from motionforce import scenarios
@@ -28,18 +27,8 @@ NAME = "panda_polish_table"
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run, print the figures; show the plots unless ``--no-show``."""
-    parser = argparse.ArgumentParser(description=scenarios.EXAMPLES[NAME].summary)
-    scenarios.add_arguments(parser)
-    parser.add_argument(
-        "--no-show", action="store_true", help="headless: do not open the plot windows"
-    )
-    args = parser.parse_args(argv)
-    result = scenarios.run_and_report(
-        NAME, scenarios.options_from_args(args), args.out, plots=not args.no_plots
-    )
-    if not args.no_show:
-        scenarios.show(result)
-    return 0
+    args = scenarios.script_parser(NAME).parse_args(argv)
+    return scenarios.run_script(NAME, args)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ Run::
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from motionforce import scenarios
@@ -29,25 +28,15 @@ NAME = "ur5_flat_face"
 
 def main(argv: list[str] | None = None) -> int:
     """Parse the options, run, print the figures; show the plots unless ``--no-show``."""
-    parser = argparse.ArgumentParser(description=scenarios.EXAMPLES[NAME].summary)
-    scenarios.add_arguments(parser)
+    parser = scenarios.script_parser(NAME)
     parser.add_argument(
         "--path",
         choices=("figure_eight", "raster"),
         default="figure_eight",
         help="the wiping path (default: figure_eight)",
     )
-    parser.add_argument(
-        "--no-show", action="store_true", help="headless: do not open the plot windows"
-    )
     args = parser.parse_args(argv)
-    scenario = scenarios.build_ur5_flat_face(path=args.path)
-    result = scenarios.run_and_report(
-        scenario, scenarios.options_from_args(args), args.out, plots=not args.no_plots
-    )
-    if not args.no_show:
-        scenarios.show(result)
-    return 0
+    return scenarios.run_script(scenarios.build_ur5_flat_face(path=args.path), args)
 
 
 if __name__ == "__main__":

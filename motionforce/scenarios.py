@@ -1281,3 +1281,23 @@ def show(result: ScenarioResult) -> None:
 
     figures(result, new_figure=lambda: plt.figure(figsize=(8, 6), layout="constrained"))
     plt.show()
+
+
+def script_parser(name: str) -> argparse.ArgumentParser:
+    """The argument parser of ``examples/<name>.py``: :func:`add_arguments` plus
+    ``--no-show`` (headless: no plot windows). Scripts may add their own options."""
+    parser = argparse.ArgumentParser(description=EXAMPLES[name].summary)
+    add_arguments(parser)
+    parser.add_argument(
+        "--no-show", action="store_true", help="headless: do not open the plot windows"
+    )
+    return parser
+
+
+def run_script(example: str | Scenario, args: argparse.Namespace) -> int:
+    """Run an example script's parsed options: run, print the figures, write ``--out``,
+    and show the plots unless ``--no-show``. Returns the exit code (0)."""
+    result = run_and_report(example, options_from_args(args), args.out, plots=not args.no_plots)
+    if not args.no_show:
+        show(result)
+    return 0
