@@ -13,17 +13,17 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .._validation import as_scalar, as_vector
+from .._validation import as_vector
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintTerms, FloatArray
+from ._round import RoundSurface, check_radius_side
+from .base import ConstraintTerms, FloatArray
 
 __all__ = ["Circle"]
 
-_SIDES = ("inside", "outside")
 _PLANES = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 
-class Circle(Constraint):
+class Circle(RoundSurface):
     """The end-effector origin on a circle in a coordinate plane, squared form, ``m = 1``.
 
     Only the two in-plane coordinates of the end-effector origin enter; the third
@@ -67,17 +67,15 @@ class Circle(Constraint):
             raise ConstraintError(
                 "Circle needs a radius (metres): Circle(center=(cx, cy), radius=r)."
             )
-        r = as_scalar(radius, "Circle radius")
-        if r <= 0.0:
-            raise ConstraintError(
-                f"Circle radius must be > 0 (metres), got {r!r}; use a positive radius and "
-                "choose side='inside' or side='outside' for the orientation of the surface."
-            )
-        if side not in _SIDES:
-            raise ConstraintError(
-                f"Circle side must be 'inside' (tool inside the ring, the paper's case) or "
-                f"'outside' (tool outside the disc), got {side!r}."
-            )
+        r, side = check_radius_side(
+            "Circle",
+            radius,
+            side,
+            {
+                "inside": "tool inside the ring, the paper's case",
+                "outside": "tool outside the disc",
+            },
+        )
         if plane not in _PLANES:
             raise ConstraintError(f"Circle plane must be one of {sorted(_PLANES)}, got {plane!r}.")
         self._radius = r
@@ -92,23 +90,9 @@ class Circle(Constraint):
         return self._center.copy()
 
     @property
-    def radius(self) -> float:
-        """The radius ``r`` (m)."""
-        return self._radius
-
-    @property
-    def side(self) -> str:
-        """``"inside"`` or ``"outside"``: the side of the circle where the tool is."""
-        return self._side
-
-    @property
     def plane(self) -> str:
         """The coordinate plane: ``"xy"``, ``"xz"`` or ``"yz"``."""
         return self._plane
-
-    @property
-    def dim(self) -> int:
-        return 1
 
     def _offset(self, placement: pin.SE3) -> tuple[float, float]:
         p = placement.translation

@@ -12,16 +12,15 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .._validation import as_scalar, as_vector
+from .._validation import as_vector
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintTerms, FloatArray
+from ._round import RoundSurface, check_radius_side
+from .base import ConstraintTerms, FloatArray
 
 __all__ = ["Cylinder"]
 
-_SIDES = ("outside", "inside")
 
-
-class Cylinder(Constraint):
+class Cylinder(RoundSurface):
     """The end-effector origin on an infinite circular cylinder (eqn 3.1), ``m = 1``.
 
     Args:
@@ -53,17 +52,12 @@ class Cylinder(Constraint):
                 f"Cylinder axis must be a non-zero vector, got {a.tolist()} (norm {norm:.3g}); "
                 "pass the direction of the cylinder's axis, e.g. (0, 0, 1)."
             )
-        r = as_scalar(radius, "Cylinder radius")
-        if r <= 0.0:
-            raise ConstraintError(
-                f"Cylinder radius must be > 0 (metres), got {r!r}; use a positive radius and "
-                "choose side='outside' or side='inside' for the orientation of the surface."
-            )
-        if side not in _SIDES:
-            raise ConstraintError(
-                f"Cylinder side must be 'outside' (tool outside the rod) or 'inside' (tool "
-                f"inside the pipe), got {side!r}."
-            )
+        r, side = check_radius_side(
+            "Cylinder",
+            radius,
+            side,
+            {"outside": "tool outside the rod", "inside": "tool inside the pipe"},
+        )
         self._axis = a / norm
         self._proj = np.eye(3) - np.outer(self._axis, self._axis)
         self._radius = r
@@ -79,20 +73,6 @@ class Cylinder(Constraint):
     def axis(self) -> FloatArray:
         """The unit axis direction (world frame), shape (3,)."""
         return self._axis.copy()
-
-    @property
-    def radius(self) -> float:
-        """The radius ``r`` (m)."""
-        return self._radius
-
-    @property
-    def side(self) -> str:
-        """``"outside"`` or ``"inside"``: the side of the surface where the tool is."""
-        return self._side
-
-    @property
-    def dim(self) -> int:
-        return 1
 
     def _radial(self, placement: pin.SE3) -> tuple[FloatArray, float]:
         e = self._proj @ (placement.translation - self._point)

@@ -12,16 +12,15 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from .._validation import as_scalar, as_vector
+from .._validation import as_vector
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintTerms, FloatArray
+from ._round import RoundSurface, check_radius_side
+from .base import ConstraintTerms, FloatArray
 
 __all__ = ["Sphere"]
 
-_SIDES = ("outside", "inside")
 
-
-class Sphere(Constraint):
+class Sphere(RoundSurface):
     """The end-effector origin on a sphere (eqn 3.1), ``m = 1``, ``h`` in metres.
 
     Args:
@@ -45,17 +44,12 @@ class Sphere(Constraint):
 
     def __init__(self, center: Any, radius: float, side: str = "outside") -> None:
         self._center = as_vector(center, 3, "Sphere center")
-        r = as_scalar(radius, "Sphere radius")
-        if r <= 0.0:
-            raise ConstraintError(
-                f"Sphere radius must be > 0 (metres), got {r!r}; use a positive radius and "
-                "choose side='outside' or side='inside' for the orientation of the surface."
-            )
-        if side not in _SIDES:
-            raise ConstraintError(
-                f"Sphere side must be 'outside' (tool outside the ball) or 'inside' (tool "
-                f"inside the shell), got {side!r}."
-            )
+        r, side = check_radius_side(
+            "Sphere",
+            radius,
+            side,
+            {"outside": "tool outside the ball", "inside": "tool inside the shell"},
+        )
         self._radius = r
         self._side = side
         self._sign = 1.0 if side == "outside" else -1.0
@@ -64,20 +58,6 @@ class Sphere(Constraint):
     def center(self) -> FloatArray:
         """The centre ``c`` (m, world frame), shape (3,)."""
         return self._center.copy()
-
-    @property
-    def radius(self) -> float:
-        """The radius ``r`` (m)."""
-        return self._radius
-
-    @property
-    def side(self) -> str:
-        """``"outside"`` or ``"inside"``: the side of the surface where the tool is."""
-        return self._side
-
-    @property
-    def dim(self) -> int:
-        return 1
 
     def _offset(self, placement: pin.SE3) -> tuple[FloatArray, float]:
         d = placement.translation - self._center
