@@ -265,6 +265,10 @@ class ConstraintManifold:
         self._data = robot.model.createData()  # for Newton; never the controller's Data
         self._workspace_checked = False
         self._index_cache: dict[Any, Any] = {}
+        self._last_part: Partition | None = None
+        self._last_idx: tuple[Any, Any] = (None, None)
+        self._last_tpl_part: Partition | None = None
+        self._last_tpl: FloatArray = np.zeros((0, 0))
         self._stationary = bool(constraint.is_stationary)
         # workspace columns of G: None (all six), a slice (contiguous) or an index array
         if len(rows) == 6:
@@ -384,19 +388,25 @@ class ConstraintManifold:
             )
 
     def _index_arrays(self, part: Partition) -> tuple[Any, Any]:
+        if part is self._last_part:
+            return self._last_idx
         cached = self._index_cache.get(part)
         if cached is None:
             cached = (np.array(part.independent, dtype=int), np.array(part.dependent, dtype=int))
             self._index_cache[part] = cached
+        self._last_part, self._last_idx = part, cached
         return cached
 
     def _J_g_template(self, part: Partition) -> FloatArray:
+        if part is self._last_tpl_part:
+            return self._last_tpl
         key = ("J_g", part)
         tpl = self._index_cache.get(key)
         if tpl is None:
             tpl = np.zeros((self._nv, self.l))
             tpl[list(part.independent), self._arange_l] = 1.0
             self._index_cache[key] = tpl
+        self._last_tpl_part, self._last_tpl = part, tpl
         return tpl
 
     def _conditioning(self, A: FloatArray, A2inv: FloatArray) -> float:
@@ -467,15 +477,23 @@ class ConstraintManifold:
                 "start or path away from it."
             )
         ind, dep = self._index_arrays(part)
-        grad_g = -A2inv @ A[:, ind]
         J_g = self._J_g_template(part).copy()
-        J_g[dep] = grad_g
         nv = self._nv
         gbar = np.zeros(nv)
         accel = np.zeros(nv)
-        if not self._stationary:
-            gbar[dep] = -A2inv @ terms.h_t
-        accel[dep] = -A2inv @ gamma
+        if self._m == 1:  # scalar A2: no small matrix products
+            d0, inv = part.dependent[0], float(A2inv[0, 0])
+            grad_g = A[:, ind] * (-inv)
+            J_g[d0] = grad_g[0]
+            if not self._stationary:
+                gbar[d0] = -inv * float(terms.h_t[0])
+            accel[d0] = -inv * float(gamma[0])
+        else:
+            grad_g = -A2inv @ A[:, ind]
+            J_g[dep] = grad_g
+            if not self._stationary:
+                gbar[dep] = -A2inv @ terms.h_t
+            accel[dep] = -A2inv @ gamma
         J = state.J_E @ J_g
         G_w = G if self._G_cols is None else G[:, self._G_cols]
         # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
