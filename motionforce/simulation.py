@@ -28,6 +28,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import sys
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -366,7 +367,7 @@ class Simulator:
         t_final: float,
         *,
         t0: float = 0.0,
-        progress: bool = False,
+        progress: bool | None = None,
         log_every: int = 1,
     ) -> SimulationLog:
         """Simulate from ``(q0, v0)`` at ``t0`` to ``t_final`` (s).
@@ -375,7 +376,8 @@ class Simulator:
         gives one). The controller's integrals are reset first.
 
         Args:
-            progress: show a tqdm progress bar.
+            progress: show a tqdm progress bar; ``None`` (default): only for long runs
+                (over 5000 steps) when standard error is a terminal.
             log_every: keep one row in this many steps (control periods in sampled mode).
 
         Raises:
@@ -402,6 +404,8 @@ class Simulator:
         n = math.floor((t_final - t0) / step + 1e-9)  # never step past t_final
         rows = _Rows()
         bar = None
+        if progress is None:
+            progress = n > 5000 and sys.stderr.isatty()
         if progress:
             from tqdm import tqdm
 
