@@ -3,9 +3,13 @@
 Computed torque + projections on the motion and force subspaces (the paper's eqn 4.24),
 for any URDF, any holonomic contact constraint, fixed or moving surfaces. Conventions
 (units, frames, wrench signs) are documented once in :mod:`motionforce.conventions`.
+
+Views (:mod:`motionforce.viz`), the paper reproduction (:mod:`motionforce.paper`) and the
+worked examples (:mod:`motionforce.scenarios`) are imported on demand: they pull in
+meshcat and matplotlib.
 """
 
-from . import constraints, conventions, errors
+from . import constraints, conventions, errors, paths, timing
 from ._version import __version__
 from .controller import (
     ControlOutput,
@@ -30,6 +34,7 @@ from .references import (
 )
 from .robot import Robot, RobotState, WorkspaceDynamics
 from .simulation import SimulationLog, Simulator
+from .task_space import TaskReference
 from .urdf_tools import planar_arm_urdf
 
 __all__ = [
@@ -53,6 +58,7 @@ __all__ = [
     "SampledForceLoopWarning",
     "SimulationLog",
     "Simulator",
+    "TaskReference",
     "WorkspaceDynamics",
     "WrenchFunction",
     "ZeroForce",
@@ -61,6 +67,8 @@ __all__ = [
     "conventions",
     "errors",
     "lti_error_solution",
+    "paths",
     "planar_arm_urdf",
     "sampled_force_loop_pole",
+    "timing",
 ]
