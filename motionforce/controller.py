@@ -192,6 +192,7 @@ class MotionForceController:
         self._integral = np.zeros(self._nv)
         self._force_integral = np.zeros(self._k)
         self._last: tuple[float, FloatArray, FloatArray] | None = None
+        self._last_output: ControlOutput | None = None
         self._warned_projection = False
         if self._period is not None:
             self.check_sampled_stability(self._period)
@@ -220,6 +221,17 @@ class MotionForceController:
         return self._state
 
     @property
+    def last_output(self) -> ControlOutput:
+        """The :class:`ControlOutput` of the last successful :meth:`compute` call.
+
+        Raises:
+            InvalidReferenceError: before the first :meth:`compute` (or after :meth:`reset`).
+        """
+        if self._last_output is None:
+            raise InvalidReferenceError("last_output is only set by compute(); call it first.")
+        return self._last_output
+
+    @property
     def integral_state(self) -> FloatArray:
         """Joint-space integral state ``Z`` (nv,); ``int e = Z[q1 indices]``.
 
@@ -245,6 +257,7 @@ class MotionForceController:
         self._integral[:] = 0.0
         self._force_integral[:] = 0.0
         self._last = None
+        self._last_output = None
         if self._filter is not None:
             self._filter.reset()
 
@@ -461,4 +474,5 @@ class MotionForceController:
             raise
         self._integral, self._force_integral = Z, W
         self._last = (t, out.integral_rate, out.force_error(w))
+        self._last_output = out
         return tau

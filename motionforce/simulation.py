@@ -531,8 +531,8 @@ class Simulator:
         for i in range(n + 1):
             tau_cmd = ctrl.compute(t, q, v, measured)
             tau = np.clip(tau_cmd, -self._effort, self._effort) if self._clip else tau_cmd
-            out = ctrl.evaluate(t, q, v)  # for the log: same integrals as compute() used
-            P = self._plant_terms(q, v, t)
+            out = ctrl.last_output  # what compute() evaluated (same state, same integrals)
+            P = self._plant_terms(q, v, t, out)
             _, lam, wrench = self._solve(P, tau, None)
             self._contact_guard(t, lam, P.get("h", np.zeros(0)), P.get("G_w", np.zeros((0, 1))))
             if i % every == 0 or i == n:

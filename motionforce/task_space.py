@@ -49,7 +49,7 @@ from .references import JointSample, MotionReference
 from .robot import Robot
 from .timing import QuinticScaling, TimeScaling
 
-__all__ = ["IKSettings", "TaskReference", "hermite_quintic"]
+__all__ = ["IKSettings", "TaskReference"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -90,49 +90,35 @@ def _fd_weights(offsets: FloatArray, order: int) -> FloatArray:
     return np.linalg.solve(V, rhs)
 
 
-def hermite_quintic(
-    h: float,
-    p0: FloatArray,
-    v0: FloatArray,
-    a0: FloatArray,
-    p1: FloatArray,
-    v1: FloatArray,
-    a1: FloatArray,
-    u: float,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Quintic Hermite interpolation on an interval of length ``h`` at ``u in [0, 1]``.
+#: Monomial coefficients (rows: u^0..u^5) of the quintic Hermite basis functions for
+#: (p0, h v0, h^2 a0, p1, h v1, h^2 a1) on ``u in [0, 1]``: the interpolant matches value,
+#: first and second derivative at both ends of each interval.
+_HERMITE = np.array(
+    [
+        [1.0, 0.0, 0.0, -10.0, 15.0, -6.0],
+        [0.0, 1.0, 0.0, -6.0, 8.0, -3.0],
+        [0.0, 0.0, 0.5, -1.5, 1.5, -0.5],
+        [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
+        [0.0, 0.0, 0.0, -4.0, 7.0, -3.0],
+        [0.0, 0.0, 0.0, 0.5, -1.0, 0.5],
+    ]
+).T
 
-    Matches value, first and second derivative at both ends; returns the value and its
-    first two derivatives with respect to time.
-    """
-    u2 = u * u
-    u3 = u2 * u
-    u4 = u3 * u
-    u5 = u4 * u
-    # basis functions and derivatives (w.r.t. u)
-    H0 = 1 - 10 * u3 + 15 * u4 - 6 * u5
-    H1 = u - 6 * u3 + 8 * u4 - 3 * u5
-    H2 = 0.5 * u2 - 1.5 * u3 + 1.5 * u4 - 0.5 * u5
-    H5 = 10 * u3 - 15 * u4 + 6 * u5
-    H4 = -4 * u3 + 7 * u4 - 3 * u5
-    H3 = 0.5 * u3 - u4 + 0.5 * u5
-    dH0 = -30 * u2 + 60 * u3 - 30 * u4
-    dH1 = 1 - 18 * u2 + 32 * u3 - 15 * u4
-    dH2 = u - 4.5 * u2 + 6 * u3 - 2.5 * u4
-    dH5 = -dH0
-    dH4 = -12 * u2 + 28 * u3 - 15 * u4
-    dH3 = 1.5 * u2 - 4 * u3 + 2.5 * u4
-    ddH0 = -60 * u + 180 * u2 - 120 * u3
-    ddH1 = -36 * u + 96 * u2 - 60 * u3
-    ddH2 = 1 - 9 * u + 18 * u2 - 10 * u3
-    ddH5 = -ddH0
-    ddH4 = -24 * u + 84 * u2 - 60 * u3
-    ddH3 = 3 * u - 12 * u2 + 10 * u3
-    hv0, ha0, hv1, ha1 = h * v0, h * h * a0, h * v1, h * h * a1
-    q = H0 * p0 + H1 * hv0 + H2 * ha0 + H5 * p1 + H4 * hv1 + H3 * ha1
-    qd = (dH0 * p0 + dH1 * hv0 + dH2 * ha0 + dH5 * p1 + dH4 * hv1 + dH3 * ha1) / h
-    qdd = (ddH0 * p0 + ddH1 * hv0 + ddH2 * ha0 + ddH5 * p1 + ddH4 * hv1 + ddH3 * ha1) / (h * h)
-    return q, qd, qdd
+
+def _hermite_coefficients(
+    H: FloatArray,
+    P0: FloatArray,
+    V0: FloatArray,
+    A0: FloatArray,
+    P1: FloatArray,
+    V1: FloatArray,
+    A1: FloatArray,
+) -> FloatArray:
+    """Per-interval monomial coefficients ``c[i, k]`` (k = 0..5) of ``q(u)``, shape
+    (intervals, 6, nv), from the Hermite data of each interval."""
+    h = H[:, None]
+    data = np.stack([P0, h * V0, h * h * A0, P1, h * V1, h * h * A1], axis=1)  # (n, 6, nv)
+    return np.einsum("kj,njv->nkv", _HERMITE, data)
 
 
 class TaskReference(MotionReference):
@@ -474,6 +460,9 @@ class TaskReference(MotionReference):
                 mean = 0.5 * (self._V1[i - 1] + self._V0[i])
                 self._V1[i - 1] = mean
                 self._V0[i] = mean
+        self._coeffs = _hermite_coefficients(
+            self._H, self._P0, self._V0, self._A0, self._P1, self._V1, self._A1
+        )
         self._qd = qd_nodes
         # node accelerations (right-sided at breakpoints) for inspection
         self._qdd = np.vstack([self._A0, self._A1[-1:]])
@@ -539,8 +528,17 @@ class TaskReference(MotionReference):
         i = int(np.searchsorted(self._starts, t, side="right")) - 1
         h = float(self._H[i])
         u = (t - float(self._starts[i])) / h
-        x, v, a = hermite_quintic(
-            h, self._P0[i], self._V0[i], self._A0[i], self._P1[i], self._V1[i], self._A1[i], u
+        u2 = u * u
+        u3 = u2 * u
+        # q(u) = sum_k c_k u^k on this interval (quintic Hermite, precomputed coefficients)
+        basis = np.array(
+            [
+                [1.0, u, u2, u3, u3 * u, u3 * u2],
+                [0.0, 1.0 / h, 2.0 * u / h, 3.0 * u2 / h, 4.0 * u3 / h, 5.0 * u3 * u / h],
+                [0.0, 0.0, 2.0, 6.0 * u, 12.0 * u2, 20.0 * u3],
+            ]
         )
+        basis[2] /= h * h
+        x, v, a = basis @ self._coeffs[i]
         q = pin.integrate(self._model, self._q_nodes[0], x)
         return JointSample(np.asarray(q, dtype=float), v, a)

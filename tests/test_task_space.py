@@ -105,6 +105,33 @@ def test_velocity_and_acceleration_are_derivatives_of_q(
     assert worst_a <= TOL_A, worst_a
 
 
+def test_sampling_at_a_node_returns_the_node_ik_solution(
+    panda: mf.Robot, circle_ref: TaskReference
+) -> None:
+    """At the grid nodes the interpolant takes the IK solution: its FK is the path point
+    exactly (checked by pinocchio here), and the velocity is the task velocity."""
+    t_nodes = circle_ref.nodes[0]
+    for t in t_nodes[1:-1:37]:
+        sample = circle_ref.sample(float(t))
+        np.testing.assert_allclose(
+            _fk(panda, sample.q).translation,
+            circle_ref.desired_position(float(t)),
+            rtol=0,
+            atol=1e-11,
+        )
+        # task velocity: J6 qd_D equals the path's time derivative (central differences)
+        model = panda.model
+        data = model.createData()
+        J = pin.computeFrameJacobian(
+            model, data, sample.q, panda.ee_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        p_dot = (
+            circle_ref.desired_position(float(t) + 1e-6)
+            - circle_ref.desired_position(float(t) - 1e-6)
+        ) / 2e-6
+        np.testing.assert_allclose(J[:3] @ sample.v, p_dot, rtol=0, atol=1e-7)
+
+
 def test_reference_is_on_the_surface_and_on_the_path(
     panda: mf.Robot, home: np.ndarray, circle_ref: TaskReference, trapezoid: TrapezoidalScaling
 ) -> None:
