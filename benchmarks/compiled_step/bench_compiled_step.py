@@ -9,7 +9,8 @@ with its hand on a plane (m = 1), a joint reference and a constant normal force.
 2. prints microseconds per call of: the floor (the 7 Pinocchio calls, from Python), the
    compiled step, and motionforce's ``evaluate`` for the same problem, measured in one run.
 
-Run: ``bash benchmarks/compiled_step/build.sh && python benchmarks/compiled_step/bench_compiled_step.py``.
+Run: ``bash benchmarks/compiled_step/build.sh``, then
+``python benchmarks/compiled_step/bench_compiled_step.py``.
 """
 
 from __future__ import annotations
