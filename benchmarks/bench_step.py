@@ -1,7 +1,8 @@
 """Cost of one controller step, next to the Pinocchio floor measured in the same run.
 
 Prints a table: microseconds per ``MotionForceController.compute()`` call for the paper's
-planar arm on its circle, the UR5 on a plane and the Panda on a plane, and the floor: the
+planar arm on its circle, the UR5 and the Panda on a plane (compiled step, and the Python
+step for comparison; the Panda also with a task-space reference), and the floor: the
 Pinocchio calls any computed-torque controller needs (crba + nonLinearEffects + forward
 kinematics + frame Jacobian + classical drift), timed the same way. Ratios are measured in
 this one run, so they do not depend on the machine's speed that day.
@@ -21,6 +22,7 @@ import pinocchio as pin
 
 import motionforce as mf
 from motionforce.constraints import Circle, Plane
+from motionforce.paths import circle_on_plane
 
 PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
 
@@ -35,18 +37,25 @@ class Case:
     wrench: np.ndarray
 
 
-def _plane_case(name: str, robot: mf.Robot) -> Case:
+def _plane_case(
+    name: str, robot: mf.Robot, *, compiled: bool | None = None, task: bool = False
+) -> Case:
     state = robot.state_at(robot.q_ref)
-    p = state.position
+    p = state.position.copy()
     plane = Plane(point=p, normal=(0.0, 0.0, 1.0))
     man = mf.ConstraintManifold(robot, plane)
     q0, v0 = man.project(robot.q_ref, 0.0, np.full(robot.nv, 0.1))
+    motion: mf.MotionReference = mf.FixedJoint(q0, robot.nv)
+    if task:  # a 0.1 m circle on the plane, tool axis along the normal, 4 s
+        path = circle_on_plane(p - np.array([0.1, 0.0, 0.0]), (0.0, 0.0, 1.0), 0.1)
+        motion = mf.TaskReference(robot, plane, path, 4.0, q_start=q0)
     ctrl = mf.MotionForceController(
         robot,
         plane,
-        mf.FixedJoint(q0, robot.nv),
+        motion,
         mf.ConstraintForce(10.0),
         mf.Gains.from_poles([-10, -10, -10], kf=0.5),
+        compiled=compiled,
     )
     return Case(name, robot, ctrl, q0, v0, np.array([0, 0, -10.0, 0, 0, 0]))
 
@@ -95,15 +104,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="timing repeats (best is kept)")
     parser.add_argument("--number", type=int, default=2000, help="calls per repeat")
     args = parser.parse_args(argv)
+    ur5 = mf.Robot.from_example("ur5", "tool0")
+    panda = mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK)
     cases = [
         _planar_case(),
-        _plane_case("UR5 on plane", mf.Robot.from_example("ur5", "tool0")),
-        _plane_case(
-            "Panda on plane",
-            mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK),
-        ),
+        _plane_case("UR5 on plane", ur5),
+        _plane_case("Panda on plane", panda),
+        _plane_case("Panda, task-space circle", panda, task=True),
+        _plane_case("UR5 on plane, Python step", ur5, compiled=False),
+        _plane_case("Panda on plane, Python step", panda, compiled=False),
     ]
-    print(f"{'case':<26}{'floor [us]':>12}{'compute() [us]':>16}{'ratio':>8}")
+    print(f"{'case':<30}{'floor [us]':>12}{'compute() [us]':>16}{'ratio':>8}  step")
     for c in cases:
         floor = _time(_floor(c.robot, c.q, c.v), args.repeat, args.number)
         clock = [0.0]
@@ -113,7 +124,8 @@ def main(argv: list[str] | None = None) -> int:
             c.controller.compute(clock[0], c.q, c.v, c.wrench)
 
         cost = _time(step, args.repeat, args.number)
-        print(f"{c.name:<26}{floor:>12.1f}{cost:>16.1f}{cost / floor:>8.1f}")
+        kind = "compiled" if c.controller.uses_compiled_step else "Python"
+        print(f"{c.name:<30}{floor:>12.1f}{cost:>16.1f}{cost / floor:>8.1f}  {kind}")
     return 0
 
 

@@ -67,11 +67,13 @@ def as_matrix(value: Any, shape: tuple[int, int], name: str) -> FloatArray:
 
 def as_scalar(value: Any, name: str) -> float:
     """Return ``value`` as a finite float or raise."""
+    if type(value) is float and math.isfinite(value):  # fast path for the control loop
+        return value
     try:
         x = float(value)
     except (TypeError, ValueError):
         raise ShapeError(f"{name} must be a real number, got {value!r}.") from None
-    if not np.isfinite(x):
+    if not math.isfinite(x):
         raise NonFiniteError(f"{name} must be finite, got {x!r}.")
     return x
 

@@ -55,6 +55,9 @@ __all__ = [
 ]
 
 
+_WRENCH_HINT = "(workspace components [force; torque])"
+
+
 class ForceReferenceWarning(UserWarning):
     """The desired wrench had a component in the motion subspace; it was projected out."""
 
@@ -128,6 +131,13 @@ class MotionForceController:
         control_period: the sampling period (s) you will call :meth:`compute` at, if any;
             with ``K_F >= 1`` and no filter this warns (see the module docstring).
         manifold_options: keyword arguments for :class:`ConstraintManifold`.
+        compiled: use the compiled step (:mod:`motionforce._compiled`) in :meth:`compute`
+            for the case it covers: a :class:`~motionforce.constraints.Plane`, 6-D
+            workspace, ``nq == nv``, :class:`~motionforce.references.ConstraintForce`,
+            scalar ``K_F``, no force integral. ``None`` (default): when available and
+            applicable; ``False``: never; ``True``: required (raises if it cannot be used).
+            Both steps give the same torque to round-off; the Python one handles every
+            step the compiled one declines (a re-partition, a singular partition).
 
     Raises:
         GainError: gains of the wrong size.
@@ -147,6 +157,7 @@ class MotionForceController:
         wrench_filter: LowPassWrenchFilter | None = None,
         control_period: float | None = None,
         manifold_options: dict[str, Any] | None = None,
+        compiled: bool | None = None,
     ) -> None:
         if not isinstance(motion, MotionReference):
             raise InvalidReferenceError(
@@ -193,7 +204,12 @@ class MotionForceController:
         self._force_integral = np.zeros(self._k)
         self._last: tuple[float, FloatArray, FloatArray] | None = None
         self._last_output: ControlOutput | None = None
+        self._pending: tuple[float, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         self._warned_projection = False
+        self._nq = robot.nq
+        self._hint_q = f"The robot {robot.name!r} has nq={robot.nq}."
+        self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
+        self._fast = self._compiled_step(compiled, constraint)
         if self._period is not None:
             self.check_sampled_stability(self._period)
 
@@ -221,12 +237,71 @@ class MotionForceController:
         return self._state
 
     @property
+    def uses_compiled_step(self) -> bool:
+        """True when :meth:`compute` runs the compiled step (see ``compiled``)."""
+        return self._fast is not None
+
+    def _compiled_step(self, compiled: bool | None, constraint: Constraint | None) -> Any:
+        from ._compiled import compiled_step_module
+        from .constraints.plane import Plane
+        from .references import ConstraintForce
+
+        if compiled is False:
+            return None
+        module = compiled_step_module()
+        force, man, kf = self._force, self._manifold, self._kf_scalar
+        why = None
+        if module is None:
+            why = "motionforce._cstep is not built for this pinocchio (or MOTIONFORCE_NO_COMPILED)"
+        elif not isinstance(constraint, Plane) or type(constraint) is not Plane or man is None:
+            why = "the compiled step covers a Plane constraint only"
+        elif self._k != 6 or self._robot.nq != self._nv:
+            why = "the compiled step needs the 6-D workspace and nq == nv"
+        elif not isinstance(force, ConstraintForce) or force.magnitudes.size != 1:
+            why = "the compiled step needs a ConstraintForce force reference"
+        elif kf is None or self._has_kfi:
+            why = "the compiled step needs a scalar K_F and no force integral"
+        if (
+            why is not None
+            or module is None
+            or man is None
+            or kf is None
+            or not isinstance(constraint, Plane)
+            or not isinstance(force, ConstraintForce)
+        ):
+            if compiled:
+                raise InvalidReferenceError(f"compiled=True but {why}.")
+            return None
+        g = self._gains
+        l = self._l  # noqa: E741
+        gains = [np.broadcast_to(x, (l,)).astype(float) for x in (g.kp, g.kd, g.ki)]
+        step = module.PlaneStep(
+            self._model,
+            self._robot.ee_frame_id,
+            constraint.normal,
+            *gains,
+            float(kf),
+            man._rep_thr,
+            man._sing_thr,
+        )
+        self._fast_force = float(force.magnitudes[0])
+        self._zero_nv, self._zero_6 = np.zeros(self._nv), np.zeros(6)
+        return step
+
+    @property
     def last_output(self) -> ControlOutput:
         """The :class:`ControlOutput` of the last successful :meth:`compute` call.
+
+        After a compiled step it is evaluated (by the Python law, same inputs) on first
+        access; :attr:`state` is up to date after that.
 
         Raises:
             InvalidReferenceError: before the first :meth:`compute` (or after :meth:`reset`).
         """
+        if self._last_output is None and self._pending is not None:
+            t, q, v, Z, W = self._pending
+            self._last_output = self._evaluate(t, q, v, Z, W)
+            self._pending = None
         if self._last_output is None:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
         return self._last_output
@@ -258,6 +333,7 @@ class MotionForceController:
         self._force_integral[:] = 0.0
         self._last = None
         self._last_output = None
+        self._pending = None
         if self._filter is not None:
             self._filter.reset()
 
@@ -435,6 +511,10 @@ class MotionForceController:
         Raises:
             ShapeError / NonFiniteError: bad inputs (never a NaN torque).
         """
+        if self._fast is not None and self._filter is None:
+            tau_fast = self._compute_compiled(t, q, v, wrench)
+            if tau_fast is not None:
+                return tau_fast
         t = as_scalar(t, "t")
         if wrench is None:
             if self._manifold is not None:
@@ -444,7 +524,7 @@ class MotionForceController:
                 )
             w = np.zeros(self._k)
         else:
-            w = as_vector(wrench, self._k, "wrench", hint="(workspace components [force; torque])")
+            w = as_vector(wrench, self._k, "wrench", hint=_WRENCH_HINT)
         # the step is transactional: state (integrals, filter) changes only on success
         Z, W = self._integral, self._force_integral
         if self._last is not None:
@@ -474,5 +554,54 @@ class MotionForceController:
             raise
         self._integral, self._force_integral = Z, W
         self._last = (t, out.integral_rate, out.force_error(w))
-        self._last_output = out
+        self._last_output, self._pending = out, None
+        return tau
+
+    def _compute_compiled(self, t: float, q: Any, v: Any, wrench: Any) -> FloatArray | None:
+        """The compiled step (all state updates included); None when it declines: inputs
+        that are not plain float arrays, time going back, a non-finite value, a partition
+        that must change. :meth:`compute` then runs the Python law, which reports errors."""
+        nq, nv = self._nq, self._nv
+        if not (
+            type(t) is float
+            and type(q) is np.ndarray
+            and type(v) is np.ndarray
+            and type(wrench) is np.ndarray
+            and q.dtype == np.float64
+            and v.dtype == np.float64
+            and wrench.dtype == np.float64
+            and q.shape == (nq,)
+            and v.shape == (nv,)
+            and wrench.shape == (6,)
+        ):
+            return None
+        last = self._last
+        if last is None:
+            dt, rate_prev, ferr_prev = 0.0, self._zero_nv, self._zero_6
+        else:
+            t_prev, rate_prev, ferr_prev = last
+            dt = t - t_prev
+            if not dt >= 0.0:
+                return None
+        ref = self._motion.sample(t)
+        if ref.q.shape != (nq,) or ref.v.shape != (nv,) or ref.a.shape != (nv,):
+            return None
+        man = self._manifold
+        part = man.partition  # type: ignore[union-attr]
+        dep = part.dependent[0] if part is not None else -1
+        tau, rate, Z = np.empty(nv), np.empty(nv), np.empty(nv)
+        ferr, W = np.empty(6), np.empty(6)
+        force = self._fast_force * self._force.scale(t)  # type: ignore[attr-defined]
+        d = self._fast.step(
+            q, v, ref.q, ref.v, ref.a, self._integral, self._force_integral,
+            rate_prev, ferr_prev, dt, wrench, force, dep, tau, rate, ferr, Z, W,
+        )  # fmt: skip
+        if d < 0:
+            return None
+        if part is None or part.dependent[0] != d:
+            man.set_partition([int(d)])  # type: ignore[union-attr]
+        self._integral, self._force_integral = Z, W
+        self._last = (t, rate, ferr)
+        self._last_output = None
+        self._pending = (t, q.copy(), v.copy(), Z, W)
         return tau

@@ -35,9 +35,9 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class JointSample:
-    """The desired joint trajectory at one time.
+    """The desired joint trajectory at one time (a plain record: treat it as read-only).
 
     Attributes:
         q: desired configuration ``q_D`` (nq,).

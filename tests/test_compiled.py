@@ -1,0 +1,139 @@
+"""The compiled control step (motionforce._cstep) gives the Python law's torque.
+
+The Python step is the reference implementation, itself checked against closed forms,
+finite differences and pinocchio.rnea in test_controller.py; here the compiled step must
+reproduce it to round-off on random states (including the integral states it advances),
+decline what it does not cover, and report bad input through the Python path.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import motionforce as mf
+from motionforce._compiled import compiled_step_module
+from motionforce.constraints import Plane, Sphere
+from motionforce.errors import InvalidReferenceError, NonFiniteError
+
+if compiled_step_module() is None:
+    if os.environ.get("CI"):  # .ci/run builds the package with a compiler: it must be there
+        raise RuntimeError("motionforce._cstep was not built (or not for this pinocchio)")
+    pytest.skip("motionforce._cstep is not built here", allow_module_level=True)
+
+LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
+
+
+@pytest.fixture(scope="module")
+def panda() -> mf.Robot:
+    return mf.Robot.from_example("panda", "panda_hand", locked_joints=LOCK)
+
+
+def _controllers(robot: mf.Robot, kp: float | list[float] = 100.0) -> tuple[object, ...]:
+    p = robot.state_at(robot.q_ref).position.copy()
+    plane = Plane(p, (0.1, -0.2, 1.0))
+    q0, _ = mf.ConstraintManifold(robot, plane).project(robot.q_ref, 0.0)
+    nv = robot.nv
+
+    def ref(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.sin(t) * np.linspace(0.02, 0.08, nv)
+        c = np.cos(t) * np.linspace(0.02, 0.08, nv)
+        return pin.integrate(robot.model, q0, s), c, -s
+
+    def make(compiled: bool) -> mf.MotionForceController:
+        return mf.MotionForceController(
+            robot,
+            plane,
+            mf.JointFunction(ref, robot.nq),
+            mf.ConstraintForce(10.0, ramp_time=0.2),
+            mf.Gains(kp, 20.0, 5.0, 0.7),
+            compiled=compiled,
+        )
+
+    return make(True), make(False), q0
+
+
+@pytest.mark.parametrize("kp", [100.0, [100.0, 90.0, 80.0, 70.0, 60.0, 50.0]])
+def test_compiled_step_equals_the_python_law(panda: mf.Robot, kp: object) -> None:
+    fast, slow, q0 = _controllers(panda, kp)  # type: ignore[arg-type]
+    assert fast.uses_compiled_step and not slow.uses_compiled_step  # type: ignore[attr-defined]
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    t = 0.0
+    for _ in range(200):
+        t += float(rng.uniform(1e-4, 2e-3))
+        q = pin.integrate(panda.model, q0, 0.2 * rng.standard_normal(panda.nv))
+        v = rng.standard_normal(panda.nv)
+        w = rng.standard_normal(6)
+        tau_fast = fast.compute(t, q, v, w)  # type: ignore[attr-defined]
+        tau_slow = slow.compute(t, q, v, w)  # type: ignore[attr-defined]
+        worst = max(worst, float(np.max(np.abs(tau_fast - tau_slow))))
+    assert worst <= 1e-10, worst
+    np.testing.assert_allclose(fast.integral_state, slow.integral_state, rtol=0, atol=1e-13)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(
+        fast.force_integral_state,  # type: ignore[attr-defined]
+        slow.force_integral_state,  # type: ignore[attr-defined]
+        rtol=0,
+        atol=1e-12,
+    )
+    a, b = fast.last_output, slow.last_output  # type: ignore[attr-defined]
+    np.testing.assert_allclose(a.tau_free, b.tau_free, rtol=0, atol=1e-10)
+    assert fast.manifold.partition == slow.manifold.partition  # type: ignore[attr-defined]
+
+
+def test_a_declined_step_falls_back_to_the_python_law(panda: mf.Robot) -> None:
+    """A partition whose A2 is tiny: the compiled step declines, the Python law
+    re-partitions; the torque is still the Python one."""
+    fast, slow, q0 = _controllers(panda)
+    state = panda.state_at(q0)
+    A = (np.array([0.1, -0.2, 1.0]) / np.linalg.norm([0.1, -0.2, 1.0])) @ state.J6[:3]
+    weakest = int(np.argmin(np.abs(A)))
+    for c in (fast, slow):
+        c.manifold.set_partition([weakest])  # type: ignore[attr-defined]
+    v = np.full(panda.nv, 0.1)
+    w = np.zeros(6)
+    np.testing.assert_allclose(
+        fast.compute(0.0, q0, v, w),  # type: ignore[attr-defined]
+        slow.compute(0.0, q0, v, w),  # type: ignore[attr-defined]
+        rtol=0,
+        atol=1e-10,
+    )
+    assert fast.manifold.partition.dependent != (weakest,)  # type: ignore[attr-defined]
+
+
+def test_non_finite_input_is_reported_by_name(panda: mf.Robot) -> None:
+    fast, _, q0 = _controllers(panda)
+    q = q0.copy()
+    q[2] = np.nan
+    with pytest.raises(NonFiniteError, match="q contains a non-finite value"):
+        fast.compute(0.0, q, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
+    with pytest.raises(NonFiniteError, match="wrench"):
+        fast.compute(0.0, q0, np.zeros(panda.nv), np.full(6, np.inf))  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(fast.integral_state, np.zeros(panda.nv))  # type: ignore[attr-defined]
+
+
+def test_compiled_true_where_it_does_not_apply_raises(panda: mf.Robot) -> None:
+    p = panda.state_at(panda.q_ref).position
+    with pytest.raises(InvalidReferenceError, match="Plane constraint only"):
+        mf.MotionForceController(
+            panda,
+            Sphere(p - np.array([0.0, 0.0, 0.3]), 0.3),
+            mf.FixedJoint(panda.q_ref),
+            mf.ConstraintForce(5.0),
+            mf.Gains(100.0, 20.0),
+            compiled=True,
+        )
+
+
+def test_environment_variable_disables_it() -> None:
+    code = "from motionforce._compiled import compiled_step_module as m; print(m() is None)"
+    env = dict(os.environ, MOTIONFORCE_NO_COMPILED="1")
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    )
+    assert out.stdout.strip() == "True"
