@@ -564,6 +564,7 @@ class MotionForceController:
         nq, nv = self._nq, self._nv
         if not (
             type(t) is float
+            and math.isfinite(t)
             and type(q) is np.ndarray
             and type(v) is np.ndarray
             and type(wrench) is np.ndarray

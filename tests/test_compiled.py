@@ -137,3 +137,11 @@ def test_environment_variable_disables_it() -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
     )
     assert out.stdout.strip() == "True"
+
+
+def test_a_non_finite_time_is_rejected_and_leaves_no_state(panda: mf.Robot) -> None:
+    fast, _, q0 = _controllers(panda)
+    with pytest.raises(NonFiniteError, match="t must be finite"):
+        fast.compute(float("nan"), q0, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
+    tau = fast.compute(0.0, q0, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
+    assert np.all(np.isfinite(tau))
