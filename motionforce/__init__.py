@@ -11,13 +11,13 @@ meshcat and matplotlib.
 
 from . import constraints, conventions, errors, paths, timing
 from ._version import __version__
-from .controller import (
-    ControlOutput,
+from .controller import ControlOutput, MotionForceController
+from .errors import (
     ForceReferenceWarning,
-    MotionForceController,
+    MotionForceError,
+    MotionForceWarning,
     SampledForceLoopWarning,
 )
-from .errors import MotionForceError
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
 from .gains import Gains
 from .lti import lti_error_solution
@@ -51,6 +51,7 @@ __all__ = [
     "ManifoldState",
     "MotionForceController",
     "MotionForceError",
+    "MotionForceWarning",
     "MotionReference",
     "Partition",
     "Robot",

@@ -40,7 +40,7 @@ import pinocchio as pin
 
 from ._validation import FloatArray, as_scalar, as_vector, fast_sum
 from .constraints.base import Constraint
-from .errors import InvalidReferenceError
+from .errors import ForceReferenceWarning, InvalidReferenceError, SampledForceLoopWarning
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
 from .gains import Gains
 from .manifold import ConstraintManifold, ManifoldState
@@ -49,21 +49,11 @@ from .robot import Robot, RobotState
 
 __all__ = [
     "ControlOutput",
-    "ForceReferenceWarning",
     "MotionForceController",
-    "SampledForceLoopWarning",
 ]
 
 
 _WRENCH_HINT = "(workspace components [force; torque])"
-
-
-class ForceReferenceWarning(UserWarning):
-    """The desired wrench had a component in the motion subspace; it was projected out."""
-
-
-class SampledForceLoopWarning(UserWarning):
-    """``K_F >= 1`` in a sampled loop without a filter: the force loop is unstable."""
 
 
 @dataclass(slots=True)

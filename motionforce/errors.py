@@ -6,6 +6,10 @@ value, what was expected, and how to fix it.
 
 Input errors also derive from :class:`ValueError` (or :class:`FileNotFoundError`) so that
 generic code that catches those keeps working.
+
+Every warning the package issues derives from :class:`MotionForceWarning`, so
+``warnings.simplefilter("error", motionforce.MotionForceWarning)`` turns all of them into
+errors and ``"ignore"`` silences all of them.
 """
 
 from __future__ import annotations
@@ -30,6 +34,14 @@ __all__ = [
     "SimulationError",
     "MeshcatServerError",
     "VisualizationError",
+    "DerivativeCheckError",
+    "ScenarioError",
+    "PaperConfigError",
+    "MotionForceWarning",
+    "ForceReferenceWarning",
+    "SampledForceLoopWarning",
+    "ContactWarning",
+    "SaturationWarning",
 ]
 
 
@@ -111,3 +123,37 @@ class MeshcatServerError(MotionForceError, RuntimeError):
 class VisualizationError(MotionForceError, ValueError):
     """An invalid view option (a rate, scale, frame rate or camera setting out of range, a
     viewer or scene argument of the wrong type)."""
+
+
+class DerivativeCheckError(ConstraintError):
+    """A constraint's analytic derivatives disagree with finite differences of its value."""
+
+
+class ScenarioError(MotionForceError, ValueError):
+    """An unknown example name or an out-of-range scenario option."""
+
+
+class PaperConfigError(MotionForceError, ValueError):
+    """A paper-reproduction parameter out of its range."""
+
+
+# ---------------------------------------------------------------------------- warnings
+class MotionForceWarning(UserWarning):
+    """Base class of every warning issued by motionforce."""
+
+
+class ForceReferenceWarning(MotionForceWarning):
+    """The desired wrench had a component in the motion subspace; it was projected out."""
+
+
+class SampledForceLoopWarning(MotionForceWarning):
+    """``K_F >= 1`` in a sampled loop without a filter: the force loop is unstable."""
+
+
+class ContactWarning(MotionForceWarning):
+    """The simulated contact would pull on the surface, or the constraint residual grew
+    (issued instead of :class:`ContactLostError` when the simulator is told to warn)."""
+
+
+class SaturationWarning(MotionForceWarning):
+    """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""

@@ -68,7 +68,7 @@ from .constraints.circle import Circle
 from .constraints.motion import Oscillation
 from .constraints.moving import Moving
 from .controller import MotionForceController
-from .errors import MotionForceError, RobotModelError
+from .errors import MotionForceError, PaperConfigError, RobotModelError
 from .gains import Gains
 from .lti import LTIErrorSolution, lti_error_solution
 from .references import JointFunction, WrenchFunction
@@ -82,7 +82,6 @@ if TYPE_CHECKING:
 __all__ = [
     "PACKAGED_URDF",
     "PaperConfig",
-    "PaperConfigError",
     "PaperResult",
     "add_arguments",
     "arm_poses",
@@ -117,10 +116,6 @@ REPLAY_NAME = "replay.html"
 PLOT_NAMES = ("error_vs_lti.png", "forces.png", "residual.png", "path.png")
 
 _MODES = ("continuous", "sampled")
-
-
-class PaperConfigError(MotionForceError, ValueError):
-    """A :class:`PaperConfig` parameter out of its range."""
 
 
 @dataclass(frozen=True)

@@ -62,7 +62,7 @@ from ._validation import FloatArray
 from .constraints import FlatFaceOnPlane, FunctionConstraint, Moving, Oscillation, Plane, Sphere
 from .constraints.base import Constraint
 from .controller import MotionForceController
-from .errors import InvalidReferenceError, MotionForceError
+from .errors import InvalidReferenceError, ScenarioError
 from .filters import LowPassWrenchFilter
 from .gains import Gains
 from .lti import lti_error_solution
@@ -84,7 +84,6 @@ __all__ = [
     "UR5_POSTURE",
     "Example",
     "Scenario",
-    "ScenarioError",
     "ScenarioOptions",
     "ScenarioResult",
     "TrackingFigures",
@@ -202,10 +201,6 @@ SPATIAL_ARM_URDF = """<?xml version="1.0"?>
 #: forearm 1.9 rad from the vertical, the wrist pitched so that the tool points down
 #: (``0.3 + 1.6 + 1.2416 = pi``); the tool is then at about (0.497, 0, 0.423) m.
 SPATIAL_ARM_POSTURE = (0.0, 0.3, 1.6, 0.0, math.pi - 1.9, 0.0)
-
-
-class ScenarioError(MotionForceError, ValueError):
-    """An unknown example name or an out-of-range scenario option."""
 
 
 # ---------------------------------------------------------------------- data classes

@@ -39,7 +39,7 @@ from ._validation import FloatArray, as_scalar, as_vector
 from .constraints.base import Constraint
 from .controller import MotionForceController
 from .conventions import AXES
-from .errors import ContactLostError, SimulationError
+from .errors import ContactLostError, ContactWarning, SaturationWarning, SimulationError
 from .robot import Robot
 
 __all__ = ["SimulationLog", "Simulator"]
@@ -357,7 +357,7 @@ class Simulator:
                 raise ContactLostError(msg)
             import warnings
 
-            warnings.warn(msg, RuntimeWarning, stacklevel=3)
+            warnings.warn(msg, ContactWarning, stacklevel=3)
 
     # ------------------------------------------------------------------ run
     def run(
@@ -427,7 +427,7 @@ class Simulator:
                 f"actuator torque limits were reached at {log.saturation_count} logged instants "
                 f"(first at t = {first:.4g} s); see SimulationLog.saturated. The error law of "
                 "eqn 4.20 does not hold while a torque saturates.",
-                RuntimeWarning,
+                SaturationWarning,
                 stacklevel=2,
             )
         return log

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 from motionforce.cli import main
-from motionforce.errors import RobotModelError
+from motionforce.errors import PaperConfigError, RobotModelError
 from motionforce.paper import (
     CSV_NAME,
     METRICS_NAME,
@@ -32,7 +32,6 @@ from motionforce.paper import (
     PLOT_NAMES,
     REPLAY_NAME,
     PaperConfig,
-    PaperConfigError,
     PaperResult,
     compute_metrics,
     mismatch_study,

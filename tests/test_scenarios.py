@@ -30,8 +30,8 @@ import pytest
 
 from motionforce import cli, scenarios
 from motionforce.constraints import check_derivatives
-from motionforce.errors import InvalidReferenceError
-from motionforce.scenarios import Scenario, ScenarioError, ScenarioOptions, ScenarioResult
+from motionforce.errors import InvalidReferenceError, ScenarioError
+from motionforce.scenarios import Scenario, ScenarioOptions, ScenarioResult
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = list(scenarios.EXAMPLES)

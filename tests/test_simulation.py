@@ -37,7 +37,7 @@ from motionforce import (
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane, Sphere
-from motionforce.errors import ContactLostError
+from motionforce.errors import ContactLostError, SaturationWarning
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 GRAVITY = (0.0, -9.81, 0.0)
@@ -249,8 +249,8 @@ def _sampled_normal_error(
         )
     q0, v0, _ = _paper_ref(0.0)
     with warnings.catch_warnings():
-        if kf >= 1.0 and filt is None:  # saturation is flagged (RuntimeWarning): expected
-            warnings.simplefilter("ignore", RuntimeWarning)
+        if kf >= 1.0 and filt is None:  # saturation is flagged (SaturationWarning): expected
+            warnings.simplefilter("ignore", SaturationWarning)
         log = sim.run(q0, v0, t_final)
     eps = np.einsum("ij,ij->i", log.force_error, _radial(log.position[:, :2]))
     return eps, int(np.searchsorted(log.t, T_STEP))

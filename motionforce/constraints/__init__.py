@@ -4,8 +4,9 @@ See :mod:`motionforce.constraints.base` for the interface and the definitions of
 ``h_t`` and the drift, and :mod:`motionforce.conventions` for frames and units.
 """
 
+from ..errors import DerivativeCheckError
 from .base import Constraint, ConstraintTerms
-from .check import DerivativeCheck, DerivativeCheckError, check_derivatives
+from .check import DerivativeCheck, check_derivatives
 from .circle import Circle
 from .cylinder import Cylinder
 from .function import FunctionConstraint

@@ -21,7 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._validation import as_scalar, as_vector
-from ..errors import ConstraintError
+from ..errors import ConstraintError, DerivativeCheckError
 from .base import Constraint, FloatArray
 from .function import (
     DEFAULT_DRIFT_STEP,
@@ -33,11 +33,7 @@ from .function import (
     positive_step,
 )
 
-__all__ = ["DerivativeCheck", "DerivativeCheckError", "check_derivatives"]
-
-
-class DerivativeCheckError(ConstraintError):
-    """A constraint's analytic derivatives disagree with finite differences of its value."""
+__all__ = ["DerivativeCheck", "check_derivatives"]
 
 
 @dataclass(frozen=True)
