@@ -37,6 +37,7 @@ __all__ = [
     "DerivativeCheckError",
     "ScenarioError",
     "PaperConfigError",
+    "SimulationOptionError",
     "MotionForceWarning",
     "ForceReferenceWarning",
     "SampledForceLoopWarning",
@@ -157,3 +158,9 @@ class ContactWarning(MotionForceWarning):
 
 class SaturationWarning(MotionForceWarning):
     """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""
+
+
+class SimulationOptionError(SimulationError, ValueError):
+    """A :class:`~motionforce.Simulator` option or ``run()`` argument of the wrong type or out
+    of its range (a step not > 0, a span shorter than one step, ``log_every < 1``, a plant
+    whose joints differ from the controller's robot)."""

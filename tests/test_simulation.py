@@ -33,11 +33,18 @@ from motionforce import (
     SimulationLog,
     Simulator,
     WrenchFunction,
+    ZeroForce,
     lti_error_solution,
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane, Sphere
-from motionforce.errors import ContactLostError, SaturationWarning
+from motionforce.errors import (
+    ContactLostError,
+    NonFiniteError,
+    SaturationWarning,
+    ShapeError,
+    SimulationOptionError,
+)
 
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
 GRAVITY = (0.0, -9.81, 0.0)
@@ -465,3 +472,288 @@ def test_csv_rows_read_back_equal_to_the_arrays(short_log: SimulationLog, tmp_pa
     )
     assert data.shape == (len(log.t), len(CSV_HEADER))
     np.testing.assert_allclose(data, expected, rtol=0, atol=0)  # repr() round-trips exactly
+
+
+def test_log_every_keeps_every_nth_step_and_the_last(planar: Robot) -> None:
+    # 10 steps of 1 ms, one row in 3: steps 0, 3, 6, 9 and the last one, 10
+    q0, v0, _ = _paper_ref(0.0)
+    sim = Simulator(_planar_ctrl(planar, ConstraintForce(5.0)), dt=1e-3)
+    log = sim.run(q0, v0, 0.01, log_every=3)
+    np.testing.assert_allclose(log.t, [0.0, 3e-3, 6e-3, 9e-3, 1e-2], rtol=0, atol=1e-15)
+
+
+# ---------------------------------------------------------------------- default start state
+def _with_motion(ctrl: MotionForceController, ref: Any) -> MotionForceController:
+    """The controller, with ``ctrl.motion`` set if the controller does not expose it yet."""
+    if not hasattr(ctrl, "motion"):
+        ctrl.motion = ref  # type: ignore[attr-defined]
+    return ctrl
+
+
+def test_run_without_a_state_starts_at_the_reference_on_the_surface(planar: Robot) -> None:
+    # the paper's reference lies on the circle, so the projected start is the reference
+    ref = JointFunction(_paper_ref, 2)
+    ctrl = _with_motion(
+        MotionForceController(
+            planar, Circle(radius=L), ref, ConstraintForce(5.0), Gains.from_poles([-5, -5, -5])
+        ),
+        ref,
+    )
+    log = Simulator(ctrl, dt=1e-3).run(t_final=0.002)
+    q_d, v_d, _ = _paper_ref(0.0)
+    np.testing.assert_allclose(log.q[0], q_d, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(log.v[0], v_d, rtol=0, atol=1e-12)
+
+
+def _offset_ref(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paper's reference with q2 off by 0.1 rad: off the circle."""
+    q, v, a = _paper_ref(t)
+    return q + np.array([0.0, 0.1]), v + np.array([0.0, 0.3]), a
+
+
+@pytest.mark.parametrize("t0", [0.0, 0.7])
+def test_run_without_a_state_projects_an_off_surface_reference(planar: Robot, t0: float) -> None:
+    ref = JointFunction(_offset_ref, 2)
+    ctrl = _with_motion(
+        MotionForceController(
+            planar, Circle(radius=L), ref, ConstraintForce(5.0), Gains.from_poles([-5, -5, -5])
+        ),
+        ref,
+    )
+    log = Simulator(ctrl, dt=1e-3).run(t_final=t0 + 0.002, t0=t0)
+    assert log.t[0] == t0
+    p = log.position[0, :2]
+    # on the circle |p| = L, and the velocity is tangent: p . J v = 0
+    np.testing.assert_allclose(np.linalg.norm(p), L, rtol=0, atol=1e-10)
+    J = planar.state_at(log.q[0], log.v[0]).J_E
+    pdot = J @ log.v[0]
+    assert abs(p @ pdot) < 1e-9
+    assert np.abs(log.q[0] - _offset_ref(t0)[0]).max() > 1e-2  # it did move onto the circle
+
+
+def test_run_without_a_state_in_free_motion_starts_at_the_reference(planar: Robot) -> None:
+    ref = JointFunction(_paper_ref, 2)
+    ctrl = _with_motion(
+        MotionForceController(planar, None, ref, ZeroForce(), Gains.from_poles([-5, -5, -5])),
+        ref,
+    )
+    log = Simulator(ctrl, dt=1e-3).run(t_final=0.502, t0=0.5)
+    q_d, v_d, _ = _paper_ref(0.5)
+    np.testing.assert_allclose(log.q[0], q_d, rtol=0, atol=0)
+    np.testing.assert_allclose(log.v[0], v_d, rtol=0, atol=0)
+
+
+# ---------------------------------------------------------------------- rejected options
+def _bad(planar: Robot) -> tuple[MotionForceController, np.ndarray, np.ndarray]:
+    q0, v0, _ = _paper_ref(0.0)
+    return _planar_ctrl(planar, ConstraintForce(5.0)), q0, v0
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"dt": 0.0}, r"dt must be > 0 .*got 0\.0.*dt=1e-3"),
+        ({"dt": -1e-3}, r"dt must be > 0 .*got -0\.001"),
+        ({"dt": float("nan")}, r"dt must be a finite number.*got nan"),
+        ({"dt": float("inf")}, r"dt must be a finite number.*got inf"),
+        ({"dt": "1e-3"}, r"dt must be a real number.*'1e-3'.*type str.*dt=1e-3"),
+        ({"dt": True}, r"dt must be a real number.*True.*type bool"),
+        ({"dt": 1e-3 + 0j}, r"dt must be a real number.*type complex"),
+        ({"dt": None}, r"dt must be a real number.*None"),
+        ({"control_period": 0}, r"control_period must be > 0.*got 0\.0"),
+        ({"control_period": "1ms"}, r"control_period must be a real number.*'1ms'"),
+        ({"substeps": 0}, r"substeps must be an integer >= 1.*got 0.*substeps=4"),
+        ({"substeps": 2.0}, r"substeps must be an integer >= 1.*2\.0.*type float"),
+        ({"substeps": True}, r"substeps must be an integer.*type bool"),
+        ({"baumgarte": -1.0}, r"baumgarte must be >= 0.*got -1\.0.*baumgarte=20\.0"),
+        ({"baumgarte": "20"}, r"baumgarte must be a real number.*'20'"),
+        ({"residual_limit": 0.0}, r"residual_limit must be > 0.*got 0\.0"),
+        ({"residual_limit": float("nan")}, r"residual_limit must be a finite.*nan"),
+        ({"pull_tolerance": -1e-9}, r"pull_tolerance must be >= 0.*-1e-09"),
+        ({"mode": "rk4"}, r"mode must be one of 'continuous', 'sampled', got 'rk4'"),
+        ({"mode": 1}, r"mode must be one of .*got 1\."),
+        ({"contact_check": "loud"}, r"contact_check must be one of 'raise', 'warn', 'ignore'"),
+        ({"torque_limits": "saturate"}, r"torque_limits must be one of 'clip', 'ignore'"),
+        ({"constraint": "circle"}, r"constraint must be a motionforce Constraint.*'circle'"),
+        ({"plant": "planar"}, r"plant must be a motionforce Robot.*'planar'"),
+    ],
+)
+def test_simulator_rejects_a_bad_option(planar: Robot, options: dict[str, Any], match: str) -> None:
+    ctrl = _bad(planar)[0]
+    with pytest.raises(SimulationOptionError, match=match):
+        Simulator(ctrl, **options)
+
+
+def test_simulator_rejects_a_non_controller() -> None:
+    with pytest.raises(SimulationOptionError, match=r"controller must be a MotionForceController"):
+        Simulator("ctrl")  # type: ignore[arg-type]
+
+
+def test_simulator_rejects_a_plant_with_other_joints(planar: Robot) -> None:
+    three = Robot.from_urdf(planar_arm_urdf(3), "ee", workspace="xy", gravity=GRAVITY)
+    with pytest.raises(SimulationOptionError, match=r"plant .* has joints .*nq=3.*same joints"):
+        Simulator(_bad(planar)[0], plant=three)
+
+
+def test_simulator_rejects_a_plant_with_another_workspace(planar: Robot) -> None:
+    other = Robot.from_urdf(planar_arm_urdf(2), "ee", workspace="xyz", gravity=GRAVITY)
+    with pytest.raises(SimulationOptionError, match=r"workspace \('x', 'y', 'z'\)"):
+        Simulator(_bad(planar)[0], plant=other)
+
+
+def test_simulator_option_errors_are_value_errors(planar: Robot) -> None:
+    with pytest.raises(ValueError, match="dt"):
+        Simulator(_bad(planar)[0], dt=0.0)
+
+
+RUN_CASES: list[tuple[dict[str, Any], type[Exception], str]] = [
+    ({"t_final": None}, SimulationOptionError, r"run\(\) needs t_final.*run\(t_final=2\.0\)"),
+    ({"t_final": 0.0}, SimulationOptionError, r"t_final = 0\.0 s must be after t0 = 0\.0 s"),
+    ({"t_final": 1.0, "t0": 2.0}, SimulationOptionError, r"must be after t0 = 2\.0.*t_final=3\.0"),
+    ({"t_final": "2"}, SimulationOptionError, r"t_final must be a real number.*'2'"),
+    ({"t_final": float("nan")}, SimulationOptionError, r"t_final must be a finite number"),
+    ({"t0": True}, SimulationOptionError, r"t0 must be a real number.*True"),
+    ({"dt": 10.0}, SimulationOptionError, r"dt = 10\.0 s is longer than .* span.*= 2\.0 s"),
+    ({"dt": 2.5e-3, "t_final": 2e-3}, SimulationOptionError, r"smaller dt \(e\.g\. dt=2e-05\)"),
+    ({"log_every": 0}, SimulationOptionError, r"log_every must be an integer >= 1.*got 0"),
+    ({"log_every": -2}, SimulationOptionError, r"log_every must be an integer >= 1.*got -2"),
+    ({"log_every": 1.5}, SimulationOptionError, r"log_every must be an integer.*type float"),
+    ({"log_every": True}, SimulationOptionError, r"log_every must be an integer.*type bool"),
+    ({"progress": "yes"}, SimulationOptionError, r"progress must be True, False or None"),
+    ({"q0": np.zeros(3)}, ShapeError, r"q0 must have shape \(2,\), got shape \(3,\)"),
+    ({"v0": [[0.0, 0.0]]}, ShapeError, r"v0 must have shape \(2,\), got shape \(1, 2\)"),
+    ({"q0": ["1.0", "-2.0"]}, ShapeError, r"q0 must hold real numbers.*dtype <U"),
+    ({"q0": np.array([1.0 + 1j, -2.0])}, ShapeError, r"q0 must hold real numbers.*complex"),
+    ({"v0": [True, False]}, ShapeError, r"v0 must hold real numbers.*dtype bool"),
+    ({"v0": [0.0, [1.0, 2.0]]}, ShapeError, r"v0 must be a numeric vector"),
+    ({"v0": [0.0, float("nan")]}, NonFiniteError, r"v0 contains a non-finite value"),
+    ({"v0": None}, SimulationOptionError, r"q0 was given but v0 is None; pass both"),
+    ({"v0": [1e200, 0.0]}, SimulationOptionError, r"not finite at the initial state.*1e\+200"),
+    ({"q0": "off"}, ContactLostError, r"initial state is not on the surface"),
+]
+
+
+def _run_case(planar: Robot, case: dict[str, Any]) -> tuple[MotionForceController, Any]:
+    ctrl, q0, v0 = _bad(planar)
+    case = dict(case)
+    sim = Simulator(ctrl, dt=case.pop("dt", 1e-3))
+    kwargs: dict[str, Any] = {"q0": q0, "v0": v0, "t_final": 2.0, **case}
+    if isinstance(kwargs["q0"], str) and kwargs["q0"] == "off":
+        kwargs["q0"] = q0 + np.array([0.0, 0.05])
+    return ctrl, lambda: sim.run(**kwargs)
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # numpy overflow for |v0| = 1e200
+@pytest.mark.parametrize(("case", "error", "match"), RUN_CASES)
+def test_run_rejects_a_bad_argument(
+    planar: Robot, case: dict[str, Any], error: type[Exception], match: str
+) -> None:
+    _, call = _run_case(planar, case)
+    with pytest.raises(error, match=match):
+        call()
+
+
+def _drive(ctrl: MotionForceController, steps: int) -> None:
+    """A few compute() calls off the reference, so that integrals and time are non-trivial."""
+    q, v, _ = _paper_ref(0.0)
+    for i in range(steps):
+        ctrl.compute(1e-3 * i, q + 0.01 * i, v, np.array([3.0, 4.0]))
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # numpy overflow for |v0| = 1e200
+@pytest.mark.parametrize(("case", "error", "match"), RUN_CASES)
+def test_a_rejected_run_leaves_the_controller_untouched(
+    planar: Robot, case: dict[str, Any], error: type[Exception], match: str
+) -> None:
+    ctrl, call = _run_case(planar, case)
+    twin = _planar_ctrl(planar, ConstraintForce(5.0))
+    _drive(ctrl, 5)
+    _drive(twin, 5)
+    with pytest.raises(error):
+        call()
+    q, v, _ = _paper_ref(0.0)
+    args = (6e-3, q + 0.06, v, np.array([3.0, 4.0]))
+    np.testing.assert_allclose(ctrl.compute(*args), twin.compute(*args), rtol=0, atol=0)
+    np.testing.assert_allclose(ctrl.integral_state, twin.integral_state, rtol=0, atol=0)
+
+
+def test_sampled_run_rejects_a_control_period_longer_than_the_span(planar: Robot) -> None:
+    ctrl, q0, v0 = _bad(planar)
+    sim = Simulator(ctrl, mode="sampled", control_period=0.5)
+    with pytest.raises(SimulationOptionError, match=r"control_period = 0\.5 s is longer"):
+        sim.run(q0, v0, 0.2)
+
+
+# ---------------------------------------------------------------------- the plant is its own
+@pytest.fixture(scope="module")
+def heavy_plant_run(planar: Robot) -> dict[str, Any]:
+    """Controller on the nominal arm, plant with both link masses +20 % (continuous mode)."""
+    heavy = Robot.from_urdf(
+        planar_arm_urdf(2, masses=[1.2, 1.2]), "ee", workspace="xy", gravity=GRAVITY
+    )
+    ctrl = _planar_ctrl(planar, ConstraintForce(5.0))
+    q0, v0, _ = _paper_ref(0.0)
+    log = Simulator(ctrl, plant=heavy, dt=1e-3).run(q0 + np.array([0.05, 0.0]), v0, 0.3)
+    return {"log": log, "heavy": heavy}
+
+
+def _newton_residual(log: SimulationLog, robot: Robot) -> np.ndarray:
+    """``ID(q, v, a) - tau + J_E' omega_c`` by RNEA on ``robot``, ``a`` by central differences.
+
+    The surface pushes the arm with ``-omega_c``, so the plant's law is ``D a + H = tau -
+    J_E' omega_c``. Central differences of ``v`` at dt = 1 ms err by ``dt^2/6 v'''``
+    (~1e-6 rad/s^2 here), far below the 1e-3 N m tolerance.
+    """
+    dt = log.t[1] - log.t[0]
+    model = robot.model
+    data = model.createData()
+    res = []
+    for i in range(1, len(log.t) - 1):
+        a = (log.v[i + 1] - log.v[i - 1]) / (2 * dt)
+        tau_id = pin.rnea(model, data, log.q[i], log.v[i], a)
+        J = robot.state_at(log.q[i], log.v[i]).J_E
+        res.append(tau_id - log.tau[i] + J.T @ log.wrench[i])
+    return np.array(res)
+
+
+def test_heavier_plant_obeys_its_own_equations_of_motion(heavy_plant_run: dict[str, Any]) -> None:
+    res = _newton_residual(heavy_plant_run["log"], heavy_plant_run["heavy"])
+    np.testing.assert_allclose(res, 0.0, rtol=0, atol=1e-3)
+
+
+def test_heavier_plant_does_not_obey_the_controller_model(
+    planar: Robot, heavy_plant_run: dict[str, Any]
+) -> None:
+    # 20 % of the gravity torque of the outer link alone is ~0.2 * 9.81 * 0.5 N m ~ 1 N m
+    res = _newton_residual(heavy_plant_run["log"], planar)
+    assert np.abs(res).max() > 0.5
+
+
+def test_heavier_plant_leaves_a_force_error(heavy_plant_run: dict[str, Any]) -> None:
+    # with an exact model the force error is zero to 1e-7 N (eqn 4.23); +20 % mass is visible
+    assert np.abs(heavy_plant_run["log"].force_error).max() > 1e-2
+
+
+def test_simulator_with_the_controller_robot_does_not_write_its_data(planar: Robot) -> None:
+    # the plant is the controller's very Robot: the simulator still factorises in its own Data
+    ctrl = _planar_ctrl(planar, ConstraintForce(5.0))
+    data = ctrl.state.data  # pinocchio's Cholesky factors of D live in data.U and data.D
+    before = np.array(data.U, copy=True), np.array(data.D, copy=True)
+    q0, v0, _ = _paper_ref(0.0)
+    Simulator(ctrl, dt=1e-3).run(q0, v0, 0.005)
+    np.testing.assert_array_equal(data.U, before[0])
+    np.testing.assert_array_equal(data.D, before[1])
+
+
+def test_shared_terms_equal_the_plants_own_terms(planar: Robot) -> None:
+    # the controller's own robot (terms shared with the controller) against an identical
+    # arm loaded separately (terms computed by the plant's own state): the same motion
+    twin = Robot.from_urdf(planar_arm_urdf(2), "ee", workspace="xy", gravity=GRAVITY)
+    q0, v0, _ = _paper_ref(0.0)
+    q0 = q0 + np.array([0.05, 0.0])
+    logs = [
+        Simulator(_planar_ctrl(planar, ConstraintForce(5.0)), plant=p, dt=1e-3).run(q0, v0, 0.05)
+        for p in (None, twin)
+    ]
+    np.testing.assert_allclose(logs[0].q, logs[1].q, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(logs[0].wrench, logs[1].wrench, rtol=0, atol=1e-11)
