@@ -1,19 +1,38 @@
-"""Input checks shared by the package (internal)."""
+"""Input checks shared by the package (internal): every public boundary validates here.
+
+The rules (README, "Bad input"):
+
+* a real number is an ``int``, ``float`` or numpy real scalar; ``str``, ``bool``,
+  ``complex`` and ``None`` are rejected (``float("0.001")`` or ``True == 1.0`` would
+  otherwise slip through), and so are NaN and inf;
+* an array has a real numeric dtype (integers or floats: strings, complex, booleans and
+  ragged or object arrays are rejected), exactly the expected shape, and finite entries.
+
+Each helper takes the exception class to raise (``error=``), so that a reference raises
+:class:`~motionforce.errors.InvalidReferenceError`, a gain :class:`GainError`, and so on;
+the default is :class:`ShapeError` for a wrong type or shape and :class:`NonFiniteError`
+for NaN or inf. Every message names the value, what was expected and how to fix it.
+
+The fast paths (a float, a float64 array of the right shape) cost a few hundred
+nanoseconds, so the control loop can call them every step.
+"""
 
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from .errors import NonFiniteError, ShapeError
+from .errors import MotionForceError, NonFiniteError, ShapeError
 
 FloatArray = npt.NDArray[np.float64]
 
 # np.add.reduce directly: ndarray.sum adds a Python-level wrapper call per use
 _add_reduce = np.add.reduce
+_REAL_KINDS = ("i", "u", "f")
 
 
 def fast_sum(arr: FloatArray) -> float:
@@ -21,73 +40,189 @@ def fast_sum(arr: FloatArray) -> float:
     return float(_add_reduce(arr, None))
 
 
-def as_vector(value: Any, size: int, name: str, *, hint: str = "") -> FloatArray:
-    """Return ``value`` as a finite float vector of length ``size`` or raise.
+def all_finite(arr: FloatArray) -> bool:
+    """True when every entry of the float array ``arr`` is finite; overflow-safe and fast.
 
-    Raises:
-        ShapeError: if the value is not a 1-D array of ``size`` entries.
-        NonFiniteError: if it contains NaN or inf.
+    Small arrays (the control loop's vectors) are summed as Python floats, which overflow
+    to inf silently (numpy's sum would warn): the sum of finite entries is finite unless it
+    overflows (entries adding past 1e308), and only then is the array scanned entry by
+    entry, so a huge but finite array is never reported as non-finite.
     """
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        # fast path for the control loop: already a float vector of the right size
-        if math.isfinite(fast_sum(value)):
-            return value
-        check_finite(value, name)
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(
-            f"{name} must be a numeric vector of length {size}; got {value!r} ({exc})."
-        ) from None
-    if arr.shape != (size,):
-        if arr.ndim == 0 and size == 1:
-            arr = arr.reshape(1)
-    if arr.shape != (size,):
-        raise ShapeError(
-            f"{name} must have shape ({size},), got shape {arr.shape}."
-            + (f" {hint}" if hint else "")
-        )
-    check_finite(arr, name)
-    return arr
+    if arr.size <= 64 and math.isfinite(sum(arr.ravel().tolist())):
+        return True
+    return bool(np.isfinite(arr).all())
 
 
-def as_matrix(value: Any, shape: tuple[int, int], name: str) -> FloatArray:
-    """Return ``value`` as a finite float matrix of ``shape`` or raise."""
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(
-            f"{name} must be a numeric {shape} matrix; got {value!r} ({exc})."
-        ) from None
-    if arr.shape != shape:
-        raise ShapeError(f"{name} must have shape {shape}, got shape {arr.shape}.")
-    check_finite(arr, name)
-    return arr
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 120 else text[:117] + "..."
 
 
-def as_scalar(value: Any, name: str) -> float:
-    """Return ``value`` as a finite float or raise."""
+def as_real(
+    value: Any,
+    name: str,
+    *,
+    error: type[MotionForceError] | None = None,
+    hint: str = "",
+) -> float:
+    """Return ``value`` as a finite float or raise (``str``, ``bool``, ``complex``, ``None``
+    and NaN/inf are rejected)."""
     if type(value) is float and math.isfinite(value):  # fast path for the control loop
         return value
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be a real number, got {value!r}.") from None
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        if isinstance(value, np.ndarray) and value.shape == () and value.dtype.kind in _REAL_KINDS:
+            value = value.item()
+        else:
+            raise (error or ShapeError)(
+                f"{name} must be a real number (int or float), got {_short(value)} of type "
+                f"{type(value).__name__}."
+                + (f" {hint}" if hint else " Pass a plain number, e.g. 0.5.")
+            )
+    x = float(value)
     if not math.isfinite(x):
-        raise NonFiniteError(f"{name} must be finite, got {x!r}.")
+        raise (error or NonFiniteError)(
+            f"{name} must be a finite number, got {x!r}."
+            + (f" {hint}" if hint else " Replace the NaN or inf by a finite value.")
+        )
     return x
 
 
-def check_finite(arr: FloatArray, name: str) -> None:
-    """Raise :class:`NonFiniteError` naming the first bad entry if ``arr`` has NaN/inf."""
-    # fast path: the sum of finite entries is finite (|x| near 1e308 aside)
-    if math.isfinite(fast_sum(arr)):
-        return
-    if not np.all(np.isfinite(arr)):
-        bad = np.argwhere(~np.isfinite(arr))[0]
-        idx = tuple(int(i) for i in bad)
-        where = idx[0] if len(idx) == 1 else idx
-        raise NonFiniteError(
-            f"{name} contains a non-finite value ({arr[tuple(bad)]!r} at index {where}); "
-            "all entries must be finite numbers."
+# the historical name: every real number of the package goes through the same rules
+as_scalar = as_real
+
+
+def as_positive(
+    value: Any,
+    name: str,
+    *,
+    error: type[MotionForceError] | None = None,
+    allow_zero: bool = False,
+    unit: str = "",
+) -> float:
+    """A finite real ``> 0`` (``>= 0`` with ``allow_zero``) or raise ``error``."""
+    x = as_real(value, name, error=error)
+    if x < 0.0 or (x == 0.0 and not allow_zero):
+        need = ">= 0" if allow_zero else "> 0"
+        raise (error or ShapeError)(
+            f"{name} must be {need}{(' ' + unit) if unit else ''}, got {value!r}; "
+            f"pass a {'non-negative' if allow_zero else 'positive'} number."
         )
+    return x
+
+
+def as_int(
+    value: Any,
+    name: str,
+    *,
+    minimum: int = 0,
+    error: type[MotionForceError] | None = None,
+) -> int:
+    """An integer ``>= minimum`` (``bool``, floats and strings are rejected)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
+        raise (error or ShapeError)(
+            f"{name} must be an integer >= {minimum}, got {_short(value)} of type "
+            f"{type(value).__name__}; pass e.g. {max(minimum, 1)}."
+        )
+    n = int(value)
+    if n < minimum:
+        raise (error or ShapeError)(f"{name} must be an integer >= {minimum}, got {n}.")
+    return n
+
+
+def as_array(
+    value: Any,
+    shape: tuple[int, ...],
+    name: str,
+    *,
+    error: type[MotionForceError] | None = None,
+    hint: str = "",
+    what: str = "",
+) -> FloatArray:
+    """Return ``value`` as a finite float64 array of exactly ``shape`` or raise.
+
+    ``what`` replaces ``"numeric array"`` in the message (e.g. ``"vector"``).
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == shape:
+        if all_finite(value):  # fast path for the control loop
+            return value
+        check_finite(value, name, error=error, hint=hint)
+    kind = what or ("vector" if len(shape) == 1 else "array")
+    expected = f"a real numeric {kind} of shape {shape}"
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nested lists
+        raise (error or ShapeError)(
+            f"{name} must be {expected}; got {_short(value)} ({exc})."
+            + (f" {hint}" if hint else "")
+        ) from None
+    if raw.dtype.kind not in _REAL_KINDS:
+        why = {
+            "U": "text", "S": "bytes", "c": "complex numbers", "b": "booleans",
+            "O": "objects or ragged/None entries", "M": "dates", "m": "time deltas",
+        }.get(raw.dtype.kind, f"dtype {raw.dtype}")  # fmt: skip
+        raise (error or ShapeError)(
+            f"{name} must be {expected}; got {why} ({_short(value)}). Pass int or float "
+            "values, e.g. a numpy float array." + (f" {hint}" if hint else "")
+        )
+    arr = np.asarray(raw, dtype=np.float64)
+    if arr.shape != shape and arr.ndim == 0 and shape == (1,):
+        arr = arr.reshape(1)
+    if arr.shape != shape:
+        raise (error or ShapeError)(
+            f"{name} must have shape {shape}, got shape {arr.shape} ({_short(value)})."
+            + (f" {hint}" if hint else "")
+        )
+    check_finite(arr, name, error=error, hint=hint)
+    return arr
+
+
+def as_vector(
+    value: Any,
+    size: int,
+    name: str,
+    *,
+    hint: str = "",
+    error: type[MotionForceError] | None = None,
+) -> FloatArray:
+    """Return ``value`` as a finite float vector of length ``size`` or raise.
+
+    Raises:
+        ShapeError: not a real numeric 1-D array of ``size`` entries (or ``error``).
+        NonFiniteError: it contains NaN or inf (or ``error``).
+    """
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        # fast path for the control loop: already a float vector of the right size
+        if all_finite(value):
+            return value
+    return as_array(value, (size,), name, error=error, hint=hint, what="vector")
+
+
+def as_matrix(
+    value: Any,
+    shape: tuple[int, int],
+    name: str,
+    *,
+    error: type[MotionForceError] | None = None,
+) -> FloatArray:
+    """Return ``value`` as a finite float matrix of ``shape`` or raise."""
+    return as_array(value, shape, name, error=error, what="matrix")
+
+
+def check_finite(
+    arr: FloatArray,
+    name: str,
+    *,
+    error: type[MotionForceError] | None = None,
+    hint: str = "",
+) -> None:
+    """Raise :class:`NonFiniteError` naming the first bad entry if ``arr`` has NaN/inf."""
+    if all_finite(arr):
+        return
+    bad = np.argwhere(~np.isfinite(arr))[0]
+    idx = tuple(int(i) for i in bad)
+    where = idx[0] if len(idx) == 1 else idx
+    raise (error or NonFiniteError)(
+        f"{name} contains a non-finite value ({arr[tuple(bad)]!r} at index {where}); "
+        "all entries must be finite numbers."
+        + (f" {hint}" if hint else " Replace NaN/inf by finite values (check the source).")
+    )

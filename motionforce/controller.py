@@ -36,16 +36,33 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, as_scalar, as_vector, fast_sum
+from ._validation import FloatArray, all_finite, as_real, as_vector
 from .constraints.base import Constraint
-from .errors import ForceReferenceWarning, InvalidReferenceError, SampledForceLoopWarning
+from .errors import (
+    ConstraintError,
+    ForceReferenceWarning,
+    GainError,
+    InvalidReferenceError,
+    SampledForceLoopWarning,
+)
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
 from .gains import Gains
 from .manifold import ConstraintManifold, ManifoldState
-from .references import ForceReference, MotionReference, ZeroForce
+from .references import (
+    ConstraintForce,
+    FixedJoint,
+    ForceReference,
+    JointFunction,
+    JointSample,
+    MotionReference,
+    WrenchFunction,
+    ZeroForce,
+)
 from .robot import Robot, RobotState
+from .task_space import TaskReference
 
 __all__ = [
     "ControlOutput",
@@ -54,6 +71,7 @@ __all__ = [
 
 
 _WRENCH_HINT = "(workspace components [force; torque])"
+_T_HINT = "Pass the time in s as a float, e.g. 0.001 (not a string or a bool)."
 
 
 @dataclass(slots=True)
@@ -109,9 +127,13 @@ class MotionForceController:
     Args:
         robot: the arm (its model is the controller's model; the plant may differ).
         constraint: the contact ``h(chi, t) = 0``; ``None`` for free motion.
-        motion: the joint-space reference ``q_D(t)``.
-        force: the desired wrench ``omega_cD(chi, t)``; default none (pure motion).
-        gains: :class:`Gains`.
+        motion: the joint-space reference ``q_D(t)``. A
+            :class:`~motionforce.task_space.TaskReference` must be built on ``constraint``
+            itself (:meth:`for_task` takes the robot and the constraint from it).
+        force: the desired wrench ``omega_cD(chi, t)``; ``None``: no desired wrench (pure
+            motion, or position control on the surface). A
+            :class:`~motionforce.references.ConstraintForce` needs one magnitude or ``m``.
+        gains: :class:`Gains` (required).
         partition: dependent joints ``q2`` (names or velocity indices); default automatic.
         surface_motion_terms: keep the moving-surface terms of eqn 16' (default True).
             False makes the controller treat the surface as frozen at each instant: the
@@ -132,6 +154,9 @@ class MotionForceController:
     Raises:
         GainError: gains of the wrong size.
         ConstraintError: an ill-posed constraint (e.g. ``m >= nv``).
+        InvalidReferenceError: a motion or force reference of the wrong type, a
+            ``ConstraintForce`` whose magnitudes do not match ``m``, a ``TaskReference`` on
+            another constraint.
     """
 
     def __init__(
@@ -139,8 +164,8 @@ class MotionForceController:
         robot: Robot,
         constraint: Constraint | None,
         motion: MotionReference,
-        force: ForceReference | None = None,
-        gains: Gains | None = None,
+        force: ForceReference | None,
+        gains: Gains,
         *,
         partition: Sequence[str | int] | None = None,
         surface_motion_terms: bool = True,
@@ -159,11 +184,34 @@ class MotionForceController:
                 f"force must be a ForceReference (e.g. WrenchFunction, ConstraintForce), got "
                 f"{type(force).__name__}."
             )
-        if gains is None or not isinstance(gains, Gains):
-            raise InvalidReferenceError(
+        if not isinstance(gains, Gains):
+            raise GainError(
                 f"gains must be a motionforce.Gains, got {type(gains).__name__}; e.g. "
                 "Gains.from_poles([-5, -5, -5], kf=0.5)."
             )
+        if not isinstance(robot, Robot):
+            raise InvalidReferenceError(
+                f"robot must be a motionforce.Robot, got {type(robot).__name__}; load one with "
+                "Robot.from_urdf or Robot.from_example."
+            )
+        if constraint is not None and not isinstance(constraint, Constraint):
+            raise ConstraintError(
+                f"constraint must be a motionforce.constraints.Constraint or None, got "
+                f"{type(constraint).__name__}; wrap a function with FunctionConstraint."
+            )
+        self._check_task_reference(robot, constraint, motion)
+        if manifold_options is not None and not isinstance(manifold_options, dict):
+            raise ConstraintError(
+                f"manifold_options must be a dict of ConstraintManifold keyword arguments, got "
+                f"{type(manifold_options).__name__}; e.g. {{'repartition_threshold': 1e3}}."
+            )
+        if wrench_filter is not None and not isinstance(wrench_filter, LowPassWrenchFilter):
+            raise GainError(
+                f"wrench_filter must be a LowPassWrenchFilter or None, got "
+                f"{type(wrench_filter).__name__}; e.g. LowPassWrenchFilter.deadbeat(kf)."
+            )
+        if compiled not in (None, True, False):
+            raise InvalidReferenceError(f"compiled must be None, True or False, got {compiled!r}.")
         self._robot = robot
         self._model = robot.model
         self._state: RobotState = robot.create_state()
@@ -181,11 +229,29 @@ class MotionForceController:
         else:
             self._l = robot.nv
         gains.check_size(self._l, self._k)
+        if (
+            self._manifold is not None
+            and isinstance(self._force, ConstraintForce)
+            and self._force.magnitudes.size not in (1, self._manifold.m)
+        ):
+            raise InvalidReferenceError(
+                f"ConstraintForce has {self._force.magnitudes.size} magnitudes "
+                f"{self._force.magnitudes.tolist()} but {type(constraint).__name__} has m = "
+                f"{self._manifold.m} rows; give one magnitude per row or a scalar, e.g. "
+                f"ConstraintForce({[float(self._force.magnitudes[0])] * self._manifold.m})."
+            )
         self._surface_terms = bool(surface_motion_terms)
         self._filter = wrench_filter
         self._period = (
-            None if control_period is None else as_scalar(control_period, "control_period")
+            None
+            if control_period is None
+            else as_real(control_period, "control_period", error=GainError)
         )
+        if self._period is not None and self._period <= 0.0:
+            raise GainError(
+                f"control_period must be > 0 s, got {control_period!r}; pass the period of "
+                "your loop (e.g. 0.001 for 1 kHz) or None."
+            )
         self._kf = gains.kf if gains.kf.size == self._k else np.full(self._k, gains.kf[0])
         self._kfi = gains.kfi if gains.kfi.size == self._k else np.full(self._k, gains.kfi[0])
         self._kf_scalar = float(gains.kf[0]) if gains.kf.size == 1 else None
@@ -197,11 +263,57 @@ class MotionForceController:
         self._pending: tuple[float, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         self._warned_projection = False
         self._nq = robot.nq
+        # the package's references validate their own outputs; others are checked each step
+        self._trusted_motion = type(motion) in (JointFunction, FixedJoint, TaskReference)
+        self._trusted_force = type(self._force) in (WrenchFunction, ConstraintForce, ZeroForce)
         self._hint_q = f"The robot {robot.name!r} has nq={robot.nq}."
         self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
         self._fast = self._compiled_step(compiled, constraint)
         if self._period is not None:
             self.check_sampled_stability(self._period)
+
+    @classmethod
+    def for_task(
+        cls,
+        task: TaskReference,
+        force: ForceReference | None,
+        gains: Gains,
+        **kwargs: Any,
+    ) -> MotionForceController:
+        """The controller of a :class:`~motionforce.task_space.TaskReference`: the robot and
+        the constraint are the task's (``MotionForceController(task.robot,
+        task.constraint, task, force, gains, **kwargs)``).
+
+        Raises:
+            InvalidReferenceError: ``task`` is not a TaskReference.
+        """
+        if not isinstance(task, TaskReference):
+            raise InvalidReferenceError(
+                f"for_task needs a motionforce.TaskReference, got {type(task).__name__}; for "
+                "another motion reference call MotionForceController(robot, constraint, "
+                "motion, force, gains)."
+            )
+        return cls(task.robot, task.constraint, task, force, gains, **kwargs)
+
+    @staticmethod
+    def _check_task_reference(
+        robot: Robot, constraint: Constraint | None, motion: MotionReference
+    ) -> None:
+        if not isinstance(motion, TaskReference):
+            return
+        if motion.constraint is not constraint:
+            raise InvalidReferenceError(
+                f"the TaskReference follows a path on {type(motion.constraint).__name__} "
+                f"{motion.constraint!r} but the controller was given "
+                f"{type(constraint).__name__} {constraint!r}; pass the task's own constraint "
+                "(or use MotionForceController.for_task(task, force, gains))."
+            )
+        if motion.robot is not robot:
+            raise InvalidReferenceError(
+                f"the TaskReference was built for robot {motion.robot.name!r} but the "
+                f"controller was given robot {robot.name!r} (another object); pass the task's "
+                "own robot (or use MotionForceController.for_task(task, force, gains))."
+            )
 
     # ------------------------------------------------------------------ properties
     @property
@@ -234,7 +346,6 @@ class MotionForceController:
     def _compiled_step(self, compiled: bool | None, constraint: Constraint | None) -> Any:
         from ._compiled import compiled_step_module
         from .constraints.plane import Plane
-        from .references import ConstraintForce
 
         if compiled is False:
             return None
@@ -271,8 +382,8 @@ class MotionForceController:
             constraint.normal,
             *gains,
             float(kf),
-            man._rep_thr,
-            man._sing_thr,
+            man.repartition_threshold,
+            man.singular_threshold,
         )
         self._fast_force = float(force.magnitudes[0])
         self._zero_nv, self._zero_6 = np.zeros(self._nv), np.zeros(6)
@@ -305,7 +416,7 @@ class MotionForceController:
         return self._integral.copy()
 
     @integral_state.setter
-    def integral_state(self, value: Any) -> None:
+    def integral_state(self, value: npt.ArrayLike) -> None:
         self._integral = as_vector(value, self._nv, "integral_state").copy()
 
     @property
@@ -314,7 +425,7 @@ class MotionForceController:
         return self._force_integral.copy()
 
     @force_integral_state.setter
-    def force_integral_state(self, value: Any) -> None:
+    def force_integral_state(self, value: npt.ArrayLike) -> None:
         self._force_integral = as_vector(value, self._k, "force_integral_state").copy()
 
     def reset(self) -> None:
@@ -329,6 +440,7 @@ class MotionForceController:
 
     def check_sampled_stability(self, period: float) -> float:
         """Warn if the sampled force loop at this period is unstable; return its pole."""
+        period = as_real(period, "period", error=GainError)
         alpha = 1.0 if self._filter is None else self._filter.alpha
         kf = float(np.max(self._kf)) if self._k else 0.0
         pole = sampled_force_loop_pole(kf, alpha)
@@ -348,39 +460,51 @@ class MotionForceController:
     def evaluate(
         self,
         t: float,
-        q: Any,
-        v: Any,
-        integral: Any | None = None,
-        force_integral: Any | None = None,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        integral: npt.ArrayLike | None = None,
+        force_integral: npt.ArrayLike | None = None,
     ) -> ControlOutput:
         """Evaluate eqn 4.24 at ``(t, q, v)``; the torque is affine in the measured wrench.
 
-        Pure apart from the manifold's partition choice: the integral state is taken from
-        the arguments (or the controller's own state) and not advanced.
+        Pure apart from the manifold's partition choice (kept only when the evaluation
+        succeeds): the integral state is taken from the arguments (or the controller's own
+        state) and not advanced.
 
         Raises:
-            ShapeError / NonFiniteError: bad ``q``, ``v``.
-            InvalidReferenceError: a reference returning a wrong shape or NaN.
+            ShapeError / NonFiniteError: bad ``t``, ``q``, ``v``.
+            InvalidReferenceError: a reference returning a wrong shape or NaN, or a
+                non-finite result.
             SingularPartitionError: the partition became singular.
         """
-        t = as_scalar(t, "t")
+        t = as_real(t, "t", hint=_T_HINT)
         Z = self._integral if integral is None else as_vector(integral, self._nv, "integral")
         Wi = (
             self._force_integral
             if force_integral is None
             else as_vector(force_integral, self._k, "force_integral")
         )
-        return self._evaluate(t, q, v, Z, Wi)
+        out = self._evaluate(t, q, v, Z, Wi)
+        if not (all_finite(out.tau_free) and all_finite(out.wrench_gain)):
+            self._non_finite(out.tau_free, t, out)
+        if out.manifold is not None:
+            self._manifold.set_partition(out.manifold.partition)  # type: ignore[union-attr]
+        return out
 
-    def _evaluate(self, t: float, q: Any, v: Any, Z: FloatArray, Wi: FloatArray) -> ControlOutput:
-        """:meth:`evaluate` with ``t`` and the integral states already validated."""
+    def _evaluate(
+        self, t: float, q: npt.ArrayLike, v: npt.ArrayLike, Z: FloatArray, Wi: FloatArray
+    ) -> ControlOutput:
+        """:meth:`evaluate` with ``t`` and the integral states already validated; does not
+        keep the manifold's partition (the caller does, once its step has succeeded)."""
         state = self._state.update(q, v)
         ref = self._motion.sample(t)
-        if ref.q.shape != (self._robot.nq,) or ref.v.shape != (self._nv,):
-            raise InvalidReferenceError(
-                f"the motion reference gave q_D of shape {ref.q.shape} and qd_D of shape "
-                f"{ref.v.shape}; the robot has nq = {self._robot.nq}, nv = {self._nv}."
-            )
+        if not (
+            self._trusted_motion
+            and ref.q.shape == (self._nq,)
+            and ref.v.shape == (self._nv,)
+            and ref.a.shape == (self._nv,)
+        ):
+            ref = self._checked_sample(ref, t)
         err_full = pin.difference(self._model, state.q, ref.q)  # q_D (-) q, tangent (nv,)
         errd_full = ref.v - state.v
         g = self._gains
@@ -406,9 +530,9 @@ class MotionForceController:
                 wrench_desired_raw=np.zeros(self._k),
                 manifold=None,
             )
-        ms = man.evaluate(state, t)
+        ms = man.evaluate(state, t, commit=False)
         accel = ms.accel_drift if self._surface_terms else self._frozen_drift(man, state, ms, t)
-        ind = man._index_arrays(ms.partition)[0]
+        ind = man.partition_indices(ms.partition)[0]
         e = err_full[ind]
         ed = errd_full[ind]
         z = Z[ind]
@@ -416,6 +540,15 @@ class MotionForceController:
         qdd = ms.J_g @ u + accel
         placement = state.placement
         w_raw = self._force.wrench(placement, t, ms.G_w)
+        if not self._trusted_force:
+            w_raw = as_vector(
+                w_raw,
+                self._k,
+                f"the force reference's wrench at t = {t}",
+                error=InvalidReferenceError,
+                hint=f"Fix {type(self._force).__name__}.wrench (one value per workspace "
+                "coordinate, [force; torque]).",
+            )
         Pi_f = ms.Pi_f
         w_des = Pi_f @ w_raw
         self._warn_projection(w_raw, w_des, t)
@@ -461,7 +594,7 @@ class MotionForceController:
         pl, nu = state.placement, state.twist6
         curv = 0.5 * (c.drift(pl, t, nu) + c.drift(pl, t, -nu)) - c.drift(pl, t, np.zeros(6))
         gamma = ms.G @ state.drift6 + curv
-        dep = man._index_arrays(ms.partition)[1]
+        dep = man.partition_indices(ms.partition)[1]
         A2 = ms.A[:, dep]
         out = np.zeros(self._nv)
         out[dep] = -np.linalg.solve(A2, gamma)
@@ -483,12 +616,18 @@ class MotionForceController:
                 stacklevel=3,
             )
 
-    def compute(self, t: float, q: Any, v: Any, wrench: Any | None = None) -> FloatArray:
+    def compute(
+        self,
+        t: float,
+        q: npt.ArrayLike,
+        v: npt.ArrayLike,
+        wrench: npt.ArrayLike | None = None,
+    ) -> FloatArray:
         """Joint torques for one control step (the call a real-time loop makes).
 
         Args:
-            t: time, s (increasing between calls; the integrals advance by the elapsed
-                time with the previous call's error, forward Euler).
+            t: time, s (a real number, increasing between calls; the integrals advance by
+                the elapsed time with the previous call's error, forward Euler).
             q: measured configuration (nq,).
             v: measured velocity (nv,).
             wrench: measured ``omega_c`` (k,): the wrench the end-effector exerts ON the
@@ -496,16 +635,22 @@ class MotionForceController:
                 Filtered by ``wrench_filter`` if one is set. May be None in free motion.
 
         Returns:
-            ``tau`` (nv,), N m or N.
+            ``tau`` (nv,), N m or N; always finite.
+
+        The step is transactional: when it raises, the partition, the integrals, the
+        filter state and :attr:`last_output` are exactly as before the call.
 
         Raises:
             ShapeError / NonFiniteError: bad inputs (never a NaN torque).
+            InvalidReferenceError: time going back, a reference returning a bad value, or
+                finite inputs so large that the torque overflows.
+            SingularPartitionError: the configuration is at a singular partition.
         """
         if self._fast is not None and self._filter is None:
             tau_fast = self._compute_compiled(t, q, v, wrench)
             if tau_fast is not None:
                 return tau_fast
-        t = as_scalar(t, "t")
+        t = as_real(t, "t", hint=_T_HINT)
         if wrench is None:
             if self._manifold is not None:
                 raise InvalidReferenceError(
@@ -515,7 +660,8 @@ class MotionForceController:
             w = np.zeros(self._k)
         else:
             w = as_vector(wrench, self._k, "wrench", hint=_WRENCH_HINT)
-        # the step is transactional: state (integrals, filter) changes only on success
+        # the step is transactional: state (integrals, filter, partition) changes only on
+        # success
         Z, W = self._integral, self._force_integral
         if self._last is not None:
             t_prev, rate_prev, ferr_prev = self._last
@@ -523,29 +669,88 @@ class MotionForceController:
             if dt < 0:
                 raise InvalidReferenceError(
                     f"compute() was called at t = {t} after t = {t_prev}: time must not go back. "
-                    "Call reset() to restart."
+                    "Pass increasing times, or call reset() to restart the controller."
                 )
             Z = Z + dt * rate_prev
             W = W + dt * ferr_prev
+            if not (all_finite(Z) and all_finite(W)):
+                raise InvalidReferenceError(
+                    f"the integral state overflows at t = {t} (dt = {dt} s after t = {t_prev}): "
+                    "the time step is too large for the error; pass the real sample times."
+                )
         saved = None if self._filter is None else self._filter.state
         try:
             if self._filter is not None:
                 w = self._filter.update(w)
             out = self._evaluate(t, q, v, Z, W)
             tau = out.torque(w)
-            if not math.isfinite(fast_sum(tau)):  # inputs were finite: report loudly
-                raise InvalidReferenceError(
-                    f"the control law produced a non-finite torque {tau.tolist()} at t = {t}; "
-                    "check the references and gains."
-                )
+            if not all_finite(tau):  # inputs were finite: report loudly
+                self._non_finite(tau, t, out, w)
         except BaseException:
             if self._filter is not None:
                 self._filter.state = saved
             raise
+        if out.manifold is not None:
+            self._manifold.set_partition(out.manifold.partition)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
         self._last = (t, out.integral_rate, out.force_error(w))
         self._last_output, self._pending = out, None
         return tau
+
+    def _non_finite(
+        self, tau: FloatArray, t: float, out: ControlOutput, w: FloatArray | None = None
+    ) -> None:
+        """Raise the error of a non-finite torque from finite inputs, naming the term."""
+        st = self._state
+        terms = {
+            "D qdd (mass matrix times the commanded acceleration)": st.D @ out.qdd_command,
+            "H (Coriolis, centrifugal and gravity terms, quadratic in v)": st.H,
+            "the commanded acceleration qdd": out.qdd_command,
+            "the desired wrench": out.wrench_desired,
+        }
+        if w is not None:
+            terms["the wrench term (measured wrench times K_F)"] = out.wrench_gain @ w
+        bad = [name for name, arr in terms.items() if not all_finite(np.asarray(arr))]
+        big = {
+            "q": float(np.max(np.abs(st.q))),
+            "v": float(np.max(np.abs(st.v))),
+        }
+        if w is not None:
+            big["wrench"] = float(np.max(np.abs(w)))
+        sizes = ", ".join(f"max|{k}| = {x:.3g}" for k, x in big.items())
+        raise InvalidReferenceError(
+            f"the control law produced a non-finite torque {tau.tolist()} at t = {t} from "
+            f"finite inputs ({sizes}): "
+            + (f"{', '.join(bad)} overflowed double precision. " if bad else "")
+            + "An input is far too large to be a physical measurement (e.g. v in rad/s "
+            "of order 1e150): check the sensor values and their units; if they are right, "
+            "check the reference (q_D, qd_D, qdd_D) and the gains for huge values."
+        )
+
+    def _checked_sample(self, ref: Any, t: float) -> JointSample:
+        """The motion reference's sample, validated (a reference defined outside the
+        package, or one whose sample has the wrong sizes)."""
+        if not isinstance(ref, JointSample):
+            raise InvalidReferenceError(
+                f"{type(self._motion).__name__}.sample({t}) returned {type(ref).__name__}; a "
+                "MotionReference must return a motionforce.JointSample(q, v, a)."
+            )
+        hint = (
+            f"The robot {self._robot.name!r} has nq = {self._nq}, nv = {self._nv}; fix "
+            f"{type(self._motion).__name__}.sample."
+        )
+        err = InvalidReferenceError
+        return JointSample(
+            as_vector(
+                ref.q, self._nq, f"the motion reference's q_D at t = {t}", error=err, hint=hint
+            ),
+            as_vector(
+                ref.v, self._nv, f"the motion reference's qd_D at t = {t}", error=err, hint=hint
+            ),
+            as_vector(
+                ref.a, self._nv, f"the motion reference's qdd_D at t = {t}", error=err, hint=hint
+            ),
+        )
 
     def _compute_compiled(self, t: float, q: Any, v: Any, wrench: Any) -> FloatArray | None:
         """The compiled step (all state updates included); None when it declines: inputs
@@ -574,6 +779,8 @@ class MotionForceController:
             dt = t - t_prev
             if not dt >= 0.0:
                 return None
+        if not self._trusted_motion:
+            return None
         ref = self._motion.sample(t)
         if ref.q.shape != (nq,) or ref.v.shape != (nv,) or ref.a.shape != (nv,):
             return None

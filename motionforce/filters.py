@@ -15,11 +15,11 @@ changes the loop to ``eta_k = (1 - alpha (1 + K_F)) eta_{k-1}``: one real pole
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
+import numpy.typing as npt
 
-from ._validation import FloatArray
+from ._validation import FloatArray, all_finite, as_array, as_real, check_finite
 from .errors import GainError
 
 __all__ = ["LowPassWrenchFilter", "sampled_force_loop_pole"]
@@ -35,9 +35,11 @@ def sampled_force_loop_pole(kf: float, alpha: float = 1.0) -> float:
     Returns:
         ``1 - alpha (1 + kf)``; the loop is stable iff its magnitude is < 1.
     """
-    if not 0.0 < alpha <= 1.0:  # also rejects NaN
-        raise GainError(f"alpha must be in (0, 1], got {alpha!r}.")
-    if not (kf >= 0 and math.isfinite(kf)):
+    alpha = as_real(alpha, "alpha", error=GainError)
+    kf = as_real(kf, "kf", error=GainError)
+    if not 0.0 < alpha <= 1.0:
+        raise GainError(f"alpha must be in (0, 1], got {alpha!r}; 1 means no filter.")
+    if not kf >= 0:
         raise GainError(f"kf must be a finite number >= 0, got {kf!r}.")
     return 1.0 - alpha * (1.0 + kf)
 
@@ -52,12 +54,12 @@ class LowPassWrenchFilter:
     """
 
     def __init__(self, alpha: float) -> None:
-        value: object = alpha
-        if not isinstance(value, numbers.Real):  # numpy scalars included, strings not
-            raise GainError(f"alpha must be a number in (0, 1], got {alpha!r}.")
-        a = float(value)
-        if not 0.0 < a <= 1.0:  # also rejects NaN
-            raise GainError(f"alpha must be a number in (0, 1], got {alpha!r}.")
+        a = as_real(alpha, "alpha", error=GainError)
+        if not 0.0 < a <= 1.0:
+            raise GainError(
+                f"alpha must be a number in (0, 1], got {alpha!r}; 1 means no filtering, "
+                "LowPassWrenchFilter.deadbeat(kf) gives 1 / (1 + kf)."
+            )
         self._alpha: float = a
         self._y: FloatArray | None = None
 
@@ -65,16 +67,23 @@ class LowPassWrenchFilter:
     def from_cutoff(cls, cutoff_hz: float, period: float) -> LowPassWrenchFilter:
         """Filter with cutoff ``cutoff_hz`` (Hz) at control period ``period`` (s):
         ``alpha = 1 - exp(-2 pi f_c T)``."""
-        if not (cutoff_hz > 0 and period > 0 and math.isfinite(cutoff_hz * period)):
+        fc = as_real(cutoff_hz, "cutoff_hz", error=GainError)
+        T = as_real(period, "period", error=GainError)
+        if not (fc > 0 and T > 0 and math.isfinite(fc * T)):
             raise GainError(
-                f"cutoff_hz and period must be positive, got {cutoff_hz!r} Hz and {period!r} s."
+                f"cutoff_hz and period must be positive, got {cutoff_hz!r} Hz and {period!r} s; "
+                "e.g. from_cutoff(50.0, 0.001) for a 50 Hz cutoff in a 1 kHz loop."
             )
+        cutoff_hz, period = fc, T
         return cls(1.0 - math.exp(-2.0 * math.pi * cutoff_hz * period))
 
     @classmethod
     def deadbeat(cls, kf: float) -> LowPassWrenchFilter:
         """The filter that cancels the sampled force loop's pole: ``alpha = 1 / (1 + K_F)``."""
-        return cls(1.0 / (1.0 + float(kf)))
+        k = as_real(kf, "kf", error=GainError)
+        if k < 0:
+            raise GainError(f"kf must be >= 0, got {kf!r}.")
+        return cls(1.0 / (1.0 + k))
 
     @property
     def alpha(self) -> float:
@@ -90,11 +99,23 @@ class LowPassWrenchFilter:
         return None if self._y is None else self._y.copy()
 
     @state.setter
-    def state(self, value: FloatArray | None) -> None:
-        self._y = None if value is None else np.array(value, dtype=float)
+    def state(self, value: npt.ArrayLike | None) -> None:
+        if value is None:
+            self._y = None
+            return
+        n = int(np.size(value)) if np.ndim(value) == 1 else 6
+        self._y = as_array(value, (n,), "filter state", error=GainError).copy()
 
-    def update(self, x: FloatArray) -> FloatArray:
-        """Feed one measurement, return the filtered value."""
+    def update(self, x: npt.ArrayLike) -> FloatArray:
+        """Feed one measurement (a finite real vector), return the filtered value.
+
+        Raises:
+            ShapeError / NonFiniteError: ``x`` is not a finite real vector.
+        """
+        if not (type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1):
+            x = as_array(x, (max(int(np.size(x)), 1),), "the measured wrench")
+        elif not all_finite(x):
+            check_finite(x, "the measured wrench")
         if self._y is None or self._y.shape != x.shape:
             self._y = np.array(x, dtype=float)
         else:

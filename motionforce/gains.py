@@ -13,26 +13,29 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import FloatArray
+from ._validation import FloatArray, as_array, as_real
 from .errors import GainError
 
 __all__ = ["Gains"]
 
 
 def _gain(value: Any, name: str, *, allow_zero: bool) -> FloatArray:
-    try:
-        arr = np.atleast_1d(np.asarray(value, dtype=float)).copy()
-    except (TypeError, ValueError):
-        raise GainError(f"{name} must be a number or a vector of numbers, got {value!r}.") from None
-    if arr.ndim != 1 or arr.size == 0:
-        raise GainError(f"{name} must be a scalar or a 1-D vector, got shape {arr.shape}.")
-    if not np.all(np.isfinite(arr)):
-        raise GainError(f"{name} must be finite, got {arr.tolist()}.")
+    if isinstance(value, (list, tuple, np.ndarray)):
+        n = int(np.size(value)) if np.ndim(value) == 1 else -1
+        if n == 0 or n < 0:
+            raise GainError(
+                f"{name} must be a scalar or a 1-D vector of numbers, got {value!r}; give one "
+                "value, or one per coordinate."
+            )
+        arr = as_array(value, (n,), name, error=GainError).copy()
+    else:
+        arr = np.array([as_real(value, name, error=GainError)])
     bad = arr < 0 if allow_zero else arr <= 0
     if np.any(bad):
         need = ">= 0" if allow_zero else "> 0"
         raise GainError(
-            f"{name} must be {need} (got {arr.tolist()}); negative gains destabilise the loop."
+            f"{name} must be {need} (got {arr.tolist()}); negative gains destabilise the loop. "
+            "Gains.from_poles places stable poles directly."
         )
     arr.flags.writeable = False
     return arr
@@ -113,7 +116,21 @@ class Gains:
         Example:
             ``Gains.from_poles([-5, -5, -5], kf=0.5)`` gives ``K_D = 15, K_P = 75, K_I = 125``.
         """
-        P = np.asarray(poles, dtype=complex)
+        try:
+            raw = np.asarray(poles)
+        except (TypeError, ValueError):
+            raw = np.asarray(None)
+        if raw.dtype.kind not in "iufc" or raw.size == 0:
+            raise GainError(
+                f"poles must be numbers (real, or complex in conjugate pairs), got {poles!r}; "
+                "e.g. Gains.from_poles([-5, -5, -5])."
+            )
+        P = raw.astype(complex)
+        if not np.all(np.isfinite(P)):
+            raise GainError(
+                f"poles must be finite, got {raw.tolist()}; replace the NaN or inf poles by "
+                "finite ones with negative real part, e.g. [-5, -5, -5]."
+            )
         if P.ndim == 1:
             P = P[None, :]
         if P.ndim != 2 or P.shape[1] not in (2, 3):
@@ -123,7 +140,8 @@ class Gains:
             )
         if np.any(P.real >= 0):
             raise GainError(
-                f"all poles must have negative real part, got {np.asarray(poles).tolist()}."
+                f"all poles must have negative real part, got {raw.tolist()}; a pole with real "
+                "part >= 0 is an unstable (or undamped) error law. Use e.g. [-5, -5, -5]."
             )
         kp, kd, ki = [], [], []
         for row in P:

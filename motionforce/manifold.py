@@ -27,9 +27,18 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, as_scalar, as_vector, check_finite, fast_sum
+from ._validation import (
+    FloatArray,
+    all_finite,
+    as_int,
+    as_positive,
+    as_real,
+    as_vector,
+    check_finite,
+)
 from .constraints.base import Constraint
 from .errors import (
     ConstraintError,
@@ -103,8 +112,12 @@ def choose_partition(A: FloatArray, scale: float | None = None) -> Partition:
         if norms[j] <= (1e-12 * scale) ** 2:
             raise SingularPartitionError(
                 f"A = dh/dq (shape {A.shape}) has rank {len(chosen)} < m = {m}: no choice of "
-                f"{m} dependent joints makes A2 invertible. The constraint rows are dependent "
-                "or the arm is at a singularity along a constraint direction."
+                f"{m} dependent joints makes A2 invertible (the smallest remaining pivot is "
+                f"{math.sqrt(max(float(norms[j]), 0.0)):.3g}, the size of A is {scale:.3g}). "
+                "Either the constraint rows are dependent (e.g. two rows for the same plane, or "
+                "parallel planes): remove the redundant rows; or the arm is at a singularity "
+                "along a constraint direction (e.g. stretched out): start from a bent "
+                "configuration or move the surface."
             )
         u = R[:, j] / np.sqrt(norms[j])
         R -= np.outer(u, u @ R)
@@ -232,6 +245,11 @@ class ConstraintManifold:
                 f"constraint must be a motionforce.constraints.Constraint, got "
                 f"{type(constraint).__name__}; wrap a function with FunctionConstraint."
             )
+        if not isinstance(robot, Robot):
+            raise ConstraintError(
+                f"robot must be a motionforce.Robot, got {type(robot).__name__}; load one with "
+                "Robot.from_urdf or Robot.from_example."
+            )
         m, nv = int(constraint.dim), robot.nv
         if m >= nv:
             raise ConstraintError(
@@ -239,22 +257,30 @@ class ConstraintManifold:
                 f"no motion is left (need m < nv). Use fewer constraint rows or a robot with "
                 "more joints."
             )
-        if not 1.0 < repartition_threshold < singular_threshold:
+        rep_thr = as_real(repartition_threshold, "repartition_threshold", error=ConstraintError)
+        sing_thr = as_real(singular_threshold, "singular_threshold", error=ConstraintError)
+        if not 1.0 < rep_thr < sing_thr:
             raise ConstraintError(
                 "thresholds must satisfy 1 < repartition_threshold < singular_threshold, got "
-                f"{repartition_threshold} and {singular_threshold}."
+                f"{repartition_threshold!r} and {singular_threshold!r}; keep the defaults "
+                "(1e3, 1e10) unless you have measured the conditioning of your set-up."
             )
+        newton_tol = as_positive(newton_tol, "newton_tol", error=ConstraintError)
+        max_newton_step = as_positive(max_newton_step, "max_newton_step", error=ConstraintError)
+        newton_max_iter = as_int(
+            newton_max_iter, "newton_max_iter", minimum=1, error=ConstraintError
+        )
         self._robot = robot
         self._constraint = constraint
         self._m = m
         self._nv = nv
         self._auto = bool(auto_repartition)
-        self._rep_thr = float(repartition_threshold)
-        self._sing_thr = float(singular_threshold)
+        self._rep_thr = rep_thr
+        self._sing_thr = sing_thr
         self._tol = float(newton_tol)
         self._max_iter = int(newton_max_iter)
         self._max_step = float(max_newton_step)
-        rows = robot.workspace_rows.astype(int)
+        rows = robot.workspace_rows
         self._rows = rows
         self._off_rows = np.array([i for i in range(6) if i not in rows], dtype=int)
         self._partition: Partition | None = (
@@ -302,32 +328,76 @@ class ConstraintManifold:
         return self._nv - self._m
 
     @property
+    def repartition_threshold(self) -> float:
+        """Conditioning ``|A|_F |A2^-1|_F`` above which the partition is re-chosen."""
+        return self._rep_thr
+
+    @property
+    def singular_threshold(self) -> float:
+        """``|G|_F |J_E|_F |A2^-1|_F`` above which the partition is reported singular."""
+        return self._sing_thr
+
+    @property
+    def auto_repartition(self) -> bool:
+        """True when :meth:`evaluate` may re-choose the partition."""
+        return self._auto
+
+    def partition_indices(
+        self, part: Partition
+    ) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+        """``(independent, dependent)`` velocity indices of ``part`` as read-only int arrays
+        (cached: the same arrays for the same partition, for fancy indexing in the loop)."""
+        return self._index_arrays(part)
+
+    @property
     def partition(self) -> Partition | None:
         """The current partition (None before the first evaluation without a user choice)."""
         return self._partition
 
     def set_partition(self, partition: Sequence[str | int] | Partition) -> None:
-        """Fix the dependent joints (names or velocity indices)."""
-        self._partition = (
-            partition if isinstance(partition, Partition) else self._partition_from_user(partition)
-        )
+        """Fix the dependent joints (names or velocity indices).
+
+        Raises:
+            PartitionError: not ``m`` distinct joints of this robot.
+        """
+        if isinstance(partition, Partition):
+            if partition.m != self._m or sorted(
+                partition.independent + partition.dependent
+            ) != list(range(self._nv)):
+                raise PartitionError(
+                    f"partition {partition} does not split the nv = {self._nv} velocity indices "
+                    f"into l = {self.l} independent and m = {self._m} dependent ones; build it "
+                    "from this manifold (ManifoldState.partition) or pass joint names."
+                )
+            self._partition = partition
+        else:
+            self._partition = self._partition_from_user(partition)
 
     def _partition_from_user(self, dependent: Sequence[str | int]) -> Partition:
         idx: list[int] = []
+        if isinstance(dependent, (str, bytes)) or not isinstance(dependent, Sequence):
+            raise PartitionError(
+                f"partition must be a list of m = {self._m} joint names or velocity indices, "
+                f"got {dependent!r}; e.g. partition=[{self._robot.joint_names[-1]!r}]."
+            )
         for d in dependent:
             if isinstance(d, str):
                 idx.append(self._robot.velocity_index(d))
-            elif isinstance(d, (int, np.integer)) and 0 <= int(d) < self._nv:
+            elif (
+                isinstance(d, (int, np.integer))
+                and not isinstance(d, bool)
+                and 0 <= int(d) < self._nv
+            ):
                 idx.append(int(d))
             else:
                 raise PartitionError(
                     f"partition entry {d!r} is neither a joint name nor a velocity index in "
-                    f"[0, {self._nv})."
+                    f"[0, {self._nv}); joint names: {list(self._robot.joint_names)}."
                 )
         if len(set(idx)) != self._m:
             raise PartitionError(
                 f"partition must name exactly m = {self._m} distinct dependent joints, got "
-                f"{list(dependent)}."
+                f"{list(dependent)}; give one joint per constraint equation."
             )
         dep = tuple(sorted(idx))
         return Partition(tuple(i for i in range(self._nv) if i not in dep), dep)
@@ -343,35 +413,48 @@ class ConstraintManifold:
                 and terms.h.shape == (m,)
                 and terms.h_t.shape == (m,)
                 and terms.drift.shape == (m,)
-                and math.isfinite(
-                    fast_sum(terms.h)
-                    + fast_sum(terms.G)
-                    + fast_sum(terms.h_t)
-                    + fast_sum(terms.drift)
-                )
+                and all_finite(terms.h)
+                and all_finite(terms.G)
+                and all_finite(terms.h_t)
+                and all_finite(terms.drift)
             )
         except AttributeError:
             ok = False
         if not ok:
-            self._diagnose(terms, placement, t)
+            self._diagnose(terms, placement, t, twist6)
         return terms
 
-    def _diagnose(self, terms: Any, placement: pin.SE3, t: float) -> None:
+    def _diagnose(
+        self, terms: Any, placement: pin.SE3, t: float, twist6: FloatArray | None = None
+    ) -> None:
         m = self._m
+        cname = type(self._constraint).__name__
         for name, shape in (("h", (m,)), ("G", (m, 6)), ("h_t", (m,)), ("drift", (m,))):
             arr = np.asarray(getattr(terms, name, None))
-            if arr.shape != shape:
+            if arr.shape != shape or arr.dtype.kind not in "iuf":
                 raise ConstraintOutputError(
-                    f"{type(self._constraint).__name__}.{name} has shape {np.shape(arr)}, "
-                    f"expected {shape}."
+                    f"{cname}.{name} has shape {np.shape(arr)}, expected {shape} (real values; "
+                    f"got dtype {arr.dtype}); fix the constraint's evaluate() "
+                    "(motionforce.constraints.check_derivatives tests a constraint)."
                 )
         for name in ("h", "G", "h_t", "drift"):
             arr = np.asarray(getattr(terms, name))
             if not np.all(np.isfinite(arr)):
+                speed = (
+                    ""
+                    if twist6 is None
+                    else f" and end-effector twist {np.asarray(twist6).tolist()}"
+                )
+                cause = (
+                    "The drift is quadratic in the twist: a twist this large overflows double "
+                    "precision; check that v is a joint velocity in rad/s (m/s) from a real sensor."
+                    if name == "drift" and twist6 is not None and not np.all(np.abs(twist6) < 1e100)
+                    else f"Check {cname} at this pose (a division by zero, a point at the "
+                    "surface's centre or axis), or keep the arm away from it."
+                )
                 raise ConstraintOutputError(
-                    f"{type(self._constraint).__name__} returned a non-finite {name} = "
-                    f"{arr.tolist()} at t = {t} and position "
-                    f"{np.asarray(placement.translation).tolist()}."
+                    f"{cname} returned a non-finite {name} = {arr.tolist()} at t = {t}, "
+                    f"position {np.asarray(placement.translation).tolist()}{speed}. {cause}"
                 )
 
     def _check_workspace(self, G: FloatArray) -> None:
@@ -392,7 +475,12 @@ class ConstraintManifold:
             return self._last_idx
         cached = self._index_cache.get(part)
         if cached is None:
-            cached = (np.array(part.independent, dtype=int), np.array(part.dependent, dtype=int))
+            cached = (
+                np.array(part.independent, dtype=np.intp),
+                np.array(part.dependent, dtype=np.intp),
+            )
+            for arr in cached:
+                arr.flags.writeable = False
             self._index_cache[part] = cached
         self._last_part, self._last_idx = part, cached
         return cached
@@ -426,11 +514,15 @@ class ConstraintManifold:
         return inv, self._conditioning(A, inv)
 
     # ------------------------------------------------------------------ hot path
-    def evaluate(self, state: RobotState, t: float) -> ManifoldState:
+    def evaluate(self, state: RobotState, t: float, *, commit: bool = True) -> ManifoldState:
         """All manifold terms at the state's ``(q, v)`` and time ``t`` (one call per step).
 
         The state must be up to date (``state.update(q, v)`` called). May re-partition (see
-        the class docstring); the returned :class:`ManifoldState` says so.
+        the class docstring); the returned :class:`ManifoldState` says so. The new partition
+        is kept only when the evaluation succeeds (a raised error leaves the manifold as it
+        was), and with ``commit=False`` not even then: the caller keeps it with
+        ``set_partition(ms.partition)`` once its own step has succeeded (what
+        :class:`~motionforce.MotionForceController` does).
 
         Raises:
             SingularPartitionError: no partition gives an invertible ``A2``.
@@ -441,7 +533,7 @@ class ConstraintManifold:
         terms = self._terms(placement, t, state.twist6)
         G = terms.G
         if self._off_rows.size and not self._workspace_checked:
-            self._check_workspace(G)  # structural: checked on first use and re-partition
+            self._check_workspace(G)  # structural (G's columns): checked on first use
             self._workspace_checked = True
         J6 = state.J6
         A = G @ J6
@@ -450,18 +542,15 @@ class ConstraintManifold:
         repartitioned = False
         part = self._partition
         if part is None:
-            part = choose_partition(A, scale)
-            self._partition = part
+            part = self._choose(A, scale, state, t)
         A2inv, cond = self._invert_A2(A, part)
         if cond > self._rep_thr and self._auto:
-            best = choose_partition(A, scale)
+            best = self._choose(A, scale, state, t)
             if best != part:
                 inv_b, cond_b = self._invert_A2(A, best)
                 if cond_b < 0.5 * cond:
                     part, A2inv, cond = best, inv_b, cond_b
-                    self._partition = part
                     repartitioned = True
-                    self._workspace_checked = False
         if cond == np.inf:
             singular = np.inf
         elif self._m == 1:
@@ -471,10 +560,12 @@ class ConstraintManifold:
         if not singular <= self._sing_thr:
             raise SingularPartitionError(
                 f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
-                f"(|G| |J_E| |A2^-1| = {singular:.3g} > {self._sing_thr:.3g}, dependent joints "
+                f"(|G| |J_E| |A2^-1| = {singular:.3g} > singular_threshold "
+                f"{self._sing_thr:.3g}, dependent joints "
                 f"{[self._robot.joint_names[i] for i in part.dependent]}). The arm is at a "
                 "configuration where it cannot move along a constraint direction; choose a "
-                "start or path away from it."
+                "start or path away from it (or, if the partition was fixed by hand, let the "
+                "manifold choose it: auto_repartition=True, no partition=)."
             )
         ind, dep = self._index_arrays(part)
         J_g = self._J_g_template(part).copy()
@@ -504,6 +595,8 @@ class ConstraintManifold:
         else:
             Pi_f = G_w.T @ np.linalg.solve(G_w @ G_w.T, G_w)
         Pi_m = self._eye_k - Pi_f
+        if commit:
+            self._partition = part
         return ManifoldState(
             t=t,
             h=terms.h,
@@ -523,6 +616,15 @@ class ConstraintManifold:
             conditioning=cond,
             repartitioned=repartitioned,
         )
+
+    def _choose(self, A: FloatArray, scale: float, state: RobotState, t: float) -> Partition:
+        """:func:`choose_partition`, its error completed with the configuration."""
+        try:
+            return choose_partition(A, scale)
+        except SingularPartitionError as exc:
+            raise SingularPartitionError(
+                f"at t = {t}, q = {np.round(state.q, 6).tolist()}: {exc}"
+            ) from None
 
     # ------------------------------------------------------------------ Newton
     def _h_and_A(self, q: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
@@ -557,15 +659,20 @@ class ConstraintManifold:
             SingularPartitionError: ``A2`` singular during the iteration.
         """
         q = as_vector(q, self._robot.nq, "q")
-        t = as_scalar(t, "t")
+        t = as_real(t, "t")
         h, A = self._h_and_A(q, t)
+        if partition is not None and not isinstance(partition, Partition):
+            raise PartitionError(
+                f"partition must be a Partition (e.g. manifold.partition), got "
+                f"{type(partition).__name__}; use set_partition() for joint names."
+            )
         part = partition or self._partition or choose_partition(A, self._last_scale)
-        if self._partition is None:
-            self._partition = part
         dep = list(part.dependent)
         best = float(np.max(np.abs(h)))
         for _ in range(self._max_iter):
             if best <= self._tol:
+                if self._partition is None:  # kept only on success
+                    self._partition = part
                 return q
             A2 = A[:, dep]
             try:
@@ -591,6 +698,8 @@ class ConstraintManifold:
             h, A = self._h_and_A(q, t)
             best = float(np.max(np.abs(h)))
         if best <= self._tol:
+            if self._partition is None:
+                self._partition = part
             return q
         raise ConvergenceError(
             f"Newton on h(q1, q2, t) = 0 did not converge in {self._max_iter} iterations at "
@@ -617,7 +726,7 @@ class ConstraintManifold:
                 example a plane out of reach); the message gives the remaining residual.
         """
         q = as_vector(q, self._robot.nq, "q")
-        t = as_scalar(t, "t")
+        t = as_real(t, "t")
         v = np.zeros(self._nv) if v is None else as_vector(v, self._nv, "v")
         h, A = self._h_and_A(q, t)
         res = float(np.max(np.abs(h)))
@@ -641,6 +750,21 @@ class ConstraintManifold:
                 break
             q, h, A, res = q_try, h_try, A_try, r_try
         if res > self._tol:
+            self._h_and_A(q, t)
+            G = np.asarray(
+                self._constraint.jacobian(self._data.oMf[self._robot.ee_frame_id], t), dtype=float
+            )
+            s_vals = np.linalg.svd(G, compute_uv=False)
+            rank = int(np.sum(s_vals > 1e-9 * max(float(s_vals[0]), 1e-300)))
+            if rank < self._m:
+                raise ConvergenceError(
+                    f"the {self._m} constraint rows conflict at t = {t}: at q = "
+                    f"{np.round(q, 6).tolist()} the residual stalled at max|h| = {res:.3g} "
+                    f"(h = {np.round(h, 6).tolist()}) while G = dh/dchi has rank {rank} < m = "
+                    f"{self._m}, so the rows cannot all be zero together (e.g. two parallel "
+                    "planes at different offsets, or two surfaces that do not meet). Remove "
+                    "the conflicting row or move the surfaces so that they intersect."
+                )
             raise ConvergenceError(
                 f"no configuration near the start satisfies the constraint at t = {t}: the "
                 f"residual stalled at max|h| = {res:.3g} (tolerance {self._tol:.1e}) at q = "

@@ -18,9 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, fast_sum
+from ._validation import FloatArray, all_finite, as_array, as_int, as_real
 from .errors import InvalidReferenceError
 
 __all__ = [
@@ -51,19 +52,17 @@ class JointSample:
 
 
 def _checked(arr: Any, size: int, what: str, t: float) -> FloatArray:
-    out = np.asarray(arr, dtype=float)
-    if out.shape != (size,):
-        out = out.reshape(-1)
-    if out.shape != (size,):
-        raise InvalidReferenceError(
-            f"the motion reference returned {what} of shape {np.shape(arr)} at t = {t}; "
-            f"expected ({size},)."
-        )
-    if not math.isfinite(fast_sum(out)):
-        raise InvalidReferenceError(
-            f"the motion reference returned a non-finite {what} = {out.tolist()} at t = {t}."
-        )
-    return out
+    if type(arr) is np.ndarray and arr.dtype == np.float64 and arr.shape == (size,):
+        if all_finite(arr):  # fast path
+            return arr
+    return as_array(
+        arr,
+        (size,),
+        f"the motion reference's {what} at t = {t}",
+        error=InvalidReferenceError,
+        hint=f"The reference function must return finite real vectors of {size} values; fix "
+        "it at this time (e.g. a division by zero, a t outside its domain, a wrong size).",
+    )
 
 
 class MotionReference(ABC):
@@ -83,20 +82,32 @@ class JointFunction(MotionReference):
     """
 
     def __init__(
-        self, fn: Callable[[float], tuple[Any, Any, Any]], nq: int, nv: int | None = None
+        self,
+        fn: Callable[[float], tuple[npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]],
+        nq: int,
+        nv: int | None = None,
     ) -> None:
         if not callable(fn):
-            raise InvalidReferenceError(f"fn must be callable t -> (q, qd, qdd), got {fn!r}.")
+            raise InvalidReferenceError(
+                f"fn must be callable t -> (q, qd, qdd), got {fn!r}; e.g. "
+                "JointFunction(lambda t: (q0, zeros, zeros), robot.nq)."
+            )
         self._fn = fn
-        self._nq = int(nq)
-        self._nv = int(nq if nv is None else nv)
+        self._nq = as_int(nq, "JointFunction nq", minimum=1, error=InvalidReferenceError)
+        self._nv = (
+            self._nq
+            if nv is None
+            else as_int(nv, "JointFunction nv", minimum=1, error=InvalidReferenceError)
+        )
 
     def sample(self, t: float) -> JointSample:
+        t = as_real(t, "t", error=InvalidReferenceError)
         out = self._fn(t)
         if not isinstance(out, (tuple, list)) or len(out) != 3:
             raise InvalidReferenceError(
                 "the motion reference must return (q, qd, qdd), got "
-                f"{type(out).__name__} at t = {t}."
+                f"{type(out).__name__} {out!r:.80} at t = {t}; return a tuple of three "
+                "vectors."
             )
         q, v, a = out
         return JointSample(
@@ -109,14 +120,22 @@ class JointFunction(MotionReference):
 class FixedJoint(MotionReference):
     """Hold a configuration: ``q_D = q``, ``qd_D = qdd_D = 0``."""
 
-    def __init__(self, q: Sequence[float], nv: int | None = None) -> None:
-        self._q = np.asarray(q, dtype=float).copy()
-        if not np.all(np.isfinite(self._q)):
-            raise InvalidReferenceError(f"q must be finite, got {self._q.tolist()}.")
-        n = self._q.size if nv is None else int(nv)
+    def __init__(self, q: npt.ArrayLike, nv: int | None = None) -> None:
+        size = np.size(q) if not isinstance(q, (str, bytes)) else 0
+        self._q = as_array(
+            q, (max(int(size), 1),), "FixedJoint q", error=InvalidReferenceError
+        ).copy()
+        self._q.flags.writeable = False
+        n = (
+            self._q.size
+            if nv is None
+            else as_int(nv, "FixedJoint nv", minimum=1, error=InvalidReferenceError)
+        )
         self._zero = np.zeros(n)
+        self._zero.flags.writeable = False
 
     def sample(self, t: float) -> JointSample:
+        as_real(t, "t", error=InvalidReferenceError)
         return JointSample(self._q, self._zero, self._zero)
 
 
@@ -139,7 +158,7 @@ class WrenchFunction(ForceReference):
     ``alpha (l^2 + y^2) / l^3 [x, y]``.
     """
 
-    def __init__(self, fn: Callable[[pin.SE3, float], Any]) -> None:
+    def __init__(self, fn: Callable[[pin.SE3, float], npt.ArrayLike]) -> None:
         if not callable(fn):
             raise InvalidReferenceError(
                 f"fn must be callable (placement, t) -> wrench, got {fn!r}."
@@ -147,16 +166,15 @@ class WrenchFunction(ForceReference):
         self._fn = fn
 
     def wrench(self, placement: pin.SE3, t: float, G_w: FloatArray) -> FloatArray:
-        w = np.asarray(self._fn(placement, t), dtype=float).reshape(-1)
         k = G_w.shape[1]
-        if w.shape != (k,):
-            raise InvalidReferenceError(
-                f"the force reference returned shape {w.shape} at t = {t}; expected ({k},) "
-                "(one component per workspace coordinate, [force; torque])."
-            )
-        if not np.all(np.isfinite(w)):
-            raise InvalidReferenceError(f"the force reference returned {w.tolist()} at t = {t}.")
-        return w
+        return as_array(
+            self._fn(placement, t),
+            (k,),
+            f"the force reference's wrench at t = {t}",
+            error=InvalidReferenceError,
+            hint=f"The function must return {k} finite real values (one per workspace "
+            "coordinate, [force; torque]); fix it at this pose and time.",
+        )
 
 
 class ConstraintForce(ForceReference):
@@ -174,13 +192,26 @@ class ConstraintForce(ForceReference):
     """
 
     def __init__(self, magnitudes: float | Sequence[float], *, ramp_time: float = 0.0) -> None:
-        f = np.atleast_1d(np.asarray(magnitudes, dtype=float))
-        if f.ndim != 1 or not np.all(np.isfinite(f)):
-            raise InvalidReferenceError(f"magnitudes must be finite numbers, got {magnitudes!r}.")
-        if not np.isfinite(ramp_time) or ramp_time < 0:
-            raise InvalidReferenceError(f"ramp_time must be >= 0 s, got {ramp_time!r}.")
+        err = InvalidReferenceError
+        if isinstance(magnitudes, (int, float, np.number)) and not isinstance(
+            magnitudes, (bool, np.bool_)
+        ):
+            f = np.array([as_real(magnitudes, "ConstraintForce magnitude", error=err)])
+        else:
+            n = np.size(magnitudes) if isinstance(magnitudes, (list, tuple, np.ndarray)) else 1
+            f = as_array(
+                magnitudes,
+                (max(int(n), 1),),
+                "ConstraintForce magnitudes",
+                error=err,
+                hint="Give a number (N) or one per constraint row, e.g. ConstraintForce(10.0).",
+            ).copy()
+        ramp = as_real(ramp_time, "ramp_time", error=err)
+        if ramp < 0:
+            raise err(f"ramp_time must be >= 0 s, got {ramp_time!r}; 0 means no ramp.")
+        f.flags.writeable = False
         self._f = f
-        self._ramp = float(ramp_time)
+        self._ramp = ramp
 
     @property
     def magnitudes(self) -> FloatArray:

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from ._validation import FloatArray, as_vector
@@ -142,7 +143,11 @@ class Robot:
                     "or lock the base joint with locked_joints."
                 )
         if model.nv == 0:
-            raise RobotModelError("the model has no degrees of freedom to control.")
+            raise RobotModelError(
+                f"the model {name or model.name or 'robot'!r} has no degrees of freedom to "
+                f"control (nv = {model.nv}): every joint is fixed or locked. Load a model with "
+                "moving joints, or lock fewer joints (locked_joints=...)."
+            )
         self._model = model
         self._name = name or model.name or "robot"
         self._source = _source or _Source()
@@ -157,7 +162,7 @@ class Robot:
         self._ee_frame = ee_frame
         self._ee_frame_id = int(model.getFrameId(ee_frame))
         self._workspace = parse_workspace(workspace)
-        self._rows = np.array([AXES.index(a) for a in self._workspace], dtype=int)
+        self._rows = np.array([AXES.index(a) for a in self._workspace], dtype=np.intp)
         self._q_ref = (
             pin.neutral(model) if q_ref is None else as_vector(q_ref, model.nq, "q_ref").copy()
         )
@@ -360,8 +365,8 @@ class Robot:
         return self._workspace
 
     @property
-    def workspace_rows(self) -> FloatArray:
-        """Indices of the workspace components among ``[x, y, z, rx, ry, rz]``."""
+    def workspace_rows(self) -> npt.NDArray[np.intp]:
+        """Indices (integers) of the workspace components among ``[x, y, z, rx, ry, rz]``."""
         return self._rows.copy()
 
     @property
@@ -395,9 +400,7 @@ class Robot:
         """A new state object with its own ``pinocchio.Data`` (allocate once, update often)."""
         return RobotState(self)
 
-    def state_at(
-        self, q: Sequence[float] | FloatArray, v: Sequence[float] | FloatArray | None = None
-    ) -> RobotState:
+    def state_at(self, q: npt.ArrayLike, v: npt.ArrayLike | None = None) -> RobotState:
         """Convenience: a new state updated at ``(q, v)`` (allocates; not for control loops)."""
         return RobotState(self).update(q, np.zeros(self.nv) if v is None else v)
 
@@ -528,7 +531,7 @@ class RobotState:
         self._model = model
         self._data = model.createData()
         nv, nq = model.nv, model.nq
-        rows = robot.workspace_rows.astype(int)
+        rows = robot.workspace_rows
         self._rows = rows
         k = len(rows)
         # writable buffers (internal) and read-only views of them (what getters return)
@@ -571,7 +574,7 @@ class RobotState:
     def data(self) -> pin.Data:
         return self._data
 
-    def update(self, q: Any, v: Any) -> RobotState:
+    def update(self, q: npt.ArrayLike, v: npt.ArrayLike) -> RobotState:
         """Compute all terms at configuration ``q`` (nq) and velocity ``v`` (nv).
 
         One call runs ``crba``, ``nonLinearEffects``, forward kinematics with zero

@@ -33,14 +33,15 @@ Before ``t0`` and after ``t0 + duration`` the reference holds its end configurat
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, as_scalar, as_vector
+from ._validation import FloatArray, as_array, as_positive, as_real, as_vector
 from .constraints.base import Constraint
 from .constraints.moving import Moving
 from .errors import InvalidReferenceError
@@ -156,9 +157,9 @@ class TaskReference(MotionReference):
         scaling: TimeScaling | float,
         *,
         orientation: OrientationRule = "normal",
-        tool_axis: Sequence[float] = (0.0, 0.0, 1.0),
-        q_start: Sequence[float] | FloatArray | None = None,
-        posture: Sequence[float] | FloatArray | None = None,
+        tool_axis: npt.ArrayLike = (0.0, 0.0, 1.0),
+        q_start: npt.ArrayLike | None = None,
+        posture: npt.ArrayLike | None = None,
         t0: float = 0.0,
         grid_step: float = 5e-3,
         surface_tolerance: float = 1e-9,
@@ -166,15 +167,39 @@ class TaskReference(MotionReference):
         limit_margin: float = 0.0,
         ik: IKSettings | None = None,
     ) -> None:
+        err = InvalidReferenceError
+        if not isinstance(robot, Robot):
+            raise err(
+                f"robot must be a motionforce.Robot, got {type(robot).__name__}; load one with "
+                "Robot.from_urdf or Robot.from_example."
+            )
+        if not isinstance(constraint, Constraint):
+            raise err(
+                f"constraint must be a motionforce.constraints.Constraint, got "
+                f"{type(constraint).__name__}; e.g. Plane(point, normal)."
+            )
+        if not (isinstance(path, Path) or callable(path)):
+            raise err(
+                f"path must be a motionforce.paths.Path or a callable s -> (3,), got "
+                f"{type(path).__name__}; e.g. paths.line(start, end)."
+            )
+        if not isinstance(scaling, TimeScaling):
+            duration = as_positive(
+                scaling,
+                "scaling",
+                error=err,
+                unit="s (a TimeScaling, or the duration of a quintic scaling)",
+            )
+            scaling = QuinticScaling(duration)
+        if ik is not None and not isinstance(ik, IKSettings):
+            raise err(f"ik must be an IKSettings or None, got {type(ik).__name__}.")
         self._robot = robot
         self._model = robot.model
         self._data = robot.model.createData()
         self._c = constraint
         self._path = path if isinstance(path, Path) else Path(path)
-        self._scaling = (
-            scaling if isinstance(scaling, TimeScaling) else QuinticScaling(float(scaling))
-        )
-        self._t0 = as_scalar(t0, "t0")
+        self._scaling = scaling
+        self._t0 = as_real(t0, "t0", error=err)
         self._ik = ik or IKSettings()
         if not (
             isinstance(orientation, str) and orientation in ("normal", "fixed")
@@ -184,21 +209,30 @@ class TaskReference(MotionReference):
                 f"{orientation!r}."
             )
         self._orientation = orientation
-        ax = as_vector(tool_axis, 3, "tool_axis")
-        self._axis = ax / np.linalg.norm(ax)
+        ax = as_vector(tool_axis, 3, "tool_axis", error=err)
+        ax_norm = float(np.linalg.norm(ax))
+        if not ax_norm > 1e-12:
+            raise err(
+                f"tool_axis must be a non-zero direction in the end-effector frame, got "
+                f"{ax.tolist()}; e.g. (0, 0, 1) for the flange's z axis."
+            )
+        self._axis = ax / ax_norm
         self._posture = (
-            robot.q_ref if posture is None else as_vector(posture, robot.nq, "posture").copy()
+            robot.q_ref
+            if posture is None
+            else as_vector(posture, robot.nq, "posture", error=err).copy()
         )
-        q_init = self._posture if q_start is None else as_vector(q_start, robot.nq, "q_start")
-        self._surface_tol = float(surface_tolerance)
+        q_init = (
+            self._posture if q_start is None else as_vector(q_start, robot.nq, "q_start", error=err)
+        )
+        self._surface_tol = as_positive(surface_tolerance, "surface_tolerance", error=err)
+        limit_margin = as_positive(limit_margin, "limit_margin", error=err, allow_zero=True)
         ws = robot.workspace  # task rows: only the workspace's coordinates
         self._pos_rows = [i for i, a in enumerate(("x", "y", "z")) if a in ws]
         self._rot_rows = [i for i, a in enumerate(("rx", "ry", "rz")) if a in ws]
         self._tilt_in_workspace = "rx" in ws and "ry" in ws
         self._R_fixed: FloatArray | None = None
-        step = as_scalar(grid_step, "grid_step")
-        if step <= 0:
-            raise InvalidReferenceError(f"grid_step must be > 0 s, got {grid_step!r}.")
+        step = as_positive(grid_step, "grid_step", error=err, unit="s")
         self._build_grid(step)
         self._solve_nodes(np.array(q_init, dtype=float))
         self._differentiate()
@@ -206,6 +240,17 @@ class TaskReference(MotionReference):
             self._check_limits(float(limit_margin))
 
     # ------------------------------------------------------------------ desired pose
+    @property
+    def robot(self) -> Robot:
+        """The arm the reference was built for."""
+        return self._robot
+
+    @property
+    def constraint(self) -> Constraint:
+        """The contact surface the path lies on (pass it to the controller, or use
+        :meth:`MotionForceController.for_task <motionforce.MotionForceController.for_task>`)."""
+        return self._c
+
     @property
     def duration(self) -> float:
         return self._scaling.duration
@@ -235,7 +280,9 @@ class TaskReference(MotionReference):
         nrm = float(np.linalg.norm(n))
         if nrm < 1e-12:
             raise InvalidReferenceError(
-                f"the surface normal is undefined at p = {p.tolist()}, t = {t} (zero gradient)."
+                f"the surface normal is undefined at p = {p.tolist()}, t = {t} (zero gradient "
+                "of the constraint there, e.g. the centre of a sphere): move the path off that "
+                "point, or use orientation='fixed'."
             )
         return n / nrm
 
@@ -250,10 +297,16 @@ class TaskReference(MotionReference):
             return self._R_fixed
         if not callable(rule):  # pragma: no cover - validated in __init__
             raise InvalidReferenceError(f"unknown orientation rule {rule!r}")
-        R = np.asarray(rule(t, p), dtype=float)
+        R = as_array(
+            rule(t, p),
+            (3, 3),
+            f"the orientation function's value at t = {t}",
+            error=InvalidReferenceError,
+        )
         if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-9):
             raise InvalidReferenceError(
-                f"the orientation function returned a non-rotation at t = {t}: {R.tolist()}."
+                f"the orientation function returned a non-rotation at t = {t}: {R.tolist()}; "
+                "it must return a 3x3 rotation matrix (orthonormal, det +1), world from tool."
             )
         return R
 
@@ -489,7 +542,9 @@ class TaskReference(MotionReference):
                 raise InvalidReferenceError(
                     f"the reference crosses the position limit of joint {names[jid - 1]!r} at t = "
                     f"{self._t[i]:.4g} s (q = {qs[i]:.4g}, limits [{lo[iq]:.4g}, {hi[iq]:.4g}] "
-                    f"with margin {margin}) near the point {where} m."
+                    f"with margin {margin}) near the point {where} m. Move or shorten the path, "
+                    "pick another q_start (another IK branch), or pass check_limits=False to "
+                    "accept it."
                 )
             if vmax[iv] > 0:
                 badv = np.nonzero(np.abs(self._qd[:, iv]) > vmax[iv])[0]
@@ -509,6 +564,7 @@ class TaskReference(MotionReference):
             InvalidReferenceError: ``t`` outside ``[t0, t0 + duration]`` on a moving
                 surface (the reference is only defined while the path is followed).
         """
+        t = as_real(t, "t", error=InvalidReferenceError)
         ts = self._t
         if t <= ts[0] or t >= ts[-1]:
             if isinstance(self._c, Moving) and not (ts[0] - 1e-12 <= t <= ts[-1] + 1e-12):

@@ -141,7 +141,7 @@ def test_environment_variable_disables_it() -> None:
 
 def test_a_non_finite_time_is_rejected_and_leaves_no_state(panda: mf.Robot) -> None:
     fast, _, q0 = _controllers(panda)
-    with pytest.raises(NonFiniteError, match="t must be finite"):
+    with pytest.raises(NonFiniteError, match="t must be a finite number"):
         fast.compute(float("nan"), q0, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
     tau = fast.compute(0.0, q0, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
     assert np.all(np.isfinite(tau))

@@ -90,7 +90,7 @@ def test_free_motion_torque_is_rnea_of_the_computed_torque_acceleration(
     v_d, a_d = rng.uniform(-1, 1, n), rng.uniform(-2, 2, n)
     Z = rng.uniform(-0.2, 0.2, n)
     gains = Gains.from_poles([[-3 - i, -4 - i, -5 - 0.5 * i] for i in range(n)])
-    ctrl = MotionForceController(robot, None, _constant_ref(q_d, v_d, a_d), gains=gains)
+    ctrl = MotionForceController(robot, None, _constant_ref(q_d, v_d, a_d), None, gains)
     ctrl.integral_state = Z
     qdd = a_d + gains.kp * (q_d - q) + gains.kd * (v_d - v) + gains.ki * Z
     expected = pin.rnea(model, data, q, v, qdd)
@@ -396,7 +396,7 @@ def _args(case: dict[str, Any], **override: Any) -> tuple[Any, Any, Any]:
         ("q", np.zeros((6, 1)), r"q must have shape \(6,\)"),
         ("v", np.zeros(7), r"v must have shape \(6,\)"),
         ("w", np.zeros(3), r"wrench must have shape \(6,\)"),
-        ("w", "heavy", "wrench must be a numeric vector"),
+        ("w", "heavy", "wrench must be a real numeric vector"),
     ],
 )
 def test_wrong_shapes_raise_shape_error(
@@ -427,7 +427,7 @@ def test_non_finite_time_raises(ur5_ctrl: dict[str, Any]) -> None:
     ctrl = ur5_ctrl["ctrl"]
     ctrl.reset()
     q, v, w = _args(ur5_ctrl)
-    with pytest.raises(NonFiniteError, match="t must be finite"):
+    with pytest.raises(NonFiniteError, match="t must be a finite number"):
         ctrl.compute(np.nan, q, v, w)
 
 
@@ -457,7 +457,7 @@ def test_non_finite_force_reference_raises(ur5: Robot) -> None:
         bad,
         case["gains"],
     )
-    with pytest.raises(InvalidReferenceError, match="force reference returned"):
+    with pytest.raises(InvalidReferenceError, match="the force reference's wrench at t = .* non-finite"):
         ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
 
 
@@ -467,7 +467,7 @@ def test_motion_reference_of_the_wrong_size_raises(ur5: Robot) -> None:
     ctrl = MotionForceController(
         ur5, case["surface"], ref, ConstraintForce(10.0), case["gains"], partition=[1]
     )
-    with pytest.raises(InvalidReferenceError, match="the robot has nq = 6"):
+    with pytest.raises(InvalidReferenceError, match=r"q_D at t = .* must have shape \(6,\), got shape \(5,\).*has nq = 6"):
         ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
 
 
@@ -493,23 +493,31 @@ def test_gains_of_the_wrong_size_raise(ur5: Robot, gains: Gains, match: str) -> 
 
 
 @pytest.mark.parametrize(
-    ("kwargs", "match"),
+    ("kwargs", "error", "match"),
     [
-        ({"gains": None}, "gains must be a motionforce.Gains"),
-        ({"gains": (75.0, 15.0)}, "gains must be a motionforce.Gains"),
-        ({"motion": np.zeros(6)}, "motion must be a MotionReference"),
-        ({"force": np.zeros(6)}, "force must be a ForceReference"),
+        ({"gains": None}, GainError, "gains must be a motionforce.Gains"),
+        ({"gains": (75.0, 15.0)}, GainError, "gains must be a motionforce.Gains"),
+        ({"motion": np.zeros(6)}, InvalidReferenceError, "motion must be a MotionReference"),
+        ({"force": np.zeros(6)}, InvalidReferenceError, "force must be a ForceReference"),
     ],
 )
-def test_wrong_argument_types_raise(ur5: Robot, kwargs: dict[str, Any], match: str) -> None:
+def test_wrong_argument_types_raise(
+    ur5: Robot, kwargs: dict[str, Any], error: type[Exception], match: str
+) -> None:
     args: dict[str, Any] = {
         "motion": _constant_ref(UR5_Q, np.zeros(6), np.zeros(6)),
         "force": ConstraintForce(5.0),
         "gains": Gains(kp=1.0, kd=2.0),
     }
     args.update(kwargs)
-    with pytest.raises(InvalidReferenceError, match=match):
+    with pytest.raises(error, match=match):
         MotionForceController(ur5, Plane((0, 0, 0.3), (0, 0, 1)), **args)
+
+
+def test_gains_are_a_required_argument(ur5: Robot) -> None:
+    ref = _constant_ref(UR5_Q, np.zeros(6), np.zeros(6))
+    with pytest.raises(TypeError, match="gains"):
+        MotionForceController(ur5, None, ref, None)  # type: ignore[call-arg]
 
 
 # ---------------------------------------------------------------------- sampled-loop warning
@@ -555,7 +563,8 @@ def test_free_motion_controller_does_not_warn_about_the_force_loop(ur5: Robot) -
             ur5,
             None,
             _constant_ref(UR5_Q, np.zeros(6), np.zeros(6)),
-            gains=Gains(kp=1.0, kd=2.0, kf=3.0),
+            None,
+            Gains(kp=1.0, kd=2.0, kf=3.0),
             control_period=1e-3,
         )
 

@@ -46,7 +46,7 @@ def test_joint_function_rejects_a_wrong_size(which: int) -> None:
     out = list(GOOD)
     out[which] = np.zeros(NQ + 1)
     ref = JointFunction(lambda t: tuple(out), NQ)
-    with pytest.raises(InvalidReferenceError, match=r"expected \(3,\)"):
+    with pytest.raises(InvalidReferenceError, match=r"must have shape \(3,\), got shape \(4,\)"):
         ref.sample(0.0)
 
 
@@ -93,14 +93,14 @@ def test_fixed_joint_rejects_nan() -> None:
 # ---------------------------------------------------------------------- WrenchFunction
 def test_wrench_function_rejects_a_wrong_size() -> None:
     ref = WrenchFunction(lambda M, t: np.zeros(3))
-    with pytest.raises(InvalidReferenceError, match=r"expected \(2,\)"):
+    with pytest.raises(InvalidReferenceError, match=r"must have shape \(2,\), got shape \(3,\)"):
         ref.wrench(IDENTITY, 0.0, np.zeros((1, 2)))
 
 
 @pytest.mark.parametrize("bad", [np.nan, -np.inf])
 def test_wrench_function_rejects_non_finite_values(bad: float) -> None:
     ref = WrenchFunction(lambda M, t: np.array([1.0, bad]))
-    with pytest.raises(InvalidReferenceError, match="force reference returned"):
+    with pytest.raises(InvalidReferenceError, match="non-finite value"):
         ref.wrench(IDENTITY, 0.0, np.zeros((1, 2)))
 
 
@@ -125,13 +125,13 @@ def test_zero_force_has_the_workspace_size() -> None:
 # ---------------------------------------------------------------------- ConstraintForce
 @pytest.mark.parametrize("bad", [np.nan, [1.0, np.inf], [[1.0, 2.0]]])
 def test_constraint_force_rejects_bad_magnitudes(bad: object) -> None:
-    with pytest.raises(InvalidReferenceError, match="magnitudes must be finite"):
+    with pytest.raises(InvalidReferenceError, match=r"ConstraintForce magnitudes? (must|contains)"):
         ConstraintForce(bad)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("bad", [-0.1, np.nan, np.inf])
 def test_constraint_force_rejects_a_bad_ramp_time(bad: float) -> None:
-    with pytest.raises(InvalidReferenceError, match="ramp_time must be >= 0"):
+    with pytest.raises(InvalidReferenceError, match="ramp_time must be (>= 0|a finite number)"):
         ConstraintForce(1.0, ramp_time=bad)
 
 
