@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import json
 import os
 import re
 import signal
@@ -304,6 +305,60 @@ def test_no_server_left_when_the_parent_ends(how: str) -> None:
     proc.wait(30)
     proc.stdout.close()
     assert _gone(pid, timeout=5.0), f"meshcat server {pid} outlived its parent ({how})"
+
+
+_CHILD_TMP = textwrap.dedent(
+    """
+    import time
+    from motionforce.viz import MeshcatServer
+    server = MeshcatServer()
+    print(server.pid, server.tmpdir, flush=True)
+    time.sleep(60)
+    """
+)
+
+
+def test_temporary_folder_is_removed_on_close_and_on_an_exception() -> None:
+    server = MeshcatServer()
+    folder = Path(server.tmpdir)
+    assert folder.is_dir() and folder.name.startswith("motionforce-meshcat-")
+    server.close()
+    assert not folder.exists()
+    with pytest.raises(RuntimeError, match="boom"), MeshcatServer() as inner:
+        folder = Path(inner.tmpdir)
+        raise RuntimeError("boom")
+    assert not folder.exists()
+
+
+def test_temporary_folder_is_removed_when_the_parent_is_killed() -> None:
+    proc = subprocess.Popen([sys.executable, "-c", _CHILD_TMP], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout is not None
+    pid_text, folder_text = proc.stdout.readline().split()
+    folder = Path(folder_text)
+    assert folder.is_dir()
+    proc.send_signal(signal.SIGKILL)  # no atexit, no finalizer in the parent
+    proc.wait(30)
+    proc.stdout.close()
+    assert _gone(int(pid_text), timeout=5.0)
+    deadline = time.monotonic() + 5.0
+    while folder.exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not folder.exists(), f"{folder} outlived its killed parent"
+
+
+def test_stale_folders_of_dead_processes_are_removed_at_the_next_start(tmp_path: Path) -> None:
+    from motionforce.viz.server import remove_stale_folders
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait(30)  # a pid that no longer exists
+    stale = tmp_path / "motionforce-meshcat-stale"
+    stale.mkdir()
+    (stale / "owner.json").write_text(json.dumps({"parent": dead.pid, "server": dead.pid}))
+    live = tmp_path / "motionforce-meshcat-live"
+    live.mkdir()
+    (live / "owner.json").write_text(json.dumps({"parent": os.getpid(), "server": dead.pid}))
+    assert remove_stale_folders(tmp_path) == [str(stale)]
+    assert not stale.exists() and live.exists()
 
 
 # ---------------------------------------------------------------------- surfaces

@@ -14,6 +14,8 @@ download), with two differences from ``python -m meshcat.servers.zmqserver``:
 
 The process exits by itself within about a second when ``--parent-pid`` is given and that
 process is gone, so a parent killed with ``SIGKILL`` leaves no server holding its ports.
+On its way out (parent gone, ``SIGTERM``, ``SIGINT``) it removes ``--remove-dir`` (the
+temporary folder of its info file), so no ``motionforce-meshcat-*`` folder is left behind.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
+import signal
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -40,6 +44,7 @@ def _parse(argv: Sequence[str] | None) -> argparse.Namespace:
         "--port", type=int, default=None, help="web port (default: first free from 7000)"
     )
     parser.add_argument("--parent-pid", type=int, default=None, help="exit when it is gone")
+    parser.add_argument("--remove-dir", default=None, help="folder to remove on exit")
     return parser.parse_args(argv)
 
 
@@ -51,6 +56,14 @@ def _display_host(host: str) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Start the bridge, write the info file, serve until terminated."""
     args = _parse(argv)
+    try:
+        return _serve(args)
+    finally:
+        if args.remove_dir:
+            shutil.rmtree(args.remove_dir, ignore_errors=True)
+
+
+def _serve(args: argparse.Namespace) -> int:
     import tornado.ioloop
     from meshcat.servers import zmqserver
 
@@ -90,6 +103,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 tornado.ioloop.IOLoop.current().stop()
 
         tornado.ioloop.PeriodicCallback(watch_parent, 500).start()
+    # SIGTERM from close() unwinds like Ctrl-C, so main() removes the folder on the way out
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         bridge.run()
     except KeyboardInterrupt:

@@ -16,6 +16,14 @@ is garbage-collected, and at interpreter exit (:func:`close_all_servers` is regi
 
 Ports: the web server takes the first free port from 7000 (or ``port=``), the command socket
 the first free one from 6000, as meshcat does.
+
+Temporary folder: each server has one (``motionforce-meshcat-*`` in the system's temporary
+directory, for its info file). It is removed on every exit path: by :meth:`close` (also on
+an exception in a ``with`` block, at garbage collection and at exit), and by the server
+process itself when it stops because its parent died (even by ``SIGKILL``). If both
+processes were killed at once, the folder is stale: the next :class:`MeshcatServer` removes
+every ``motionforce-meshcat-*`` folder whose owner processes are all dead (each folder
+records them in ``owner.json``).
 """
 
 from __future__ import annotations
@@ -37,11 +45,75 @@ from typing import Any
 
 from ..errors import MeshcatServerError, VisualizationError
 
-__all__ = ["MeshcatServer", "MeshcatServerError", "VisualizationError", "close_all_servers"]
+__all__ = [
+    "MeshcatServer",
+    "MeshcatServerError",
+    "VisualizationError",
+    "close_all_servers",
+    "remove_stale_folders",
+]
 
 LOOPBACK = "127.0.0.1"
+TMP_PREFIX = "motionforce-meshcat-"
+OWNER_FILE = "owner.json"
 
 _LIVE: weakref.WeakSet[MeshcatServer] = weakref.WeakSet()
+
+
+def _alive(pid: int) -> bool:
+    """True when process ``pid`` exists (a zombie counts as dead)."""
+    if pid <= 0:
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's process: alive
+        return True
+    try:  # a zombie (exited, not yet reaped) is dead for our purpose
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[-1].split()[0] != "Z"
+    except OSError:
+        return True
+
+
+def remove_stale_folders(tmp_root: str | os.PathLike[str] | None = None) -> list[str]:
+    """Remove the ``motionforce-meshcat-*`` folders whose owner processes (the parent and
+    the server recorded in ``owner.json``) are all dead; return the removed paths.
+
+    Called by every new :class:`MeshcatServer`; folders without ``owner.json`` (still being
+    created, or from another tool) are left alone unless older than one hour.
+    """
+    root = Path(tmp_root if tmp_root is not None else tempfile.gettempdir())
+    removed: list[str] = []
+    for folder in root.glob(TMP_PREFIX + "*"):
+        if not folder.is_dir():
+            continue
+        try:
+            with open(folder / OWNER_FILE) as fh:
+                owner = json.load(fh)
+            pids = [int(owner.get("parent", 0)), int(owner.get("server", 0))]
+            if folder.stat().st_uid != os.getuid():
+                continue
+        except (OSError, ValueError, TypeError, AttributeError):
+            try:
+                old = time.time() - folder.stat().st_mtime > 3600.0
+            except OSError:
+                continue
+            if not old or folder.stat().st_uid != os.getuid():
+                continue
+            pids = []
+        if not any(_alive(p) for p in pids):
+            shutil.rmtree(folder, ignore_errors=True)
+            removed.append(str(folder))
+    return removed
+
+
+def _write_owner(tmpdir: str, server_pid: int) -> None:
+    tmp = Path(tmpdir) / (OWNER_FILE + ".tmp")
+    with open(tmp, "w") as fh:
+        json.dump({"parent": os.getpid(), "server": int(server_pid)}, fh)
+    os.replace(tmp, Path(tmpdir) / OWNER_FILE)
 
 
 def _stop_process(proc: subprocess.Popen[bytes], tmpdir: str, timeout: float = 5.0) -> None:
@@ -95,7 +167,9 @@ class MeshcatServer:
     ) -> None:
         self._host = str(host)
         self._command_timeout_ms = int(1000 * float(command_timeout))
-        self._tmpdir = tempfile.mkdtemp(prefix="motionforce-meshcat-")
+        remove_stale_folders()
+        self._tmpdir = tempfile.mkdtemp(prefix=TMP_PREFIX)
+        _write_owner(self._tmpdir, 0)
         info_path = Path(self._tmpdir) / "server.json"
         cmd = [
             sys.executable,
@@ -107,23 +181,30 @@ class MeshcatServer:
             self._host,
             "--parent-pid",
             str(os.getpid()),
+            "--remove-dir",
+            self._tmpdir,
         ]
         if port is not None:
             cmd += ["--port", str(int(port))]
         self._log_file = None if log_file is None else Path(log_file)
-        with contextlib.ExitStack() as stack:
-            out: Any = subprocess.DEVNULL
-            if self._log_file is not None:
-                out = stack.enter_context(open(self._log_file, "ab"))
-            # start_new_session: a Ctrl-C / kernel interrupt in the parent does not kill it;
-            # the child watches its parent and close() / atexit stop it.
-            self._proc: subprocess.Popen[bytes] = subprocess.Popen(
-                cmd,
-                stdin=subprocess.DEVNULL,
-                stdout=out,
-                stderr=subprocess.STDOUT if out is not subprocess.DEVNULL else out,
-                start_new_session=True,
-            )
+        try:
+            with contextlib.ExitStack() as stack:
+                out: Any = subprocess.DEVNULL
+                if self._log_file is not None:
+                    out = stack.enter_context(open(self._log_file, "ab"))
+                # start_new_session: a Ctrl-C / kernel interrupt in the parent does not kill
+                # it; the child watches its parent and close() / atexit stop it.
+                self._proc: subprocess.Popen[bytes] = subprocess.Popen(
+                    cmd,
+                    stdin=subprocess.DEVNULL,
+                    stdout=out,
+                    stderr=subprocess.STDOUT if out is not subprocess.DEVNULL else out,
+                    start_new_session=True,
+                )
+        except BaseException:  # e.g. an unwritable log_file: no process, no folder left
+            shutil.rmtree(self._tmpdir, ignore_errors=True)
+            raise
+        _write_owner(self._tmpdir, self._proc.pid)
         self._finalizer = weakref.finalize(self, _stop_process, self._proc, self._tmpdir)
         _LIVE.add(self)
         try:
@@ -180,6 +261,11 @@ class MeshcatServer:
     def zmq_url(self) -> str:
         """URL of the ZeroMQ command socket, e.g. ``tcp://127.0.0.1:6000``."""
         return str(self._info["zmq_url"])
+
+    @property
+    def tmpdir(self) -> str:
+        """The server's temporary folder (removed when the server stops)."""
+        return self._tmpdir
 
     @property
     def pid(self) -> int:
