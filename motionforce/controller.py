@@ -229,17 +229,8 @@ class MotionForceController:
         else:
             self._l = robot.nv
         gains.check_size(self._l, self._k)
-        if (
-            self._manifold is not None
-            and isinstance(self._force, ConstraintForce)
-            and self._force.magnitudes.size not in (1, self._manifold.m)
-        ):
-            raise InvalidReferenceError(
-                f"ConstraintForce has {self._force.magnitudes.size} magnitudes "
-                f"{self._force.magnitudes.tolist()} but {type(constraint).__name__} has m = "
-                f"{self._manifold.m} rows; give one magnitude per row or a scalar, e.g. "
-                f"ConstraintForce({[float(self._force.magnitudes[0])] * self._manifold.m})."
-            )
+        if self._manifold is not None and isinstance(self._force, ConstraintForce):
+            self._check_constraint_force(self._force, self._manifold)
         self._surface_terms = bool(surface_motion_terms)
         self._filter = wrench_filter
         self._period = (
@@ -294,6 +285,27 @@ class MotionForceController:
                 "motion, force, gains)."
             )
         return cls(task.robot, task.constraint, task, force, gains, **kwargs)
+
+    @staticmethod
+    def _check_constraint_force(force: ConstraintForce, man: ConstraintManifold) -> None:
+        """One magnitude per constraint row, or one for all rows when all are surface rows."""
+        f, m = force.magnitudes, man.m
+        name = type(man.constraint).__name__
+        surface = [bool(u) for u in man.constraint.unilateral]
+        example = [float(f[0]) if s else 0.0 for s in surface]
+        if f.size not in (1, m):
+            raise InvalidReferenceError(
+                f"ConstraintForce has {f.size} magnitudes {f.tolist()} but {name} has m = {m} "
+                f"rows; give one magnitude per row (N for a surface row, N m for an orientation "
+                f"row), e.g. ConstraintForce({example})."
+            )
+        if f.size == 1 and m > 1 and not all(surface) and f[0] != 0.0:
+            raise InvalidReferenceError(
+                f"ConstraintForce({float(f[0])}) gives one magnitude for all m = {m} rows of "
+                f"{name}, but its rows {[i for i, s in enumerate(surface) if not s]} are "
+                f"orientation rows (a moment in N m, usually 0); give one value per row, e.g. "
+                f"ConstraintForce({example})."
+            )
 
     @staticmethod
     def _check_task_reference(

@@ -44,6 +44,7 @@ from .errors import (
     ConstraintError,
     ConstraintOutputError,
     ConvergenceError,
+    NonFiniteError,
     PartitionError,
     SingularPartitionError,
 )
@@ -538,6 +539,14 @@ class ConstraintManifold:
         J6 = state.J6
         A = G @ J6
         gamma = G @ state.drift6 + terms.drift
+        if not all_finite(gamma):
+            raise NonFiniteError(
+                f"the constraint's acceleration drift gamma = {gamma.tolist()} is not finite at "
+                f"t = {t}, q = {np.round(state.q, 6).tolist()}: the end-effector's velocity "
+                f"terms overflow with v = {state.v.tolist()} (max |v| = "
+                f"{float(np.max(np.abs(state.v))):.3g}). No physical joint velocity is this "
+                "large: check the velocity measurement and its units (rad/s, m/s)."
+            )
         scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
         repartitioned = False
         part = self._partition

@@ -239,7 +239,8 @@ class ConstraintForce(ForceReference):
             return np.asarray(g * (-(float(self._f[0]) * scale) / math.sqrt(float(g @ g))))
         norms = np.sqrt(np.einsum("ij,ij->i", G_w, G_w))
         G_hat = G_w / norms[:, None]
-        return np.asarray(-(G_hat.T @ (self._f * scale)), dtype=float)
+        f = self._f if self._f.size == m else np.full(m, float(self._f[0]))
+        return np.asarray(-(G_hat.T @ (f * scale)), dtype=float)
 
 
 class ZeroForce(ForceReference):

@@ -457,7 +457,9 @@ def test_non_finite_force_reference_raises(ur5: Robot) -> None:
         bad,
         case["gains"],
     )
-    with pytest.raises(InvalidReferenceError, match="the force reference's wrench at t = .* non-finite"):
+    with pytest.raises(
+        InvalidReferenceError, match=r"the force reference's wrench at t = .* non-finite"
+    ):
         ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
 
 
@@ -467,7 +469,10 @@ def test_motion_reference_of_the_wrong_size_raises(ur5: Robot) -> None:
     ctrl = MotionForceController(
         ur5, case["surface"], ref, ConstraintForce(10.0), case["gains"], partition=[1]
     )
-    with pytest.raises(InvalidReferenceError, match=r"q_D at t = .* must have shape \(6,\), got shape \(5,\).*has nq = 6"):
+    with pytest.raises(
+        InvalidReferenceError,
+        match=r"q_D at t = .* must have shape \(6,\), got shape \(5,\).*has nq = 6",
+    ):
         ctrl.compute(case["t"], case["q"], case["v"], np.zeros(6))
 
 
@@ -580,3 +585,79 @@ def test_check_sampled_stability_returns_the_predicted_pole(
         pole = ctrl.check_sampled_stability(1e-3)
     # ERRATA (Remark 4.3): eps_k = -K_F eps_{k-1}; with the low-pass, 1 - alpha (1 + K_F)
     np.testing.assert_allclose(pole, 1.0 - alpha * (1.0 + kf), rtol=0, atol=1e-15)
+
+
+# ---------------------------------------------------------------------- construction checks
+def _ur5_task(ur5: Robot, plane: Plane) -> Any:
+    from motionforce import TaskReference
+
+    p = ur5.state_at(UR5_Q).position
+    path = lambda s: p + np.array([0.05 * s, 0.0, 0.0])  # noqa: E731
+    return TaskReference(
+        ur5, plane, path, 1.0, q_start=UR5_Q, posture=UR5_Q, orientation="fixed", grid_step=0.05
+    )
+
+
+def test_for_task_takes_the_robot_and_the_constraint_from_the_task(ur5: Robot) -> None:
+    plane = Plane(ur5.state_at(UR5_Q).position, (0.0, 0.0, 1.0))
+    task = _ur5_task(ur5, plane)
+    gains = Gains(kp=100.0, kd=20.0, kf=0.5)
+    ctrl = MotionForceController.for_task(task, ConstraintForce(10.0), gains)
+    assert ctrl.robot is ur5 and ctrl.manifold is not None and ctrl.manifold.constraint is plane
+    twin = MotionForceController(ur5, plane, task, ConstraintForce(10.0), gains)
+    q, v, w = task.sample(0.3).q, np.zeros(6), np.array([0, 0, -10.0, 0, 0, 0])
+    np.testing.assert_array_equal(ctrl.compute(0.3, q, v, w), twin.compute(0.3, q, v, w))
+
+
+def test_a_task_on_another_constraint_is_rejected_naming_both(ur5: Robot) -> None:
+    plane = Plane(ur5.state_at(UR5_Q).position, (0.0, 0.0, 1.0))
+    other = Plane(ur5.state_at(UR5_Q).position, (0.0, 0.0, 1.0))  # equal, but another object
+    task = _ur5_task(ur5, plane)
+    with pytest.raises(InvalidReferenceError, match=r"TaskReference follows a path on Plane.*"):
+        MotionForceController(ur5, other, task, ConstraintForce(10.0), Gains(kp=1.0, kd=2.0))
+    with pytest.raises(InvalidReferenceError, match="for_task needs"):
+        MotionForceController.for_task(plane, None, Gains(kp=1.0, kd=2.0))  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("magnitudes", "match"),
+    [
+        ([10.0, 0.0], r"2 magnitudes \[10.0, 0.0\] but FlatFaceOnPlane has m = 3"),
+        (10.0, r"rows \[1, 2\] are orientation rows"),
+    ],
+)
+def test_constraint_force_is_checked_against_m_when_the_controller_is_built(
+    ur5: Robot, magnitudes: Any, match: str
+) -> None:
+    from motionforce.constraints import FlatFaceOnPlane
+
+    face = FlatFaceOnPlane(ur5.state_at(UR5_Q).position, (0.0, 0.0, 1.0), tool_axis=(0, 0, 1))
+    ref = _constant_ref(UR5_Q, np.zeros(6), np.zeros(6))
+    with pytest.raises(InvalidReferenceError, match=match):
+        MotionForceController(ur5, face, ref, ConstraintForce(magnitudes), Gains(kp=1.0, kd=2.0))
+    # one value per row is accepted
+    MotionForceController(ur5, face, ref, ConstraintForce([10.0, 0, 0]), Gains(kp=1.0, kd=2.0))
+
+
+@pytest.mark.parametrize("t", ["0.001", True, None, 1j])
+def test_compute_rejects_a_time_that_is_not_a_real_number(ur5_ctrl: dict[str, Any], t: Any) -> None:
+    ctrl = ur5_ctrl["ctrl"]
+    ctrl.reset()
+    q, v, w = _args(ur5_ctrl)
+    with pytest.raises(ShapeError, match="t must be a real number"):
+        ctrl.compute(t, q, v, w)
+    ctrl.compute(ur5_ctrl["t"], q, v, w)  # True did not count as t = 1 s
+
+
+def test_a_huge_finite_torque_is_not_reported_as_non_finite(ur5: Robot) -> None:
+    """Entries whose sum overflows (> 1.8e308) are finite: compute() returns them."""
+    q = UR5_Q.copy()
+    st = ur5.state_at(q)
+    row_sums = st.D @ np.ones(6)
+    scale = 1.5e308 / float(np.max(np.abs(row_sums)))  # the largest |tau_i| is 1.5e308
+    a_d = np.full(6, scale)  # free motion, e = 0: tau = D a_d + H
+    ref = JointFunction(lambda t: (q, np.zeros(6), a_d), 6)
+    ctrl = MotionForceController(ur5, None, ref, None, Gains(kp=1.0, kd=1.0))
+    tau = ctrl.compute(0.0, q, np.zeros(6))
+    np.testing.assert_allclose(tau, scale * row_sums + st.H, rtol=1e-12)
+    assert float(np.sum(np.abs(tau / 1e300))) > 1.8e8  # the entries add past max float

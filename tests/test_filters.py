@@ -67,13 +67,13 @@ def test_from_cutoff_step_response_samples_the_continuous_low_pass() -> None:
 
 @pytest.mark.parametrize(("fc", "T"), [(0.0, 1e-3), (-1.0, 1e-3), (10.0, 0.0), (np.inf, 1e-3)])
 def test_from_cutoff_rejects_non_positive_or_infinite_arguments(fc: float, T: float) -> None:
-    with pytest.raises(GainError, match="must be (positive|a finite number)"):
+    with pytest.raises(GainError, match=r"must be (positive|a finite number)"):
         LowPassWrenchFilter.from_cutoff(fc, T)
 
 
 @pytest.mark.parametrize("alpha", [0.0, -0.2, 1.5, np.nan, "0.5"])
 def test_filter_rejects_alpha_outside_zero_one(alpha: object) -> None:
-    with pytest.raises(GainError, match=r"alpha must be a (number in \(0, 1\]|finite number|real number)"):
+    with pytest.raises(GainError, match=r"alpha must be a (number in \(0, 1\]|finite|real)"):
         LowPassWrenchFilter(alpha)  # type: ignore[arg-type]
 
 

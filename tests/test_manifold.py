@@ -62,6 +62,7 @@ from motionforce.errors import (
     ConvergenceError,
     FrameNotFoundError,
     MotionForceError,
+    NonFiniteError,
     PartitionError,
     SingularPartitionError,
 )
@@ -903,3 +904,50 @@ def test_repeated_user_partition_entry_raises(robots: dict[str, Robot]) -> None:
 def test_set_partition_unknown_name_raises(planar: Robot) -> None:
     man = ConstraintManifold(planar, Circle(radius=1.0))
     _raises(FrameNotFoundError, "'nope' is not in", lambda: man.set_partition(["nope"]))
+
+
+# ---------------------------------------------------------------------- transactional state
+def _ur5_plane_manifold() -> tuple[Robot, ConstraintManifold, np.ndarray, np.ndarray]:
+    """A UR5 on a plane, its partition fixed to joint 1, and a configuration on the plane
+    where A[1] = dh/dq_1 is zero, so that evaluate() must re-partition there."""
+    robot = Robot.from_example("ur5", "tool0")
+    q_a = np.array([0.3, -1.2, 1.5, -1.9, -1.57, 0.2])
+    plane = Plane(robot.state_at(q_a).position.copy(), (0.0, 0.0, 1.0))
+    man = ConstraintManifold(robot, plane, partition=[1])
+    # joint 0 (the base yaw) never moves the end-effector along z: dh/dq_0 = 0 everywhere
+    # and a partition on it is singular; choose_partition never picks it.
+    q_b = q_a.copy()
+    q_b[0] = 1.0
+    return robot, man, q_a, q_b
+
+
+def test_a_failed_evaluate_keeps_the_partition() -> None:
+    robot, man, q, _ = _ur5_plane_manifold()
+    man.set_partition([0])  # dh/dq_0 = 0: evaluate must re-partition
+    huge_v = np.full(robot.nv, 1e200)  # the drift overflows: evaluate raises
+    with pytest.raises(NonFiniteError, match="velocity measurement"):
+        man.evaluate(robot.state_at(q, huge_v), 0.0)
+    assert man.partition == Partition((1, 2, 3, 4, 5), (0,))
+    ms = man.evaluate(robot.state_at(q), 0.0, commit=False)
+    assert ms.repartitioned and ms.partition.dependent != (0,)
+    assert man.partition.dependent == (0,)  # commit=False: the caller decides
+    ms = man.evaluate(robot.state_at(q), 0.0)
+    assert man.partition == ms.partition and ms.partition.dependent != (0,)
+
+
+def test_public_thresholds_and_indices() -> None:
+    _, man, _, _ = _ur5_plane_manifold()
+    assert (man.repartition_threshold, man.singular_threshold) == (1e3, 1e10)
+    ind, dep = man.partition_indices(Partition((0, 2, 3, 4, 5), (1,)))
+    assert ind.tolist() == [0, 2, 3, 4, 5] and dep.tolist() == [1]
+    with pytest.raises(ValueError, match="read-only"):
+        dep[0] = 3
+
+
+def test_conflicting_rows_are_reported_as_such() -> None:
+    robot, _, q, _ = _ur5_plane_manifold()
+    p = robot.state_at(q).position
+    parallel = Stack(Plane(p, (0.0, 0.0, 1.0)), Plane(p + np.array([0, 0, 0.1]), (0.0, 0.0, 1.0)))
+    man = ConstraintManifold(robot, parallel)
+    with pytest.raises(ConvergenceError, match="constraint rows conflict"):
+        man.project(q, 0.0)

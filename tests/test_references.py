@@ -131,7 +131,7 @@ def test_constraint_force_rejects_bad_magnitudes(bad: object) -> None:
 
 @pytest.mark.parametrize("bad", [-0.1, np.nan, np.inf])
 def test_constraint_force_rejects_a_bad_ramp_time(bad: float) -> None:
-    with pytest.raises(InvalidReferenceError, match="ramp_time must be (>= 0|a finite number)"):
+    with pytest.raises(InvalidReferenceError, match=r"ramp_time must be (>= 0|a finite number)"):
         ConstraintForce(1.0, ramp_time=bad)
 
 

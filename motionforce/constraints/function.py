@@ -69,11 +69,19 @@ def checked_output(
         return f" {where()}" if where is not None else ""
 
     try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as exc:  # ragged nested lists
         raise ConstraintOutputError(
-            f"{what} must return a numeric array of shape {shape}; got {value!r}{at()} ({exc})."
+            f"{what} must return a numeric array of shape {shape}; got {value!r:.120}{at()} "
+            f"({exc})."
         ) from None
+    if raw.dtype.kind not in "iuf":
+        raise ConstraintOutputError(
+            f"{what} must return a real numeric array of shape {shape}; got {value!r:.120} "
+            f"(dtype {raw.dtype}){at()}. Return int or float values (no strings, complex "
+            "numbers, booleans or None)."
+        )
+    arr = np.asarray(raw, dtype=np.float64)
     if arr.shape != shape:
         if arr.size == 1 and shape == (1,):
             arr = arr.reshape(1)

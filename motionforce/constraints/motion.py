@@ -278,7 +278,9 @@ class FunctionMotion(RigidMotion):
             )
         if not (np.all(np.isfinite(M.translation)) and np.all(np.isfinite(M.rotation))):
             raise ConstraintOutputError(
-                f"FunctionMotion placement_fn returned a non-finite placement at t={t!r}."
+                f"FunctionMotion placement_fn returned a non-finite placement at t={t!r} "
+                f"(translation {np.asarray(M.translation).tolist()}); it must return finite "
+                "values for every time the controller runs at (check its formula there)."
             )
         return M
 
