@@ -65,7 +65,15 @@ def lti_error_solution(
     """
     kp, kd, ki = as_scalar(kp, "kp"), as_scalar(kd, "kd"), as_scalar(ki, "ki")
     if kp <= 0 or kd <= 0 or ki < 0:
-        raise GainError(f"need kp > 0, kd > 0, ki >= 0; got {kp}, {kd}, {ki}.")
+        raise GainError(
+            f"need kp > 0, kd > 0, ki >= 0; got {kp}, {kd}, {ki}. Pass the gains of one "
+            "coordinate (Gains.from_poles gives stable ones)."
+        )
+    t = np.asarray(t, dtype=float) if isinstance(t, np.ndarray) else np.asarray(t)
+    if t.dtype.kind not in "iuf" or not np.all(np.isfinite(t)):
+        raise GainError(
+            f"t must be finite real times (s), got {t!r:.100}; e.g. np.linspace(0, 2, 201)."
+        )
     t = np.asarray(t, dtype=float)
     # state x = [int e, e, e']
     C = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-ki, -kp, -kd]])

@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ._validation import FloatArray, as_scalar, as_vector
+from ._validation import FloatArray, as_array, as_int, as_real, as_scalar, as_vector
 from .errors import InvalidReferenceError
 
 #: A 3-vector argument: a sequence of floats or a numpy array.
@@ -50,9 +50,11 @@ class Path:
         if not callable(fn):
             raise InvalidReferenceError(f"path function must be callable s -> (3,), got {fn!r}.")
         self._fn = fn
-        bps = sorted(float(b) for b in breakpoints)
+        bps = sorted(as_real(b, "breakpoint", error=InvalidReferenceError) for b in breakpoints)
         if any(not 0.0 < b < 1.0 for b in bps):
-            raise InvalidReferenceError(f"breakpoints must lie in (0, 1), got {bps}.")
+            raise InvalidReferenceError(
+                f"breakpoints must lie in (0, 1) (the path parameter s), got {bps}."
+            )
         self._bps = tuple(bps)
         self.name = name
 
@@ -61,12 +63,14 @@ class Path:
         return self._bps
 
     def __call__(self, s: float) -> FloatArray:
-        p = np.asarray(self._fn(float(s)), dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise InvalidReferenceError(
-                f"{self.name} returned {p.tolist()} at s = {s}; expected 3 finite coordinates (m)."
-            )
-        return p
+        s = as_real(s, "s", error=InvalidReferenceError)
+        return as_array(
+            self._fn(s),
+            (3,),
+            f"{self.name}'s point at s = {s}",
+            error=InvalidReferenceError,
+            hint="A path returns 3 finite coordinates (m) for every s in [0, 1].",
+        )
 
     def __repr__(self) -> str:
         return f"Path({self.name})"
@@ -85,14 +89,16 @@ def _unit(vec: Vec3, name: str) -> FloatArray:
     v = as_vector(vec, 3, name)
     nrm = float(np.linalg.norm(v))
     if nrm < 1e-12:
-        raise InvalidReferenceError(f"{name} must be a non-zero 3-vector, got {v.tolist()}.")
+        raise InvalidReferenceError(
+            f"{name} must be a non-zero 3-vector, got {v.tolist()}; e.g. (0, 0, 1)."
+        )
     return v / nrm
 
 
 def _positive(x: float, name: str) -> float:
     val = as_scalar(x, name)
     if val <= 0:
-        raise InvalidReferenceError(f"{name} must be > 0 (m), got {x!r}.")
+        raise InvalidReferenceError(f"{name} must be > 0 (m), got {x!r}; pass a length in m.")
     return val
 
 
@@ -120,7 +126,10 @@ def circle_on_plane(
         a = _unit(u_axis, "u_axis")
         u = a - (a @ n) * n
         if np.linalg.norm(u) < 1e-9:
-            raise InvalidReferenceError("u_axis must not be parallel to the normal.")
+            raise InvalidReferenceError(
+                f"u_axis {np.asarray(u_axis).tolist()} must not be parallel to the normal "
+                f"{n.tolist()}; give a direction in the plane."
+            )
         u /= np.linalg.norm(u)
         v = np.cross(n, u)
     th0, k = float(start_angle), 2.0 * math.pi * float(turns)
@@ -151,13 +160,15 @@ def raster_on_plane(
     d0 = _unit(direction, "direction")
     d = d0 - (d0 @ n) * n
     if np.linalg.norm(d) < 1e-9:
-        raise InvalidReferenceError("direction must not be parallel to the normal.")
+        raise InvalidReferenceError(
+            f"direction {np.asarray(direction).tolist()} must not be parallel to the normal "
+            f"{n.tolist()}; give a direction in the plane."
+        )
     d /= np.linalg.norm(d)
     w = np.cross(n, d)  # step direction
     L = _positive(length, "length")
     a = _positive(spacing, "spacing")
-    if not isinstance(lines, (int, np.integer)) or lines < 1:
-        raise InvalidReferenceError(f"lines must be a positive integer, got {lines!r}.")
+    lines = as_int(lines, "lines", minimum=1, error=InvalidReferenceError)
     turn = math.pi * a / 2.0
     seg = [L if i % 2 == 0 else turn for i in range(2 * lines - 1)]
     total = float(sum(seg))

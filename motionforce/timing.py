@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 
+from ._validation import as_real
 from .errors import InvalidReferenceError
 
 __all__ = ["QuinticScaling", "TimeScaling", "TrapezoidalScaling"]
@@ -19,11 +20,12 @@ class TimeScaling(ABC):
     """``s(t)`` on ``[0, duration]`` with ``s(0) = 0``, ``s(duration) = 1``; held outside."""
 
     def __init__(self, duration: float) -> None:
-        if not (isinstance(duration, (int, float)) and duration > 0 and duration < float("inf")):
+        T = as_real(duration, "duration", error=InvalidReferenceError)
+        if not T > 0:
             raise InvalidReferenceError(
-                f"duration must be a positive number of seconds, got {duration!r}."
+                f"duration must be a positive number of seconds, got {duration!r}; e.g. 4.0."
             )
-        self._T = float(duration)
+        self._T = T
 
     @property
     def duration(self) -> float:
@@ -71,9 +73,11 @@ class TrapezoidalScaling(TimeScaling):
 
     def __init__(self, duration: float, accel_fraction: float = 0.25) -> None:
         super().__init__(duration)
+        accel_fraction = as_real(accel_fraction, "accel_fraction", error=InvalidReferenceError)
         if not 0.0 < accel_fraction <= 0.5:
             raise InvalidReferenceError(
-                f"accel_fraction must be in (0, 0.5], got {accel_fraction!r}."
+                f"accel_fraction must be in (0, 0.5], got {accel_fraction!r}; 0.5 gives a "
+                "triangular speed profile, 0.25 (default) a cruise half of the time."
             )
         self._ta = accel_fraction * self._T
         # cruise speed v: v (T - ta) = 1

@@ -65,8 +65,25 @@ def planar_arm_urdf(
     Raises:
         RobotModelError: for a non-positive ``n``, length or mass, or an unknown joint type.
     """
-    if not isinstance(n, (int, np.integer)) or n < 1:
+    if isinstance(n, (bool, np.bool_)) or not isinstance(n, (int, np.integer)) or n < 1:
         raise RobotModelError(f"n must be a positive integer number of links, got {n!r}.")
+    for label, value in (("lengths", lengths), ("masses", masses)):
+        kind = np.asarray(value, dtype=object if np.ndim(value) else None).dtype.kind
+        if (
+            isinstance(value, (str, bool))
+            or (kind not in "iufO")
+            or (
+                kind == "O"
+                and not all(
+                    isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+                    for x in np.asarray(value, dtype=object).reshape(-1)
+                )
+            )
+        ):
+            raise RobotModelError(
+                f"{label} must be a positive number or a sequence of {n} positive numbers, got "
+                f"{value!r}."
+            )
     L = (
         np.broadcast_to(np.asarray(lengths, dtype=float), (n,))
         if np.ndim(lengths) == 0
