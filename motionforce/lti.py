@@ -69,7 +69,7 @@ def lti_error_solution(
             f"need kp > 0, kd > 0, ki >= 0; got {kp}, {kd}, {ki}. Pass the gains of one "
             "coordinate (Gains.from_poles gives stable ones)."
         )
-    t = np.asarray(t, dtype=float) if isinstance(t, np.ndarray) else np.asarray(t)
+    t = np.asarray(t)
     if t.dtype.kind not in "iuf" or not np.all(np.isfinite(t)):
         raise GainError(
             f"t must be finite real times (s), got {t!r:.100}; e.g. np.linspace(0, 2, 201)."
