@@ -208,6 +208,19 @@ def as_matrix(
     return as_array(value, shape, name, error=error, what="matrix")
 
 
+ROBOT_HINT = "load one with Robot.from_urdf or Robot.from_example"
+
+
+def require_instance(
+    value: Any, cls: type, name: str, *, error: type[MotionForceError], hint: str
+) -> None:
+    """Raise ``error`` unless ``value`` is a ``cls`` (the message names the type and a fix)."""
+    if not isinstance(value, cls):
+        raise error(
+            f"{name} must be a motionforce.{cls.__name__}, got {type(value).__name__}; {hint}."
+        )
+
+
 def check_finite(
     arr: FloatArray,
     name: str,

@@ -39,7 +39,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, all_finite, as_real, as_vector
+from ._validation import ROBOT_HINT, FloatArray, all_finite, as_real, as_vector, require_instance
 from .constraints.base import Constraint
 from .errors import (
     ConstraintError,
@@ -189,11 +189,7 @@ class MotionForceController:
                 f"gains must be a motionforce.Gains, got {type(gains).__name__}; e.g. "
                 "Gains.from_poles([-5, -5, -5], kf=0.5)."
             )
-        if not isinstance(robot, Robot):
-            raise InvalidReferenceError(
-                f"robot must be a motionforce.Robot, got {type(robot).__name__}; load one with "
-                "Robot.from_urdf or Robot.from_example."
-            )
+        require_instance(robot, Robot, "robot", error=InvalidReferenceError, hint=ROBOT_HINT)
         if constraint is not None and not isinstance(constraint, Constraint):
             raise ConstraintError(
                 f"constraint must be a motionforce.constraints.Constraint or None, got "
@@ -499,8 +495,9 @@ class MotionForceController:
         out = self._evaluate(t, q, v, Z, Wi)
         if not (all_finite(out.tau_free) and all_finite(out.wrench_gain)):
             self._non_finite(out.tau_free, t, out)
-        if out.manifold is not None:
-            self._manifold.set_partition(out.manifold.partition)  # type: ignore[union-attr]
+        ms = out.manifold
+        if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
+            self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
         return out
 
     def _evaluate(
@@ -702,8 +699,9 @@ class MotionForceController:
             if self._filter is not None:
                 self._filter.state = saved
             raise
-        if out.manifold is not None:
-            self._manifold.set_partition(out.manifold.partition)  # type: ignore[union-attr]
+        ms = out.manifold
+        if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
+            self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
         self._last = (t, out.integral_rate, out.force_error(w))
         self._last_output, self._pending = out, None

@@ -31,6 +31,7 @@ import numpy.typing as npt
 import pinocchio as pin
 
 from ._validation import (
+    ROBOT_HINT,
     FloatArray,
     all_finite,
     as_int,
@@ -38,6 +39,7 @@ from ._validation import (
     as_real,
     as_vector,
     check_finite,
+    require_instance,
 )
 from .constraints.base import Constraint
 from .errors import (
@@ -246,11 +248,7 @@ class ConstraintManifold:
                 f"constraint must be a motionforce.constraints.Constraint, got "
                 f"{type(constraint).__name__}; wrap a function with FunctionConstraint."
             )
-        if not isinstance(robot, Robot):
-            raise ConstraintError(
-                f"robot must be a motionforce.Robot, got {type(robot).__name__}; load one with "
-                "Robot.from_urdf or Robot.from_example."
-            )
+        require_instance(robot, Robot, "robot", error=ConstraintError, hint=ROBOT_HINT)
         m, nv = int(constraint.dim), robot.nv
         if m >= nv:
             raise ConstraintError(

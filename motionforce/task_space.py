@@ -41,7 +41,15 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, as_array, as_positive, as_real, as_vector
+from ._validation import (
+    ROBOT_HINT,
+    FloatArray,
+    as_array,
+    as_positive,
+    as_real,
+    as_vector,
+    require_instance,
+)
 from .constraints.base import Constraint
 from .constraints.moving import Moving
 from .errors import InvalidReferenceError
@@ -168,11 +176,7 @@ class TaskReference(MotionReference):
         ik: IKSettings | None = None,
     ) -> None:
         err = InvalidReferenceError
-        if not isinstance(robot, Robot):
-            raise err(
-                f"robot must be a motionforce.Robot, got {type(robot).__name__}; load one with "
-                "Robot.from_urdf or Robot.from_example."
-            )
+        require_instance(robot, Robot, "robot", error=err, hint=ROBOT_HINT)
         if not isinstance(constraint, Constraint):
             raise err(
                 f"constraint must be a motionforce.constraints.Constraint, got "
