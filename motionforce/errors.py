@@ -42,6 +42,7 @@ __all__ = [
     "SampledForceLoopWarning",
     "ContactWarning",
     "SaturationWarning",
+    "AnalysisError",
 ]
 
 
@@ -157,3 +158,8 @@ class ContactWarning(MotionForceWarning):
 
 class SaturationWarning(MotionForceWarning):
     """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""
+
+
+class AnalysisError(MotionForceError, ValueError):
+    """A measurement asked of :mod:`motionforce.analysis` with inconsistent inputs (series
+    of different lengths, a bad window, tolerance or wrench part)."""
