@@ -1,6 +1,6 @@
 """Tracking and force figures of the task-space examples, continuous and sampled at 1 kHz.
 
-For each example of :mod:`motionforce.scenarios` (built once: the reference's inverse
+For each example of :mod:`motionforce.apps.examples` (built once: the reference's inverse
 kinematics), three runs from the same initial state:
 
 * ``continuous``: RK4 at 1 ms, the force loop solved exactly (the paper's setting);
@@ -30,8 +30,8 @@ import math
 import sys
 from dataclasses import replace
 
-from motionforce import scenarios
-from motionforce.scenarios import Scenario, ScenarioOptions, ScenarioResult
+from motionforce.apps import examples
+from motionforce.apps.examples import Scenario, ScenarioOptions, ScenarioResult
 
 RUNS: tuple[tuple[str, ScenarioOptions], ...] = (
     ("continuous", ScenarioOptions(mode="continuous")),
@@ -93,8 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--examples",
         nargs="+",
-        choices=sorted(scenarios.EXAMPLES),
-        default=list(scenarios.EXAMPLES),
+        choices=sorted(examples.EXAMPLES),
+        default=list(examples.EXAMPLES),
         metavar="NAME",
         help="which examples (default: all)",
     )
@@ -112,16 +112,16 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = parser.parse_args(argv)
     cases: list[tuple[str, Scenario]] = [
-        (name, scenarios.EXAMPLES[name].build()) for name in args.examples
+        (name, examples.EXAMPLES[name].build()) for name in args.examples
     ]
     if args.raster:
-        cases.append(("ur5_flat_face (raster)", scenarios.build_ur5_flat_face(path="raster")))
+        cases.append(("ur5_flat_face (raster)", examples.build_ur5_flat_face(path="raster")))
     rows = [list(HEADER)]
     for label, scenario in cases:
         t_final = None if args.full else min(args.t_final, scenario.reference.duration)
         for run, base in RUNS:
             opts = replace(base, t_final=t_final, initial_error=args.initial_error)
-            rows.append(row(label, run, scenarios.run_scenario(scenario, opts)))
+            rows.append(row(label, run, examples.run_scenario(scenario, opts)))
         print(f"done: {label}", file=sys.stderr, flush=True)
     span = "whole paths" if args.full else f"first {args.t_final:g} s"
     print(f"task-space examples, {span}, initial error {args.initial_error:g} rad")

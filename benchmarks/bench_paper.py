@@ -14,7 +14,7 @@ import argparse
 import os
 import time
 
-from motionforce import paper
+from motionforce.apps import paper
 
 
 def _time(fn: object, *args: object) -> float:

@@ -1,35 +1,92 @@
-"""The Panda polishing a table: a circle on a horizontal plane at 0.2 m/s with 10 N.
+"""The Panda polishing a table: a circle of radius 0.1 m at 0.2 m/s, pressing with 10 N.
 
-The Panda (fingers locked, 7 joints) presses its hand on the plane through the hand's
-position at the reference posture, normal ``+z``, and follows a circle of radius 0.1 m at
-0.2 m/s cruise speed (trapezoidal time scaling), hand axis along the inward normal; the
-pressing force ramps to 10 N in 0.1 s. The joint reference comes from
-:class:`motionforce.task_space.TaskReference`, the controller is eqn 4.24 with a triple
-pole at -20 (1/s) and ``K_F = 0.5``. The set-up is
-:func:`motionforce.scenarios.build_panda_polish_table` (the same code runs
-``motionforce example panda_polish_table``); the table printed gives the task-space
-position and orientation errors and the force error after the transient.
+The loop a user writes: load the robot, describe the surface, the path, the force and the
+gains, build the controller (eqn 4.24), simulate it on a stiff-contact plant, then print
+and plot the errors. ``motionforce example panda_polish_table`` runs the same task with the
+shared runner (:mod:`motionforce.apps.examples`, which also writes files);
+``tests/test_examples.py`` checks that both give the same figures.
 
 Run::
 
-    python examples/panda_polish_table.py --no-show
-    python examples/panda_polish_table.py --mode sampled --wrench-filter --out out/polish
+    python examples/panda_polish_table.py
+    python examples/panda_polish_table.py --mode sampled --t-final 2 --no-show
 """
 
-from __future__ import annotations
+import argparse
+import math
 
-import sys
+import numpy as np
 
-from motionforce import scenarios
+import motionforce as mf
+from motionforce import analysis
+from motionforce.constraints import Plane
+from motionforce.paths import circle_on_plane
+from motionforce.timing import TrapezoidalScaling
 
-NAME = "panda_polish_table"
+parser = argparse.ArgumentParser(description="The Panda polishing a table, 10 N.")
+parser.add_argument(
+    "--mode",
+    choices=("continuous", "sampled"),
+    default="continuous",
+    help="continuous (RK4, force loop exact) or sampled (controller at 1 kHz)",
+)
+parser.add_argument(
+    "--t-final", type=float, default=None, help="simulated time, s (default: the path)"
+)
+parser.add_argument("--no-show", action="store_true", help="do not open the plot window")
+args = parser.parse_args()
 
+# 1. The robot: the Panda with its fingers locked (7 joints); the end-effector is the hand.
+robot = mf.Robot.from_example(
+    "panda", "panda_hand", locked_joints=["panda_finger_joint1", "panda_finger_joint2"]
+)
+# 2. The surface: a table (normal +z) through the hand's position at the reference posture.
+p0 = robot.state_at(robot.q_ref).position.copy()
+table = Plane(point=p0, normal=(0.0, 0.0, 1.0))
+# 3. The path: a circle of radius 0.1 m starting at the hand, at 0.2 m/s cruise speed
+#    (trapezoidal profile accelerating for 25% of the time: length = 0.75 T speed), with the
+#    hand's z axis along the table's inward normal. TaskReference solves the inverse
+#    kinematics on the surface once, here, and rejects a path out of reach.
+radius, speed = 0.1, 0.2
+path = circle_on_plane(p0 - np.array([radius, 0.0, 0.0]), (0.0, 0.0, 1.0), radius)
+scaling = TrapezoidalScaling(2 * math.pi * radius / (0.75 * speed), 0.25)
+reference = mf.TaskReference(robot, table, path, scaling, orientation="normal")
+# 4. The force: press 10 N along the normal, ramped up in 0.1 s. The gains: the motion error
+#    obeys e'' + K_D e' + K_P e + K_I int e = 0 (eqn 4.20) with a triple pole at -20 1/s.
+force = mf.ConstraintForce(10.0, ramp_time=0.1)
+gains = mf.Gains.from_poles([-20.0] * 3, kf=0.5)
 
-def main(argv: list[str] | None = None) -> int:
-    """Parse the options, run, print the figures; show the plots unless ``--no-show``."""
-    args = scenarios.script_parser(NAME).parse_args(argv)
-    return scenarios.run_script(NAME, args)
+# 5. The controller. On a real cell: tau = ctrl.compute(t, q, v, wrench) once per period.
+sampled = args.mode == "sampled"
+ctrl = mf.MotionForceController(
+    robot, table, reference, force, gains, control_period=1e-3 if sampled else None
+)
 
+# 6. Simulate from the reference's start, on the surface.
+t0 = reference.t0
+start = reference.sample(t0)
+q0, v0 = ctrl.manifold.project(start.q, t0, start.v)
+t_final = t0 + (reference.duration if args.t_final is None else args.t_final)
+sim = mf.Simulator(ctrl, mode=args.mode, dt=1e-3, control_period=1e-3)
+log = sim.run(q0, v0, t_final, t0=t0)
 
-if __name__ == "__main__":
-    sys.exit(main())
+# 7. The errors after the force ramp: end-effector position and contact force.
+after = t0 + 0.1
+p_desired = np.array([reference.desired_position(t) for t in log.t])
+position = analysis.position_error(log, p_desired, t_from=after)
+force_err = analysis.force_error(log, t_from=after, part="force")
+print(f"simulated {log.t[-1] - t0:g} s ({args.mode}), {position.samples} samples after the ramp")
+print(f"position error: RMS {position.rms:.6g} m, max {position.max:.6g} m")
+print(f"force error: RMS {force_err.rms:.6g} N, max {force_err.max:.6g} N")
+print(f"pressing force at the end: {-log.wrench[-1, 2]:.9g} N")
+
+if not args.no_show:
+    import matplotlib.pyplot as plt
+
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, layout="constrained")
+    top.semilogy(log.t, np.maximum(analysis.position_error_series(log, p_desired), 1e-12))
+    top.set_ylabel("|p - p_D| (m)")
+    bottom.plot(log.t, -log.wrench[:, 2], label="pressing force -f_z")
+    bottom.set(xlabel="t (s)", ylabel="N")
+    bottom.legend()
+    plt.show()

@@ -1,8 +1,8 @@
-"""``python -m motionforce``: run the command-line interface (:mod:`motionforce.cli`)."""
+"""``python -m motionforce``: run the command-line interface (:mod:`motionforce.apps.cli`)."""
 
 import sys
 
-from .cli import main
+from .apps.cli import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -49,6 +49,7 @@ __all__ = [
     "lti_settling_time",
     "lti_solutions",
     "position_error",
+    "position_error_series",
     "settling_time",
     "tracking_error",
     "window",
@@ -145,13 +146,22 @@ def position_error(
     Raises:
         AnalysisError: ``reference_positions`` not of shape (N, 3).
     """
+    return error_stats(position_error_series(log, reference_positions), window(log.t, t_from))
+
+
+def position_error_series(log: SimulationLog, reference_positions: npt.ArrayLike) -> FloatArray:
+    """``|p - p_D|`` per row (m), shape (N,); see :func:`position_error`.
+
+    Raises:
+        AnalysisError: ``reference_positions`` not of shape (N, 3).
+    """
     p_ref = np.asarray(reference_positions, dtype=float)
     if p_ref.shape != log.position.shape:
         raise AnalysisError(
             f"reference_positions has shape {p_ref.shape}, expected {log.position.shape} "
             "(one world-frame point in m per logged instant); sample the reference at log.t."
         )
-    return error_stats(_row_norms(log.position - p_ref), window(log.t, t_from))
+    return _row_norms(log.position - p_ref)
 
 
 def _wrench_columns(log: SimulationLog, part: WrenchPart) -> list[int]:

@@ -39,7 +39,7 @@ Image = pytest.importorskip("PIL.Image")
 from selenium.webdriver.chrome.options import Options  # noqa: E402
 from selenium.webdriver.chrome.service import Service  # noqa: E402
 
-from motionforce import paper  # noqa: E402
+from motionforce.apps import paper  # noqa: E402
 from motionforce.viz import Scene, replay, write_replay_html  # noqa: E402
 
 WIDTH, HEIGHT = 800, 600

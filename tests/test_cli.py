@@ -1,4 +1,4 @@
-"""Tests of the ``motionforce`` command line (:mod:`motionforce.cli`).
+"""Tests of the ``motionforce`` command line (:mod:`motionforce.apps.cli`).
 
 ``main([...])`` runs in-process; the printed matrices are parsed back and compared with
 the paper's closed forms (planar arm) or with plain Pinocchio (UR5). Two tests run the
@@ -19,7 +19,7 @@ import pinocchio as pin
 import pytest
 
 import motionforce
-from motionforce.cli import main
+from motionforce.apps.cli import main
 from motionforce.urdf_tools import planar_arm_urdf
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,10 +1,11 @@
-"""The paper's Section 5 example reproduced (:mod:`motionforce.paper`, ``motionforce paper``).
+"""The paper's Section 5 example reproduced (:mod:`motionforce.apps.paper`,
+``motionforce paper``).
 
 What the reproduction must show (issue 4): in continuous time with an exact model the
 motion error follows the LTI law of eqn 4.20 and the contact wrench equals its reference at
 the actual pose, to round-off; the error does not depend on the force task (decoupling);
 the torque is eqn 4.24 written with the paper's closed-form ``D``, ``H``, ``J_E``
-(eqns 5.1-5.3, ERRATA); a model error in ``m2`` leaves a force error scaled by
+(eqns 5.1-5.3, corrected in docs/method.md); a model error in ``m2`` leaves a force error scaled by
 ``1 / (1 + K_F)``; on a moving surface the 16' terms are what keeps the LTI law.
 
 One module-scoped default run (10 s, dt = 1 ms, with the decoupling rerun) serves several
@@ -15,7 +16,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import importlib.util
 import json
 import math
 from pathlib import Path
@@ -23,9 +23,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from motionforce.cli import main
-from motionforce.errors import PaperConfigError, RobotModelError
-from motionforce.paper import (
+from motionforce.apps.cli import main
+from motionforce.apps.paper import (
     CSV_NAME,
     METRICS_NAME,
     PACKAGED_URDF,
@@ -40,6 +39,7 @@ from motionforce.paper import (
     simulate,
     write_outputs,
 )
+from motionforce.errors import PaperConfigError, RobotModelError
 from motionforce.urdf_tools import planar_arm_urdf
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -361,8 +361,8 @@ def test_cli_paper_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixtu
 
 
 def test_cli_options_set_every_config_field(tmp_path: Path) -> None:
-    from motionforce.cli import build_parser
-    from motionforce.paper import config_from_args
+    from motionforce.apps.cli import build_parser
+    from motionforce.apps.paper import config_from_args
 
     argv = [
         "paper",
@@ -436,16 +436,3 @@ def test_other_branch_runs_on_the_circle() -> None:
     log = simulate(cfg)
     np.testing.assert_allclose(log.q[:, 1], 2 * np.pi / 3, atol=1e-12)
     assert compute_metrics(log, cfg)["max_abs_error_vs_lti"] <= 1e-9
-
-
-def test_example_script_runs_headless(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    spec = importlib.util.spec_from_file_location(
-        "paper_planar_arm", ROOT / "examples" / "paper_planar_arm.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    argv = ["--out", str(tmp_path), "--no-show", "--t-final", "0.2", "--no-mismatch"]
-    assert module.main([*argv, "--no-moving-study", "--no-decoupling"]) == 0
-    assert (tmp_path / CSV_NAME).is_file() and (tmp_path / "path.png").is_file()
-    assert "Section 5 reproduction" in capsys.readouterr().out

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from motionforce.apps.paper import PaperConfig, arm_poses, circle_points, lti_solution, simulate
 from motionforce.errors import ShapeError
 from motionforce.lti import LTIErrorSolution
-from motionforce.paper import PaperConfig, arm_poses, circle_points, lti_solution, simulate
 from motionforce.plots import (
     LOG_FLOOR,
     plot_error_vs_lti,

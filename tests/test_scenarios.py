@@ -1,4 +1,5 @@
-"""The task-space examples, headless on short horizons, against their claimed figures.
+"""The worked examples' shared runner (:mod:`motionforce.apps.examples`), headless on short
+horizons, against their claimed figures.
 
 * Continuous mode (RK4, dt = 1 ms; the force loop solved exactly): the motion error follows
   the LTI law of eqn 4.20 from the initial error (1e-3 rad on every ``q1``); once the law
@@ -8,7 +9,7 @@
 * Sampled mode at 1 kHz (wrench measured one period late, zero-order hold, 4 plant
   substeps): position RMS <= 50 micrometres and normal-force RMS <= 0.05 N at 10-15 N,
   with and without the dead-beat measurement filter.
-* The command line and the scripts run the same code.
+* The command line runs the same code (the scripts: ``tests/test_examples.py``).
 
 Each example is built once (the reference's inverse kinematics) and run once per mode.
 """
@@ -19,7 +20,6 @@ import functools
 import io
 import json
 import math
-import runpy
 from contextlib import redirect_stdout
 from pathlib import Path
 from typing import Any
@@ -28,10 +28,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from motionforce import cli, scenarios
+from motionforce.apps import cli
+from motionforce.apps import examples as scenarios
+from motionforce.apps.examples import Scenario, ScenarioOptions, ScenarioResult
 from motionforce.constraints import check_derivatives
 from motionforce.errors import InvalidReferenceError, ScenarioError
-from motionforce.scenarios import Scenario, ScenarioOptions, ScenarioResult
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = list(scenarios.EXAMPLES)
@@ -203,24 +204,3 @@ def test_cli_example_rejects_an_unknown_name() -> None:
         mp.setattr("sys.stderr", err)
         assert cli.main(["example", "nope"]) == 2
     assert "invalid choice" in err.getvalue()
-
-
-@pytest.mark.parametrize("name", NAMES)
-def test_scripts_have_the_shared_options(name: str) -> None:
-    main = runpy.run_path(str(ROOT / "examples" / f"{name}.py"))["main"]
-    out = io.StringIO()
-    with redirect_stdout(out), pytest.raises(SystemExit) as info:
-        main(["--help"])
-    assert info.value.code == 0
-    for flag in ("--no-show", "--t-final", "--mode", "--out", "--wrench-filter"):
-        assert flag in out.getvalue()
-
-
-def test_custom_surface_script_runs_headless_with_numerical_derivatives() -> None:
-    main = runpy.run_path(str(ROOT / "examples" / "custom_surface.py"))["main"]
-    out = io.StringIO()
-    with redirect_stdout(out):
-        code = main(["--no-show", "--numerical", "--mode", "sampled", "--t-final", "0.03"])
-    assert code == 0
-    assert "numerical derivatives" in out.getvalue()
-    assert "sampled at 1000 Hz" in out.getvalue()

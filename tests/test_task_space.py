@@ -30,10 +30,10 @@ import pinocchio as pin
 import pytest
 
 import motionforce as mf
+from motionforce.apps.examples import SPATIAL_ARM_POSTURE, UR5_POSTURE, spatial_arm_urdf
 from motionforce.constraints import Plane, Sphere
 from motionforce.errors import InvalidReferenceError
 from motionforce.paths import circle_on_plane, latitude_circle
-from motionforce.scenarios import SPATIAL_ARM_POSTURE, SPATIAL_ARM_URDF, UR5_POSTURE
 from motionforce.task_space import TaskReference
 from motionforce.timing import QuinticScaling, TrapezoidalScaling
 
@@ -261,7 +261,7 @@ def test_a_path_out_of_reach_is_rejected_with_time_and_point(
 def test_a_path_crossing_a_joint_limit_is_rejected_with_the_joint() -> None:
     """The 6-joint arm with its base yaw limited to +-0.05 rad: a circle of radius 8 cm
     around the tool needs a yaw of up to ~0.19 rad."""
-    urdf = SPATIAL_ARM_URDF.replace('lower="-2.9" upper="2.9"', 'lower="-0.05" upper="0.05"', 1)
+    urdf = spatial_arm_urdf().replace('lower="-2.9" upper="2.9"', 'lower="-0.05" upper="0.05"', 1)
     arm = mf.Robot.from_urdf(urdf, "tool")
     assert arm.model.upperPositionLimit[0] == pytest.approx(0.05)
     p = np.asarray(arm.state_at(np.array(SPATIAL_ARM_POSTURE)).position)

@@ -7,11 +7,11 @@ Subcommands:
     mass and the dynamic terms ``D``, ``H`` and ``J_E`` at the reference configuration.
 
 ``paper --out DIR``
-    The paper's Section 5 reproduction (:mod:`motionforce.paper`): CSV, metrics, plots,
+    The paper's Section 5 reproduction (:mod:`motionforce.apps.paper`): CSV, metrics, plots,
     ``replay.html`` and a summary table.
 
 ``example NAME``
-    One of the worked examples (:mod:`motionforce.scenarios`): a real arm following a path
+    One of the worked examples (:mod:`motionforce.apps.examples`): a real arm following a path
     on a surface while pressing on it, with its tracking and force figures.
 
 Adding a subcommand takes two small functions: ``_cmd_NAME(args) -> int`` doing the work
@@ -32,9 +32,10 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from ._version import __version__
-from .errors import MotionForceError, RobotModelError
-from .robot import Robot
+from .._version import __version__
+from ..errors import MotionForceError, RobotModelError
+from ..robot import Robot
+from ._common import table
 
 __all__ = ["build_parser", "main"]
 
@@ -137,14 +138,6 @@ def _matrix(label: str, value: np.ndarray) -> str:
     return prefix + np.array2string(clean, separator=", ", prefix=prefix)
 
 
-def _table(rows: list[list[str]], indent: str = "  ") -> list[str]:
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    return [
-        indent + "  ".join(cell.ljust(w) for cell, w in zip(row, widths, strict=True)).rstrip()
-        for row in rows
-    ]
-
-
 # ---------------------------------------------------------------------- inspect
 def inspect_report(robot: Robot) -> str:
     """The text printed by ``motionforce inspect`` for a :class:`~motionforce.robot.Robot`."""
@@ -178,9 +171,9 @@ def inspect_report(robot: Robot) -> str:
                 _fmt_values(effort[iv]),
             ]
         )
-    lines += _table(rows)
+    lines += table(rows)
     lines += ["", f"frames ({model.nframes}):"]
-    lines += _table([[str(f.name), str(f.type).rsplit(".", 1)[-1]] for f in model.frames])
+    lines += table([[str(f.name), str(f.type).rsplit(".", 1)[-1]] for f in model.frames])
 
     q_ref = robot.q_ref
     state = robot.state_at(q_ref)
@@ -279,21 +272,21 @@ _COMMANDS.append(_register_paper)
 
 # ---------------------------------------------------------------------- example
 def _cmd_example(args: argparse.Namespace) -> int:
-    from .scenarios import options_from_args, run_and_report
+    from .examples import options_from_args, run_and_report
 
     run_and_report(args.name, options_from_args(args), args.out, plots=not args.no_plots)
     return 0
 
 
 def _register_example(subparsers: _Subparsers) -> None:
-    from .scenarios import EXAMPLES, add_arguments
+    from .examples import EXAMPLES, add_arguments
 
     listing = "; ".join(f"{name}: {ex.summary}" for name, ex in EXAMPLES.items())
     parser = subparsers.add_parser(
         "example",
         help="run a task-space example (a path on a surface with a contact force)",
         description=(
-            "Run one of the task-space examples of motionforce.scenarios (the same code as "
+            "Run one of the task-space examples of motionforce.apps.examples (the same task as "
             "examples/NAME.py): a path on a contact surface turned into a joint reference, "
             "the motion/force controller (eqn 4.24), continuous or sampled simulation. "
             "Prints the task-space position and orientation errors and the force error "
