@@ -43,6 +43,7 @@ __all__ = [
     "ContactWarning",
     "SaturationWarning",
     "AnalysisError",
+    "OutputPathError",
 ]
 
 
@@ -163,3 +164,7 @@ class SaturationWarning(MotionForceWarning):
 class AnalysisError(MotionForceError, ValueError):
     """A measurement asked of :mod:`motionforce.analysis` with inconsistent inputs (series
     of different lengths, a bad window, tolerance or wrench part)."""
+
+
+class OutputPathError(MotionForceError, ValueError):
+    """An output folder (``--out``) that cannot be created or written."""

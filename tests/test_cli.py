@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ import pinocchio as pin
 import pytest
 
 import motionforce
+from motionforce.apps._common import check_output_dir
 from motionforce.apps.cli import main
 from motionforce.urdf_tools import planar_arm_urdf
 
@@ -247,3 +249,40 @@ def test_console_script_error_exit_code() -> None:
     )
     assert proc.returncode == 2
     assert proc.stderr.startswith("error: ") and "Traceback" not in proc.stderr
+
+
+# ---------------------------------------------------------------------- --out checked first
+@pytest.mark.parametrize("command", [["paper"], ["example", "custom_surface"]])
+def test_out_that_cannot_be_created_fails_before_simulating(
+    command: list[str], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    for bad in (blocker, blocker / "sub", Path("/proc/motionforce-test/out")):
+        start = time.perf_counter()
+        assert main([*command, "--out", str(bad)]) == 2
+        assert time.perf_counter() - start < 5.0  # no simulation ran (the paper takes ~5 s+)
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and "Traceback" not in err
+        assert str(bad) in err and "--out" in err
+    assert blocker.read_text() == "not a folder"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes in read-only folders")
+def test_out_in_a_read_only_folder_is_reported(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        assert main(["paper", "--out", str(locked / "paper")]) == 2
+    finally:
+        locked.chmod(0o700)
+    err = capsys.readouterr().err
+    assert "cannot create the output folder" in err and str(locked / "paper") in err
+
+
+def test_check_output_dir_writes_nothing_behind(tmp_path: Path) -> None:
+    out = check_output_dir(tmp_path / "a" / "b")
+    assert out.is_dir() and list(out.iterdir()) == []

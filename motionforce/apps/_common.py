@@ -3,11 +3,46 @@
 from __future__ import annotations
 
 import math
+import os
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["json_ready", "table"]
+from ..errors import OutputPathError
+
+__all__ = ["check_output_dir", "json_ready", "table"]
+
+
+def check_output_dir(path: str | os.PathLike[str]) -> Path:
+    """Create the output folder ``path`` (and its parents) and check that a file can be
+    written in it, before any simulation runs.
+
+    Raises:
+        OutputPathError: the folder cannot be created (a file is in the way, no permission,
+            a read-only file system) or written; the message names the path and the fix.
+    """
+    out = Path(path)
+    fix = "pass --out with a folder you can write to (e.g. --out out/paper)"
+    if out.exists() and not out.is_dir():
+        raise OutputPathError(
+            f"the output path {str(out)!r} exists and is not a folder; remove it or {fix}."
+        )
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputPathError(
+            f"cannot create the output folder {str(out)!r}: {exc.strerror or exc}; {fix}."
+        ) from None
+    try:
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise OutputPathError(
+            f"cannot write in the output folder {str(out)!r}: {exc.strerror or exc}; {fix}."
+        ) from None
+    return out
 
 
 def json_ready(value: Any) -> Any:

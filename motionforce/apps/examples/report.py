@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, TextIO
 
 import numpy as np
 
-from .._common import json_ready
+from .._common import check_output_dir, json_ready
 from .build import Scenario
 from .measure import ScenarioOptions, ScenarioResult, run_example, run_scenario
 
@@ -189,7 +189,7 @@ def run_and_report(
 ) -> ScenarioResult:
     """Run an example, print its table and, with ``out_dir``, write the files.
 
-    The single code path of ``examples/NAME.py`` and ``motionforce example NAME``.
+    The code path of ``motionforce example NAME``.
 
     Args:
         example: a name of :data:`EXAMPLES` (built with its defaults) or a built
@@ -198,8 +198,14 @@ def run_and_report(
         out_dir: write ``trajectory.csv``, ``figures.json`` and the PNGs there.
         plots: with ``out_dir``, write the PNGs.
         stream: where to print (default stdout).
+
+    Raises:
+        OutputPathError: ``out_dir`` cannot be created or written (checked first).
+        ScenarioError: an unknown example name.
     """
     out = sys.stdout if stream is None else stream
+    if out_dir is not None:
+        check_output_dir(out_dir)  # before the simulation, not after
     if isinstance(example, Scenario):
         result = run_scenario(example, options)
     else:

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..._validation import FloatArray
 from ...simulation import SimulationLog
-from .._common import json_ready, table
+from .._common import check_output_dir, json_ready, table
 from .build import PaperConfig, build_robots, desired_wrench, make_constraint, surface_centre
 from .measure import PaperResult, run_paper
 
@@ -255,9 +255,14 @@ def run_and_report(
 ) -> tuple[PaperResult, dict[str, Path]]:
     """:func:`run_paper`, :func:`write_outputs`, then print the summary and the files written.
 
-    The single code path of ``motionforce paper`` and ``examples/paper_planar_arm.py``.
+    The code path of ``motionforce paper``.
+
+    Raises:
+        OutputPathError: ``out_dir`` cannot be created or written (checked first).
+        MotionForceError: the main run failed.
     """
     out = sys.stdout if stream is None else stream
+    check_output_dir(out_dir)  # before the minutes of simulation, not after
     result = run_paper(config)
     written = write_outputs(result, out_dir, plots=plots, replay=replay)
     print(format_summary(result.metrics), file=out)
