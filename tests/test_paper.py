@@ -58,7 +58,7 @@ def default_run() -> PaperResult:
 
 # ---------------------------------------------------------------------- closed forms
 def paper_reference(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """q1D, q1D_d, q1D_dd of eqns 5.6-5.8 (ERRATA 5.7-5.8), y_PD = 0.5 l sin t."""
+    """q1D, q1D_d, q1D_dd of eqns 5.6-5.8 (corrected 5.7-5.8, docs/method.md), y_PD = 0.5 l sin t."""
     y, yd, ydd = 0.5 * L * np.sin(t), 0.5 * L * np.cos(t), -0.5 * L * np.sin(t)
     q1 = np.pi / 3 + np.arcsin(y / L)
     q1d = yd / (L * np.cos(q1 - np.pi / 3))
@@ -78,7 +78,7 @@ def paper_D(q: np.ndarray) -> np.ndarray:
 
 
 def paper_H(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """Eqn 5.2 as corrected in ERRATA (Craig's model, gravity along -y)."""
+    """Eqn 5.2 as corrected in docs/method.md (Craig's model, gravity along -y)."""
     s2, c1, c12 = math.sin(q[1]), math.cos(q[0]), math.cos(q[0] + q[1])
     return np.array(
         [
@@ -92,7 +92,7 @@ def paper_H(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
 
 
 def paper_J_E(q: np.ndarray) -> np.ndarray:
-    """Eqn 5.3 (ERRATA)."""
+    """Eqn 5.3 (corrected, docs/method.md)."""
     s1, c1 = math.sin(q[0]), math.cos(q[0])
     s12, c12 = math.sin(q[0] + q[1]), math.cos(q[0] + q[1])
     return np.array([[-L * s1 - L * s12, -L * s12], [L * c1 + L * c12, L * c12]])

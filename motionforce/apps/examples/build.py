@@ -111,7 +111,10 @@ def trapezoidal_for_speed(length: float, speed: float, accel_fraction: float = 0
     for an arc-length parametrised path.
     """
     if not (length > 0 and speed > 0):
-        raise ScenarioError(f"length and speed must be > 0, got {length!r} m, {speed!r} m/s.")
+        raise ScenarioError(
+            f"length and speed must be > 0, got {length!r} m and {speed!r} m/s; pass the "
+            "path's arc length and a cruise speed such as 0.2 m/s."
+        )
     return TrapezoidalScaling(length / (speed * (1.0 - accel_fraction)), accel_fraction)
 
 
@@ -395,7 +398,9 @@ def build_ur5_flat_face(
         scaling = trapezoidal_for_speed(total, speed)
         what = f"raster {lines} x {length} m at {speed} m/s"
     else:
-        raise ScenarioError(f"path must be 'figure_eight' or 'raster', got {path!r}.")
+        raise ScenarioError(
+            f"path must be 'figure_eight' or 'raster', got {path!r}; pass one of those."
+        )
     ref, build = _reference(robot, face, route, scaling, posture=UR5_POSTURE)
     return Scenario(
         name="ur5_flat_face",

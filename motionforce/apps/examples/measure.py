@@ -88,15 +88,26 @@ class ScenarioOptions:
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
-            raise ScenarioError(f"mode must be 'continuous' or 'sampled', got {self.mode!r}.")
+            raise ScenarioError(
+                f"mode must be 'continuous' or 'sampled', got {self.mode!r}; pass one of those."
+            )
         if self.t_final is not None and not (math.isfinite(self.t_final) and self.t_final > 0.0):
-            raise ScenarioError(f"t_final must be > 0 s, got {self.t_final!r}.")
+            raise ScenarioError(
+                f"t_final must be a finite time > 0 s, got {self.t_final!r}; pass e.g. 2.0, or "
+                "None for the whole path."
+            )
         for name in ("dt", "control_period", "settle_tolerance"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0.0):
-                raise ScenarioError(f"{name} must be > 0, got {value!r}.")
+                raise ScenarioError(
+                    f"{name} must be a finite number > 0, got {value!r}; pass e.g. "
+                    f"{getattr(ScenarioOptions, name)!r} (the default)."
+                )
         if not (isinstance(self.substeps, int) and self.substeps >= 1):
-            raise ScenarioError(f"substeps must be a positive integer, got {self.substeps!r}.")
+            raise ScenarioError(
+                f"substeps must be a positive integer, got {self.substeps!r}; pass e.g. 4 "
+                "(the default)."
+            )
         if not (math.isfinite(self.initial_error) and abs(self.initial_error) < 0.5):
             raise ScenarioError(
                 f"initial_error must be a small angle (|e0| < 0.5 rad), got {self.initial_error!r}."

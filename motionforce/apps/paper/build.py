@@ -148,7 +148,10 @@ class PaperConfig:
         }
         for name, value in positive.items():
             if not (math.isfinite(value) and value > 0):
-                raise PaperConfigError(f"{name} must be a positive number, got {value!r}.")
+                raise PaperConfigError(
+                    f"{name} must be a positive number, got {value!r}; pass a finite value > 0 "
+                    f"(the default is {getattr(PaperConfig, name)!r})."
+                )
         for name, value in (
             ("gravity", self.gravity),
             ("alpha", self.alpha),
@@ -161,19 +164,31 @@ class PaperConfig:
             ("steady_start", self.steady_start),
         ):
             if not math.isfinite(value):
-                raise PaperConfigError(f"{name} must be finite, got {value!r}.")
+                raise PaperConfigError(
+                    f"{name} must be a finite number, got {value!r}; pass a finite value "
+                    f"(the default is {getattr(PaperConfig, name)!r})."
+                )
         for name, value in (("kf", self.kf), ("decoupling_kf", self.decoupling_kf)):
             if not (math.isfinite(value) and value >= 0):
-                raise PaperConfigError(f"{name} must be >= 0, got {value!r}.")
+                raise PaperConfigError(
+                    f"{name} must be a finite gain >= 0, got {value!r}; pass e.g. 0.5 (K_F < 1 "
+                    "keeps a sampled loop stable)."
+                )
         if any(not (math.isfinite(k) and k >= 0) for k in self.mismatch_kf):
-            raise PaperConfigError(f"mismatch_kf must be >= 0, got {list(self.mismatch_kf)}.")
+            raise PaperConfigError(
+                f"mismatch_kf must be finite gains >= 0, got {list(self.mismatch_kf)}; pass e.g. "
+                "0 0.5 2 (the default)."
+            )
         if not 0.0 <= abs(self.y_amplitude) < 1.0:
             raise PaperConfigError(
                 f"|y_amplitude| must be < 1 (y_PD = y_amplitude l sin t stays on the circle, "
                 f"asin defined), got {self.y_amplitude!r}."
             )
         if self.branch not in (-1, 1):
-            raise PaperConfigError(f"branch must be -1 or +1, got {self.branch!r}.")
+            raise PaperConfigError(
+                f"branch must be -1 (q2 = -2 pi/3, the paper's) or +1 (q2 = +2 pi/3), got "
+                f"{self.branch!r}; pass one of those."
+            )
         if not (isinstance(self.jobs, int) and self.jobs >= 0):
             raise PaperConfigError(
                 f"jobs must be an integer >= 0 (0: one process per core), got {self.jobs!r}."
@@ -183,11 +198,20 @@ class PaperConfig:
                 f"poles must be 2 or 3 negative reals (1/s), got {list(self.poles)}."
             )
         if self.mode not in MODES:
-            raise PaperConfigError(f"mode must be one of {MODES}, got {self.mode!r}.")
+            raise PaperConfigError(
+                f"mode must be one of {MODES}, got {self.mode!r}; pass 'continuous' (the "
+                "paper's setting) or 'sampled'."
+            )
         if not isinstance(self.substeps, int) or self.substeps < 1:
-            raise PaperConfigError(f"substeps must be a positive integer, got {self.substeps!r}.")
+            raise PaperConfigError(
+                f"substeps must be a positive integer, got {self.substeps!r}; pass e.g. 4 "
+                "(the default)."
+            )
         if not (math.isfinite(self.baumgarte) and self.baumgarte >= 0):
-            raise PaperConfigError(f"baumgarte must be >= 0 (1/s), got {self.baumgarte!r}.")
+            raise PaperConfigError(
+                f"baumgarte must be a finite rate >= 0 (1/s), got {self.baumgarte!r}; pass e.g. "
+                "20 (the default) or 0 to turn the stabilisation off."
+            )
 
     @property
     def gains(self) -> Gains:

@@ -1,0 +1,80 @@
+"""The documentation site builds with warnings as errors, and keeps its promises.
+
+``python -m sphinx -W -b html docs OUT``: a broken cross-reference, a docstring that does
+not render, a missing figure or a page left out of the table of contents fails here. The
+pages must also cover every public module (the API pages are generated from the installed
+package) and carry the corrected equations, so that no reference points outside the repo.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("docs_html")
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "sphinx",
+            "-W",
+            "--keep-going",
+            "-q",
+            "-b",
+            "html",
+            str(DOCS),
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    return out
+
+
+def test_the_site_builds_without_warnings(site: Path) -> None:
+    for page in ("index", "getting-started", "method", "conventions", "sampled-time", "api"):
+        assert (site / f"{page}.html").is_file(), page
+
+
+def test_every_public_module_has_an_api_page(site: Path) -> None:
+    sys.path.insert(0, str(DOCS))
+    try:
+        import conf  # the docs' own list, from the installed package
+    finally:
+        sys.path.remove(str(DOCS))
+    modules = conf.public_modules()
+    assert {"motionforce", "motionforce.analysis", "motionforce.controller"} <= set(modules)
+    assert "motionforce.apps.paper.build" in modules
+    for name in modules:
+        html = (site / "api" / f"{name}.html").read_text()
+        assert f"{name}" in html
+
+
+def test_one_page_per_worked_example_with_its_figures(site: Path) -> None:
+    scripts = sorted(p.stem for p in (ROOT / "examples").glob("*.py"))
+    for name in scripts:
+        html = (site / "examples" / f"{name}.html").read_text()
+        assert html.count("<img") >= 2, name
+
+
+def test_the_corrected_equations_are_in_the_repository(site: Path) -> None:
+    method = (DOCS / "method.md").read_text()
+    for eqn in ("(2.3)", "(3.7)", "(4.24)", "(16')", "(5.2)", "(5.8)", "Remark 4.3"):
+        assert eqn in method
+    for path in (ROOT / "motionforce").rglob("*.py"):
+        if "apps" in path.parts:
+            assert "shared/paper" not in path.read_text(), path
