@@ -4,9 +4,10 @@ Computed torque + projections on the motion and force subspaces (the paper's eqn
 for any URDF, any holonomic contact constraint, fixed or moving surfaces. Conventions
 (units, frames, wrench signs) are documented once in :mod:`motionforce.conventions`.
 
-Views (:mod:`motionforce.viz`), the paper reproduction (:mod:`motionforce.paper`) and the
-worked examples (:mod:`motionforce.scenarios`) are imported on demand: they pull in
-meshcat and matplotlib.
+Measurements of a run are in :mod:`motionforce.analysis`. Views (:mod:`motionforce.viz`,
+:mod:`motionforce.plots`) are imported on demand: they pull in meshcat and matplotlib. The
+applications (the paper reproduction, the worked examples' runner, the command line) are in
+:mod:`motionforce.apps`, which this library never imports.
 """
 
 from . import constraints, conventions, errors, paths, timing
