@@ -43,6 +43,8 @@ __all__ = [
     "SampledForceLoopWarning",
     "ContactWarning",
     "SaturationWarning",
+    "AnalysisError",
+    "OutputPathError",
 ]
 
 
@@ -164,3 +166,12 @@ class SimulationOptionError(SimulationError, ValueError):
     """A :class:`~motionforce.Simulator` option or ``run()`` argument of the wrong type or out
     of its range (a step not > 0, a span shorter than one step, ``log_every < 1``, a plant
     whose joints differ from the controller's robot)."""
+
+
+class AnalysisError(MotionForceError, ValueError):
+    """A measurement asked of :mod:`motionforce.analysis` with inconsistent inputs (series
+    of different lengths, a bad window, tolerance or wrench part)."""
+
+
+class OutputPathError(MotionForceError, ValueError):
+    """An output folder (``--out``) that cannot be created or written."""
