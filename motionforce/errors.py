@@ -42,6 +42,9 @@ __all__ = [
     "SampledForceLoopWarning",
     "ContactWarning",
     "SaturationWarning",
+    "PlantModelError",
+    "PlantOptionError",
+    "MissingDependencyError",
 ]
 
 
@@ -157,3 +160,19 @@ class ContactWarning(MotionForceWarning):
 
 class SaturationWarning(MotionForceWarning):
     """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""
+
+
+# ---------------------------------------------------------------------------- plants (issue 12)
+class PlantModelError(MotionForceError, ValueError):
+    """A robot, tool or constraint that an independent plant (MuJoCo) cannot model: an
+    unsupported joint type or surface; the message says what is supported."""
+
+
+class PlantOptionError(MotionForceError, ValueError):
+    """An out-of-range option of an independent plant (timestep, integrator, contact
+    settings, noise, delay); the message names the value, the range and the fix."""
+
+
+class MissingDependencyError(MotionForceError, ImportError):
+    """An optional dependency (e.g. ``mujoco``, extra ``motionforce[mujoco]``) is not
+    installed."""

@@ -1,0 +1,836 @@
+"""An MJCF (MuJoCo XML) model generated from a :class:`~motionforce.Robot` and a constraint.
+
+The model is written from the Pinocchio model itself, not from the URDF, so it is exactly
+the model the controller uses (locked joints are already gone, fixed links already merged):
+
+* one body per Pinocchio joint, placed at ``model.jointPlacements`` (the joint frame), with
+  a hinge or slide joint on the joint's axis, its position limits and armature, and an
+  explicit ``<inertial>`` (mass, centre of mass and ``fullinertia`` in the joint frame);
+  ``compiler inertiafromgeom="false"`` so that no geom adds mass;
+* a fixed base (no free joint) and the model's gravity;
+* a site per Pinocchio frame (``OP_FRAME`` and ``BODY``), and the site ``mf_ee`` at the
+  end-effector frame;
+* the tool contact geom ``mf_tool`` at the end-effector frame: a sphere
+  (:class:`ToolSphere`) centred on the frame origin, or a box (:class:`ToolFace`) whose face
+  contains the origin, normal to the tool axis;
+* the surface geoms of the constraint (see :func:`build_mjcf`) and one explicit contact
+  ``<pair>`` per surface geom, the only contacts of the model (every geom has
+  ``contype = conaffinity = 0``).
+
+**Tool offset.** The controller's constraint ``h(chi, t) = 0`` is written on the
+end-effector origin. The MuJoCo surface is placed so that ``h = 0`` is the tool *touching*
+it: for a :class:`ToolSphere` of radius ``r`` centred on the origin, the geom is the
+constraint surface moved by ``r`` against its outward normal (a ``Plane`` constraint
+through ``p0`` with normal ``n`` gives the MuJoCo plane through ``p0 - r n``; a
+``Sphere``/``Cylinder`` of radius ``R`` gives a geom of radius ``R - r``). For a
+:class:`ToolFace` the offset is zero (the face contains the origin). So ``-h`` is the
+penetration of the tool into the geom (m), and MuJoCo's stiff contact holds it at
+micrometres (``/work/shared/notes/mujoco-contact.md``).
+
+Frames and units follow :mod:`motionforce.conventions`. Meshes are not exported (MuJoCo
+cannot read the ``.dae`` files of example-robot-data, and they do not change the
+dynamics); views use the Pinocchio geometry through :mod:`motionforce.viz`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+import pinocchio as pin
+
+from .._validation import FloatArray, as_vector
+from ..constraints import (
+    AxisAlignment,
+    Circle,
+    Constraint,
+    Cylinder,
+    FixedOrientation,
+    FunctionConstraint,
+    Moving,
+    Plane,
+    Sphere,
+    Stack,
+)
+from ..constraints.motion import RigidMotion
+from ..errors import PlantModelError, PlantOptionError
+from ..robot import Robot
+
+__all__ = [
+    "ContactSettings",
+    "HeightField",
+    "JointMap",
+    "MjcfModel",
+    "ToolFace",
+    "ToolSphere",
+    "build_mjcf",
+]
+
+#: MuJoCo names of the generated elements.
+EE_SITE = "mf_ee"
+TOOL_GEOM = "mf_tool"
+SURFACE_BODY = "mf_surface"
+#: Smallest principal inertia written (kg m^2): MuJoCo rejects zero ones (point masses).
+#: It changes ``M`` by at most this much (1e-12 relative for a 1 kg m^2 arm).
+MIN_INERTIA = 1e-12
+_HINGES = {"JointModelRX": (1, 0, 0), "JointModelRY": (0, 1, 0), "JointModelRZ": (0, 0, 1)}
+_SLIDES = {"JointModelPX": (1, 0, 0), "JointModelPY": (0, 1, 0), "JointModelPZ": (0, 0, 1)}
+_UNBOUNDED = {
+    "JointModelRUBX": (1, 0, 0),
+    "JointModelRUBY": (0, 1, 0),
+    "JointModelRUBZ": (0, 0, 1),
+}
+
+
+def _f(x: float) -> str:
+    return repr(float(x))
+
+
+def _v(a: Any) -> str:
+    return " ".join(_f(x) for x in np.asarray(a, dtype=float).ravel())
+
+
+def _quat(R: FloatArray) -> FloatArray:
+    """MuJoCo quaternion ``(w, x, y, z)`` of a rotation matrix."""
+    c = pin.Quaternion(np.asarray(R, dtype=float)).coeffs()  # (x, y, z, w)
+    return np.array([c[3], c[0], c[1], c[2]])
+
+
+def _positive(value: Any, name: str, unit: str, fix: str) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise PlantOptionError(f"{name} must be a number ({unit}), got {value!r}.") from None
+    if not (math.isfinite(x) and x > 0.0):
+        raise PlantOptionError(f"{name} must be a finite number > 0 ({unit}), got {x!r}; {fix}")
+    return x
+
+
+# ---------------------------------------------------------------------------- tools
+@dataclass(frozen=True)
+class ToolSphere:
+    """A spherical tool tip of ``radius`` (m) centred on the end-effector frame origin.
+
+    The constraint's ``h = 0`` is the sphere touching the surface geom (offset ``radius``).
+    """
+
+    radius: float = 0.015
+
+    def __post_init__(self) -> None:
+        _positive(self.radius, "ToolSphere radius", "m", "e.g. ToolSphere(0.015).")
+
+    @property
+    def offset(self) -> float:
+        """Distance from the end-effector origin to the contact surface along the normal, m."""
+        return float(self.radius)
+
+
+@dataclass(frozen=True)
+class ToolFace:
+    """A flat tool face: a box whose face contains the end-effector origin.
+
+    The face is normal to ``axis`` (end-effector LOCAL frame, pointing INTO the surface
+    when the face lies flat, as in :class:`~motionforce.constraints.FlatFaceOnPlane`), of
+    half sizes ``half_width`` x ``half_length`` (m, along the box's local x and y, the
+    MuJoCo ``zaxis`` frame of ``axis``) and ``half_depth`` (m) behind the face. The offset
+    is 0: ``h = 0`` is the face on the surface.
+    """
+
+    half_width: float = 0.02
+    half_length: float = 0.02
+    half_depth: float = 0.005
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        for name in ("half_width", "half_length", "half_depth"):
+            _positive(getattr(self, name), f"ToolFace {name}", "m", "give a box half size.")
+        a = as_vector(self.axis, 3, "ToolFace axis")
+        if float(np.linalg.norm(a)) < 1e-12:
+            raise PlantModelError(
+                f"ToolFace axis must be a non-zero vector (end-effector local frame), got {a}."
+            )
+
+    @property
+    def offset(self) -> float:
+        """0: the face contains the end-effector origin."""
+        return 0.0
+
+    @property
+    def unit_axis(self) -> FloatArray:
+        a = np.asarray(self.axis, dtype=float)
+        return a / np.linalg.norm(a)
+
+
+Tool = ToolSphere | ToolFace
+
+
+# ---------------------------------------------------------------------------- height field
+@dataclass(frozen=True)
+class HeightField:
+    """A surface ``z = height(x, y)`` (m, world frame), the explicit form of a
+    :class:`~motionforce.constraints.FunctionConstraint` ``h = z - height(x, y)``.
+
+    A ``FunctionConstraint`` is an arbitrary function; MuJoCo needs a geometry. Passing a
+    ``HeightField`` says that the constraint is this height function (free space above);
+    :func:`build_mjcf` checks it at the grid points (``|h(x, y, height(x, y))| <= 1e-9`` m
+    and ``dh/dz > 0``) and raises :class:`~motionforce.errors.PlantModelError` if not.
+
+    The MuJoCo height field is sampled on a grid of ``spacing`` (m) over ``x_range`` x
+    ``y_range`` (m) and is piecewise linear (triangles) between the samples. With a
+    :class:`ToolSphere` it is the rolling-ball offset of the surface (the top of the solid
+    every sphere of the tool radius centred on the surface touches), computed on the grid.
+
+    Args:
+        height: ``height(x, y) -> z``; called with numpy arrays (it must broadcast).
+        x_range, y_range: ``(min, max)`` of the sampled area, m.
+        spacing: grid step, m (default 1 mm).
+    """
+
+    height: Callable[[FloatArray, FloatArray], Any]
+    x_range: tuple[float, float]
+    y_range: tuple[float, float]
+    spacing: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if not callable(self.height):
+            raise PlantModelError(
+                f"HeightField height must be a callable height(x, y) -> z, got {self.height!r}."
+            )
+        _positive(self.spacing, "HeightField spacing", "m", "e.g. 1e-3.")
+        for name in ("x_range", "y_range"):
+            lo, hi = (float(x) for x in getattr(self, name))
+            if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
+                raise PlantModelError(
+                    f"HeightField {name} must be (min, max) with max > min (m), got "
+                    f"{getattr(self, name)!r}."
+                )
+        n = self._counts()
+        if n[0] * n[1] > 4_000_000:
+            raise PlantModelError(
+                f"HeightField grid of {n[1]} x {n[0]} samples is too large (at most 4e6); "
+                "raise spacing or shrink the ranges."
+            )
+
+    def _counts(self) -> tuple[int, int]:
+        """``(nrow, ncol)``: samples along y and x."""
+        nx = math.ceil((self.x_range[1] - self.x_range[0]) / self.spacing) + 1
+        ny = math.ceil((self.y_range[1] - self.y_range[0]) / self.spacing) + 1
+        return ny, nx
+
+    def grid(self) -> tuple[FloatArray, FloatArray]:
+        """``(x, y)`` sample coordinates, shapes (ncol,), (nrow,), m."""
+        ny, nx = self._counts()
+        x = self.x_range[0] + self.spacing * np.arange(nx, dtype=float)
+        y = self.y_range[0] + self.spacing * np.arange(ny, dtype=float)
+        return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+
+    def sample(self, x: FloatArray, y: FloatArray) -> FloatArray:
+        """``height`` on the grid ``x`` (ncol) by ``y`` (nrow), shape (nrow, ncol), m."""
+        X, Y = np.meshgrid(x, y)
+        try:
+            Z = np.asarray(self.height(X, Y), dtype=float) * np.ones_like(X)
+        except Exception as exc:
+            raise PlantModelError(
+                f"HeightField height failed on numpy arrays ({type(exc).__name__}: {exc}); "
+                "write it with numpy functions so that it broadcasts."
+            ) from None
+        if not np.all(np.isfinite(Z)):
+            raise PlantModelError("HeightField height returned NaN or inf on the grid.")
+        return Z
+
+    def solid_top(self, offset: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(x, y, z)``: the top of the solid a tool sphere of radius ``offset`` (m)
+        centred on the surface touches (``z`` shape (nrow, ncol)); ``offset = 0``: the
+        surface itself."""
+        x, y = self.grid()
+        if offset <= 0.0:
+            return x, y, self.sample(x, y)
+        s = self.spacing
+        pad = math.ceil(offset / s)
+        xp = x[0] + s * np.arange(-pad, x.size + pad)
+        yp = y[0] + s * np.arange(-pad, y.size + pad)
+        Zp = self.sample(xp, yp)
+        top = np.full((y.size, x.size), np.inf)
+        for di in range(-pad, pad + 1):
+            for dj in range(-pad, pad + 1):
+                d2 = (di * s) ** 2 + (dj * s) ** 2
+                if d2 > offset * offset:
+                    continue
+                block = Zp[pad + di : pad + di + y.size, pad + dj : pad + dj + x.size]
+                np.minimum(top, block - math.sqrt(offset * offset - d2), out=top)
+        return x, y, top
+
+
+# ---------------------------------------------------------------------------- contact
+@dataclass(frozen=True)
+class ContactSettings:
+    """The MuJoCo contact between the tool and the surface (one explicit ``<pair>``).
+
+    Args:
+        solref: ``(timeconst, dampratio)`` (s, -) of the normal contact; the default
+            ``(0.002, 1)`` (two 1 ms steps) is stiff and robust.
+        solimp: ``(dmin, dmax, width, midpoint, power)``; default ``(0.99, 0.999, 0.001,
+            0.5, 2)``, the stiffest clean setting measured (0.28 um at 10 N). Keep
+            ``dmin <= 0.99``, and 0.9-0.95 with friction, curved or moving surfaces.
+        friction: sliding friction coefficient ``mu`` (-), 0 = frictionless.
+        torsional: torsional friction coefficient (m), 0 = none.
+        solreffriction: ``(timeconst, dampratio)`` of the friction rows, or None for
+            MuJoCo's default (the normal ``solref``); ``(0.1, 1)`` keeps a sliding contact
+            at ``mu = 0.1``, 0.25 m/s clean (notes).
+        cone: ``"elliptic"`` or ``"pyramidal"`` friction cone.
+
+    ``condim`` is 1 without friction, 3 with sliding friction, 4 with torsional friction.
+    """
+
+    solref: tuple[float, float] = (0.002, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
+    friction: float = 0.0
+    torsional: float = 0.0
+    solreffriction: tuple[float, float] | None = None
+    cone: str = "elliptic"
+
+    def __post_init__(self) -> None:
+        ref = tuple(float(x) for x in self.solref)
+        if len(ref) != 2 or not all(math.isfinite(x) for x in ref) or ref[0] <= 0 or ref[1] <= 0:
+            raise PlantOptionError(
+                f"solref must be (timeconst > 0 s, dampratio > 0), got {self.solref!r}; "
+                "e.g. (0.002, 1.0) for a stiff contact at a 1 ms step."
+            )
+        imp = tuple(float(x) for x in self.solimp)
+        if (
+            len(imp) != 5
+            or not (0.0 < imp[0] < 1.0 and 0.0 < imp[1] < 1.0)
+            or imp[2] <= 0.0
+            or not (0.0 < imp[3] < 1.0)
+            or imp[4] < 1.0
+        ):
+            raise PlantOptionError(
+                f"solimp must be (dmin, dmax in (0, 1), width > 0 m, midpoint in (0, 1), "
+                f"power >= 1), got {self.solimp!r}; e.g. (0.99, 0.999, 0.001, 0.5, 2)."
+            )
+        for name in ("friction", "torsional"):
+            x = float(getattr(self, name))
+            if not (math.isfinite(x) and x >= 0.0):
+                raise PlantOptionError(f"{name} must be a finite number >= 0, got {x!r}.")
+        if self.solreffriction is not None:
+            rf = tuple(float(x) for x in self.solreffriction)
+            if len(rf) != 2 or not all(math.isfinite(x) and x > 0 for x in rf):
+                raise PlantOptionError(
+                    f"solreffriction must be None or (timeconst > 0 s, dampratio > 0), got "
+                    f"{self.solreffriction!r}; e.g. (0.1, 1.0)."
+                )
+        if self.cone not in ("elliptic", "pyramidal"):
+            raise PlantOptionError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}.")
+
+    @property
+    def condim(self) -> int:
+        """MuJoCo ``condim``: 1 frictionless, 3 sliding, 4 sliding + torsional."""
+        if self.torsional > 0.0:
+            return 4
+        return 3 if self.friction > 0.0 else 1
+
+    def pair_attributes(self) -> str:
+        """The ``<pair>`` attributes (without the geom names)."""
+        mu = self.friction if self.friction > 0 else 1.0  # unused when condim = 1
+        out = (
+            f'condim="{self.condim}" solref="{_v(self.solref)}" solimp="{_v(self.solimp)}" '
+            f'friction="{_f(mu)} {_f(mu)} {_f(self.torsional)} 0 0" margin="0" gap="0"'
+        )
+        if self.solreffriction is not None:
+            out += f' solreffriction="{_v(self.solreffriction)}"'
+        return out
+
+
+# ---------------------------------------------------------------------------- the model
+@dataclass(frozen=True)
+class JointMap:
+    """How a Pinocchio configuration maps to MuJoCo's ``qpos`` (robot joints only).
+
+    ``qpos`` of a hinge or slide is the joint coordinate; a Pinocchio unbounded revolute
+    joint (``nq = 2``: ``cos, sin``) is one MuJoCo hinge angle. The robot's joints are the
+    first ``nv`` MuJoCo dofs (and the first ``nq_mujoco`` entries of ``qpos``).
+
+    Attributes:
+        nq: Pinocchio ``nq``; nv: ``nv`` (both engines); identity: ``nq == nv``.
+        unbounded: ``(idx_q, idx_v)`` of the unbounded revolute joints.
+    """
+
+    nq: int
+    nv: int
+    unbounded: tuple[tuple[int, int], ...] = ()
+
+    @property
+    def identity(self) -> bool:
+        return not self.unbounded
+
+    def to_mujoco(self, q: FloatArray) -> FloatArray:
+        """MuJoCo ``qpos`` (nv,) of a Pinocchio configuration ``q`` (nq,)."""
+        if self.identity:
+            return np.array(q, dtype=float)
+        out = np.zeros(self.nv)
+        iq = iv = 0
+        unb = dict(self.unbounded)
+        while iv < self.nv:
+            if iq in unb:
+                out[iv] = math.atan2(q[iq + 1], q[iq])
+                iq += 2
+            else:
+                out[iv] = q[iq]
+                iq += 1
+            iv += 1
+        return out
+
+    def to_pinocchio(self, qpos: FloatArray) -> FloatArray:
+        """Pinocchio ``q`` (nq,) of MuJoCo's robot ``qpos`` (nv,)."""
+        if self.identity:
+            return np.array(qpos[: self.nv], dtype=float)
+        out = np.zeros(self.nq)
+        iq = 0
+        starts = {iv for _, iv in self.unbounded}
+        for iv in range(self.nv):
+            if iv in starts:
+                out[iq], out[iq + 1] = math.cos(qpos[iv]), math.sin(qpos[iv])
+                iq += 2
+            else:
+                out[iq] = qpos[iv]
+                iq += 1
+        return out
+
+
+@dataclass(frozen=True)
+class MjcfModel:
+    """The generated MJCF and where things are in it.
+
+    Attributes:
+        xml: the MJCF document.
+        joints: MuJoCo joint names of the robot, in Pinocchio's velocity order.
+        joint_map: Pinocchio ``q`` <-> MuJoCo ``qpos``.
+        tool: the tool geometry; tool_offset: its offset (m, see the module docstring).
+        surface_geoms: names of the surface geoms (each in a ``<pair>`` with the tool).
+        motion: the surface's rigid motion (``Moving`` constraints), else None; its body
+            ``mf_surface`` then has the joints ``surface_joints`` (3 slides along world
+            x, y, z and a ball), whose ``qpos``/``qvel`` the plant prescribes every step.
+        surface_joints: names of those joints (empty for a fixed surface).
+    """
+
+    xml: str
+    joints: tuple[str, ...]
+    joint_map: JointMap
+    tool: Tool
+    tool_offset: float
+    surface_geoms: tuple[str, ...]
+    motion: RigidMotion | None = None
+    surface_joints: tuple[str, ...] = field(default=())
+
+
+@dataclass
+class _Surface:
+    geoms: list[str]  # geom elements without names (surface frame)
+    assets: list[str]
+
+
+def _plane_geoms(point: FloatArray, normal: FloatArray, d: float, shape: str, size: float) -> str:
+    p = point - d * normal
+    if shape == "plane":
+        return (
+            f'type="plane" size="{_f(size)} {_f(size)} {_f(size / 20)}" pos="{_v(p)}" '
+            f'zaxis="{_v(normal)}"'
+        )
+    half = 0.05
+    return (
+        f'type="box" size="{_f(size)} {_f(size)} {_f(half)}" pos="{_v(p - half * normal)}" '
+        f'zaxis="{_v(normal)}"'
+    )
+
+
+def _surface_of(
+    c: Constraint,
+    tool: Tool,
+    shape: str,
+    size: float,
+    heightfield: HeightField | None,
+) -> _Surface:
+    d = tool.offset
+    if isinstance(c, Stack):
+        surface = [p for p in c.constraints if any(p.unilateral)]
+        other = [p for p in c.constraints if not any(p.unilateral)]
+        if len(surface) != 1:
+            raise PlantModelError(
+                f"{c!r} has {len(surface)} surface parts; the MuJoCo plant models one surface "
+                "(one part with unilateral rows) plus orientation rows."
+            )
+        for o in other:
+            if not isinstance(o, (AxisAlignment, FixedOrientation)):
+                raise PlantModelError(
+                    f"the MuJoCo plant cannot realise the constraint part {o!r}: it models "
+                    "one surface plus AxisAlignment/FixedOrientation rows."
+                )
+            if not isinstance(tool, ToolFace):
+                raise PlantModelError(
+                    f"orientation rows ({o!r}) are held by a flat tool face in MuJoCo, not by a "
+                    "sphere (a sphere contact carries no moment): pass tool=ToolFace(...)."
+                )
+            if isinstance(o, AxisAlignment) and not np.allclose(
+                o.tool_axis, tool.unit_axis, atol=1e-9
+            ):
+                raise PlantModelError(
+                    f"the ToolFace axis {tool.unit_axis.tolist()} differs from the constraint's "
+                    f"tool_axis {o.tool_axis.tolist()}; pass ToolFace(axis=...) equal to it."
+                )
+        return _surface_of(surface[0], tool, shape, size, heightfield)
+    if isinstance(c, Plane):
+        return _Surface([_plane_geoms(c.point, c.normal, d, shape, size)], [])
+    if isinstance(c, (Sphere, Cylinder, Circle)):
+        side = c.side
+        radius = float(c.radius)
+        if side != "outside":
+            raise PlantModelError(
+                f"{c!r}: the MuJoCo plant models the outside of a {type(c).__name__} only "
+                "(MuJoCo has no concave primitive); use side='outside' or the package's "
+                "Simulator for the inside."
+            )
+        if radius <= d:
+            raise PlantModelError(
+                f"{c!r}: its radius {radius} m must exceed the tool offset {d} m (the geom "
+                "radius is the constraint radius minus the tool radius)."
+            )
+        if isinstance(c, Sphere):
+            return _Surface([f'type="sphere" size="{_f(radius - d)}" pos="{_v(c.center)}"'], [])
+        if isinstance(c, Cylinder):
+            a, p = c.axis, c.point
+        else:
+            i, j = {"xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}[c.plane]
+            k = 3 - i - j
+            p = np.zeros(3)
+            p[i], p[j] = c.center
+            a = np.zeros(3)
+            a[k] = 1.0
+        # a long capsule: exact (analytic) sphere-capsule contact along the straight part
+        return _Surface(
+            [
+                f'type="capsule" size="{_f(radius - d)}" '
+                f'fromto="{_v(p - size * a)} {_v(p + size * a)}"'
+            ],
+            [],
+        )
+    if isinstance(c, FunctionConstraint):
+        if heightfield is None:
+            raise PlantModelError(
+                f"{c!r} is a user function: MuJoCo needs its geometry. If it is a height "
+                "function h = z - f(x, y), pass heightfield=HeightField(f, x_range, y_range); "
+                "other user surfaces are not supported by the MuJoCo plant."
+            )
+        return _heightfield_surface(c, heightfield, d)
+    raise PlantModelError(
+        f"the MuJoCo plant has no geometry for {type(c).__name__} ({c!r}); supported: Plane, "
+        "Sphere, Cylinder and Circle (outside), FlatFaceOnPlane and Stacks of one surface with "
+        "orientation rows, Moving of those, and FunctionConstraint with a HeightField."
+    )
+
+
+def _heightfield_surface(c: FunctionConstraint, hf: HeightField, d: float) -> _Surface:
+    x, y = hf.grid()
+    Z = hf.sample(x, y)
+    # the constraint must be this height function: check a sub-grid of points
+    ii = np.linspace(0, y.size - 1, min(y.size, 7)).astype(int)
+    jj = np.linspace(0, x.size - 1, min(x.size, 7)).astype(int)
+    for i in ii:
+        for j in jj:
+            pl = pin.SE3(np.eye(3), np.array([x[j], y[i], Z[i, j]]))
+            val = float(c.value(pl, 0.0)[0])
+            g = c.jacobian(pl, 0.0)[0]
+            if abs(val) > 1e-9 or g[2] <= 0.0:
+                raise PlantModelError(
+                    f"{c!r} is not the height field given: at (x, y) = ({x[j]:.4g}, {y[i]:.4g}) "
+                    f"h(x, y, height(x, y)) = {val:.3g} m (expected 0) and dh/dz = {g[2]:.3g} "
+                    "(expected > 0, free space above). Pass the height function of the constraint."
+                )
+    _, _, top = hf.solid_top(d)
+    zmin, zmax = float(top.min()), float(top.max())
+    span = max(zmax - zmin, 1e-9)
+    elev = (top - zmin) / span
+    rx = 0.5 * (x[-1] - x[0])
+    ry = 0.5 * (y[-1] - y[0])
+    base = 0.05
+    asset = (
+        f'<hfield name="mf_hfield" nrow="{y.size}" ncol="{x.size}" '
+        f'size="{_f(rx)} {_f(ry)} {_f(span)} {_f(base)}" elevation="{_v(elev)}"/>'
+    )
+    centre = np.array([0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1]), zmin])
+    return _Surface([f'type="hfield" hfield="mf_hfield" pos="{_v(centre)}"'], [asset])
+
+
+def _joint_xml(robot: Robot, jid: int, limits: bool, damping: bool) -> str:
+    model = robot.model
+    j = model.joints[jid]
+    kind = j.shortname()
+    name = quoteattr(model.names[jid])
+    iq, iv = j.idx_q, j.idx_v
+    extra = ""
+    if model.armature[iv] != 0.0:
+        extra += f' armature="{_f(model.armature[iv])}"'
+    if damping and model.damping[iv] != 0.0:
+        extra += f' damping="{_f(model.damping[iv])}"'
+    lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
+    rng = ""
+    if limits and j.nq == 1 and math.isfinite(lo) and math.isfinite(hi) and -1e10 < lo < hi < 1e10:
+        rng = f' range="{_f(lo)} {_f(hi)}"'
+    if kind in _HINGES:
+        return f'<joint name={name} type="hinge" axis="{_v(_HINGES[kind])}"{rng}{extra}/>'
+    if kind in _SLIDES:
+        return f'<joint name={name} type="slide" axis="{_v(_SLIDES[kind])}"{rng}{extra}/>'
+    if kind in _UNBOUNDED:
+        return f'<joint name={name} type="hinge" axis="{_v(_UNBOUNDED[kind])}"{extra}/>'
+    if kind in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+        r = "" if "Unbounded" in kind else rng
+        return f'<joint name={name} type="hinge" axis="{_v(j.extract().axis)}"{r}{extra}/>'
+    if kind == "JointModelPrismaticUnaligned":
+        return f'<joint name={name} type="slide" axis="{_v(j.extract().axis)}"{rng}{extra}/>'
+    raise PlantModelError(
+        f"joint {model.names[jid]!r} is a {kind}: the MuJoCo plant models revolute, "
+        "continuous and prismatic joints. Lock the joint (locked_joints=...) or use the "
+        "package's Simulator."
+    )
+
+
+def _inertial_xml(inertia: pin.Inertia) -> str:
+    I = np.array(inertia.inertia, dtype=float)  # noqa: E741 - at the CoM, joint axes
+    # MuJoCo needs positive eigenvalues: a point mass (zero inertia) gets MIN_INERTIA
+    low = float(np.linalg.eigvalsh(I)[0])
+    if low < MIN_INERTIA:
+        I += (MIN_INERTIA - low) * np.eye(3)  # noqa: E741
+    full = (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2])
+    return (
+        f'<inertial pos="{_v(inertia.lever)}" mass="{_f(inertia.mass)}" fullinertia="{_v(full)}"/>'
+    )
+
+
+def _unique(name: str, used: set[str]) -> str:
+    base, k = name, 1
+    while name in used:
+        k += 1
+        name = f"{base}_{k}"
+    used.add(name)
+    return name
+
+
+def build_mjcf(
+    robot: Robot,
+    constraint: Constraint | None = None,
+    tool: Tool | None = None,
+    *,
+    contact: ContactSettings | None = None,
+    timestep: float = 1e-3,
+    integrator: str = "RK4",
+    heightfield: HeightField | None = None,
+    surface_shape: str = "plane",
+    surface_size: float = 1.0,
+    joint_limits: bool = True,
+    joint_damping: bool = False,
+    surface_mass: float = 1000.0,
+) -> MjcfModel:
+    """Generate the MJCF of ``robot`` with a tool and the surface of ``constraint``.
+
+    Surfaces (each sits at the tool offset, see the module docstring):
+
+    * ``Plane``: a MuJoCo ``plane`` (``surface_shape="plane"``) or the top face of a
+      ``box`` (``"box"``) of half size ``surface_size`` (m) and half thickness 5 cm;
+    * ``Sphere`` (outside): a ``sphere``; ``Cylinder`` and ``Circle`` (outside): a
+      ``capsule`` of half length ``surface_size`` around the axis point (the contact is
+      exact along the straight part); the insides (concave) are not supported;
+    * ``Stack`` of one surface and ``AxisAlignment``/``FixedOrientation`` rows (e.g.
+      ``FlatFaceOnPlane``): the surface, with a :class:`ToolFace` realising the tilts;
+    * ``Moving(c, motion)``: the geoms of ``c`` on a body ``mf_surface`` of mass
+      ``surface_mass`` (kg, gravity compensated) on 3 slides and a ball joint, which the
+      plant drives along ``motion`` (qpos and qvel prescribed each step; not a mocap body,
+      which makes a moving contact chatter);
+    * ``FunctionConstraint`` with ``heightfield``: a MuJoCo height field
+      (:class:`HeightField`); any other user function raises.
+
+    Args:
+        robot: the arm (its Pinocchio model is exported).
+        constraint: the contact, or None for the arm alone.
+        tool: :class:`ToolSphere` (default, radius 15 mm) or :class:`ToolFace`.
+        contact: :class:`ContactSettings` of the tool/surface pairs.
+        timestep: MuJoCo step, s. integrator: ``"Euler"``, ``"implicitfast"``,
+            ``"implicit"`` or ``"RK4"`` (default: RK4 lowers the tracking floor).
+        joint_limits: export the position limits (they act as MuJoCo limit constraints).
+        joint_damping: export ``model.damping`` as MuJoCo joint damping (a passive torque
+            the controller does not model); off by default.
+
+    Raises:
+        PlantModelError: an unsupported joint, surface or tool/constraint combination.
+        PlantOptionError: a bad timestep, integrator or size.
+    """
+    if not isinstance(robot, Robot):
+        raise PlantModelError(f"robot must be a motionforce.Robot, got {type(robot).__name__}.")
+    tool = ToolSphere() if tool is None else tool
+    if not isinstance(tool, (ToolSphere, ToolFace)):
+        raise PlantModelError(
+            f"tool must be ToolSphere(radius) or ToolFace(...), got {type(tool).__name__}."
+        )
+    contact = ContactSettings() if contact is None else contact
+    if not isinstance(contact, ContactSettings):
+        raise PlantOptionError(f"contact must be a ContactSettings, got {type(contact).__name__}.")
+    timestep = _positive(timestep, "timestep", "s", "e.g. 1e-3 or 5e-4.")
+    if integrator not in ("Euler", "implicitfast", "implicit", "RK4"):
+        raise PlantOptionError(
+            f"integrator must be 'Euler', 'implicitfast', 'implicit' or 'RK4', got {integrator!r}."
+        )
+    if surface_shape not in ("plane", "box"):
+        raise PlantOptionError(f"surface_shape must be 'plane' or 'box', got {surface_shape!r}.")
+    surface_size = _positive(surface_size, "surface_size", "m", "e.g. 1.0.")
+    surface_mass = _positive(surface_mass, "surface_mass", "kg", "e.g. 1000.")
+    model = robot.model
+    used: set[str] = {EE_SITE, TOOL_GEOM}
+    children: dict[int, list[int]] = {}
+    for jid in range(1, model.njoints):
+        children.setdefault(int(model.parents[jid]), []).append(jid)
+    sites: dict[int, list[str]] = {}
+    for frame in model.frames:
+        if frame.type not in (pin.FrameType.OP_FRAME, pin.FrameType.BODY):
+            continue
+        M = frame.placement
+        sname = quoteattr(_unique(str(frame.name), used))
+        sites.setdefault(int(frame.parentJoint), []).append(
+            f'<site name={sname} pos="{_v(M.translation)}" quat="{_v(_quat(M.rotation))}" '
+            'size="0.005"/>'
+        )
+    ee = model.frames[robot.ee_frame_id]
+    ee_joint = int(ee.parentJoint)
+    Mee = ee.placement
+    tool_xml = _tool_xml(tool, Mee)
+    sites.setdefault(ee_joint, []).append(
+        f'<site name="{EE_SITE}" pos="{_v(Mee.translation)}" quat="{_v(_quat(Mee.rotation))}" '
+        'size="0.006"/>'
+    )
+    sites[ee_joint].append(tool_xml)
+    unbounded: list[tuple[int, int]] = []
+    for jid in range(1, model.njoints):
+        if model.joints[jid].shortname() in _UNBOUNDED or (
+            model.joints[jid].shortname() == "JointModelRevoluteUnboundedUnaligned"
+        ):
+            unbounded.append((int(model.joints[jid].idx_q), int(model.joints[jid].idx_v)))
+
+    def body(jid: int, indent: str) -> list[str]:
+        M = model.jointPlacements[jid]
+        bname = quoteattr(_unique(f"{model.names[jid]}_body", used))
+        lines = [
+            f'{indent}<body name={bname} pos="{_v(M.translation)}" quat="{_v(_quat(M.rotation))}">',
+            indent + "  " + _joint_xml(robot, jid, joint_limits, joint_damping),
+            indent + "  " + _inertial_xml(model.inertias[jid]),
+        ]
+        lines += [indent + "  " + s for s in sites.get(jid, [])]
+        for child in children.get(jid, []):
+            lines += body(child, indent + "  ")
+        lines.append(f"{indent}</body>")
+        return lines
+
+    world = [("    " + s) for s in sites.get(0, [])]
+    for jid in children.get(0, []):
+        world += body(jid, "    ")
+    surface_geoms: list[str] = []
+    assets: list[str] = []
+    motion: RigidMotion | None = None
+    surface_joints: tuple[str, ...] = ()
+    if constraint is not None:
+        if not isinstance(constraint, Constraint):
+            raise PlantModelError(
+                f"constraint must be a motionforce constraint, got {type(constraint).__name__}."
+            )
+        inner = constraint
+        if isinstance(constraint, Moving):
+            inner, motion = constraint.constraint, constraint.motion
+            if isinstance(inner, Moving):
+                raise PlantModelError(
+                    f"{constraint!r}: a Moving of a Moving is not supported by the MuJoCo plant; "
+                    "compose the two motions into one FunctionMotion."
+                )
+        surf = _surface_of(inner, tool, surface_shape, surface_size, heightfield)
+        assets += surf.assets
+        geom_lines = []
+        for k, g in enumerate(surf.geoms):
+            name = f"mf_surface_{k}"
+            surface_geoms.append(name)
+            geom_lines.append(
+                f'<geom name="{name}" {g} contype="0" conaffinity="0" rgba="0.6 0.6 0.65 1"/>'
+            )
+        if motion is None:
+            world += ["    " + g for g in geom_lines]
+        else:
+            surface_joints = tuple(f"{SURFACE_BODY}_{a}" for a in ("x", "y", "z", "rot"))
+            inertia = surface_mass * 0.1
+            world += [
+                f'    <body name="{SURFACE_BODY}" gravcomp="1">',
+                *(
+                    f'      <joint name="{surface_joints[i]}" type="slide" axis="{a}"/>'
+                    for i, a in enumerate(("1 0 0", "0 1 0", "0 0 1"))
+                ),
+                f'      <joint name="{surface_joints[3]}" type="ball"/>',
+                f'      <inertial pos="0 0 0" mass="{_f(surface_mass)}" '
+                f'diaginertia="{_f(inertia)} {_f(inertia)} {_f(inertia)}"/>',
+                *("      " + g for g in geom_lines),
+                "    </body>",
+            ]
+    pairs = [
+        f'    <pair geom1="{TOOL_GEOM}" geom2="{g}" {contact.pair_attributes()}/>'
+        for g in surface_geoms
+    ]
+    g = model.gravity.linear
+    xml = "\n".join(
+        [
+            f"<mujoco model={quoteattr('motionforce_' + robot.name)}>",
+            '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+            f'  <option timestep="{_f(timestep)}" integrator="{integrator}" '
+            f'gravity="{_v(g)}" cone="{contact.cone}"/>',
+            "  <asset>",
+            *("    " + a for a in assets),
+            "  </asset>",
+            "  <worldbody>",
+            *world,
+            "  </worldbody>",
+            "  <contact>",
+            *pairs,
+            "  </contact>",
+            "</mujoco>",
+        ]
+    )
+    return MjcfModel(
+        xml=xml,
+        joints=tuple(str(model.names[j]) for j in range(1, model.njoints)),
+        joint_map=JointMap(nq=robot.nq, nv=robot.nv, unbounded=tuple(unbounded)),
+        tool=tool,
+        tool_offset=tool.offset,
+        surface_geoms=tuple(surface_geoms),
+        motion=motion,
+        surface_joints=surface_joints,
+    )
+
+
+def _tool_xml(tool: Tool, Mee: pin.SE3) -> str:
+    """The tool geom in the end-effector's parent body (placement ``Mee`` of the frame)."""
+    common = f'name="{TOOL_GEOM}" contype="0" conaffinity="0" rgba="0.9 0.4 0.1 1"'
+    if isinstance(tool, ToolSphere):
+        return (
+            f'<geom {common} type="sphere" size="{_f(tool.radius)}" pos="{_v(Mee.translation)}"/>'
+        )
+    a_local = tool.unit_axis
+    R = np.asarray(Mee.rotation)
+    a = R @ a_local  # in the parent body frame
+    centre = np.asarray(Mee.translation) - tool.half_depth * a
+    # box local z along the tool axis; local x/y: the frame's axes projected
+    x_dir = R @ np.array([1.0, 0.0, 0.0])
+    x_dir = x_dir - (x_dir @ a) * a
+    if float(np.linalg.norm(x_dir)) < 1e-9:
+        x_dir = R @ np.array([0.0, 1.0, 0.0])
+        x_dir = x_dir - (x_dir @ a) * a
+    x_dir /= np.linalg.norm(x_dir)
+    y_dir = np.cross(a, x_dir)
+    return (
+        f'<geom {common} type="box" size="{_f(tool.half_width)} {_f(tool.half_length)} '
+        f'{_f(tool.half_depth)}" pos="{_v(centre)}" xyaxes="{_v(x_dir)} {_v(y_dir)}"/>'
+    )
