@@ -15,9 +15,10 @@ controller at 1 kHz (1 ms) with the wrench measured at the sample instant. Runs:
 
 Figures after the force ramp (t >= 0.2 s): tangential path error RMS (the end-effector
 origin's distance to the desired path, tangent-plane part, um), normal-force error RMS
-(mN, along the normal: friction is tangential), mean penetration (um: ``-h``, the tool's depth into the MuJoCo surface; 0 for the
-rigid plant), steps without contact after the start, and the wall time per simulated
-second. The must-show bounds (issue 12) are 20 um, 10 mN and no lift-off, frictionless.
+(mN, along the normal: friction is tangential), mean penetration (um: ``-h``, the
+tool's depth into the MuJoCo surface; 0 for the rigid plant), steps without contact
+after the start, and the wall time per simulated second. The must-show bounds (issue
+12) are 20 um, 10 mN and no lift-off, frictionless.
 
 Run::
 
