@@ -181,8 +181,8 @@ class HeightField:
 
     The MuJoCo height field is sampled on a grid of ``spacing`` (m) over ``x_range`` x
     ``y_range`` (m) and is piecewise linear (triangles) between the samples. With a
-    :class:`ToolSphere` it is the rolling-ball offset of the surface (the top of the solid
-    every sphere of the tool radius centred on the surface touches), computed on the grid.
+    :class:`ToolSphere` it is the surface moved by the tool radius against its normal
+    (:meth:`solid_top`), so that ``h = 0`` is the sphere touching it.
 
     Args:
         height: ``height(x, y) -> z``; called with numpy arrays (it must broadcast).
@@ -231,6 +231,9 @@ class HeightField:
     def sample(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """``height`` on the grid ``x`` (ncol) by ``y`` (nrow), shape (nrow, ncol), m."""
         X, Y = np.meshgrid(x, y)
+        return self._eval(X, Y)
+
+    def _eval(self, X: FloatArray, Y: FloatArray) -> FloatArray:
         try:
             Z = np.asarray(self.height(X, Y), dtype=float) * np.ones_like(X)
         except Exception as exc:
@@ -243,26 +246,37 @@ class HeightField:
         return Z
 
     def solid_top(self, offset: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(x, y, z)``: the top of the solid a tool sphere of radius ``offset`` (m)
-        centred on the surface touches (``z`` shape (nrow, ncol)); ``offset = 0``: the
-        surface itself."""
+        """``(x, y, z)``: the surface moved by ``offset`` (m) against its normal, sampled on
+        the grid (``z`` shape (nrow, ncol)): the top of the solid that a tool sphere of
+        radius ``offset`` centred on the surface touches.
+
+        The offset point of ``(u, v, f(u, v))`` is ``(u + r f_x / N, v + r f_y / N,
+        f - r / N)`` with ``N = sqrt(1 + f_x^2 + f_y^2)``; for each grid point ``(x, y)``
+        the fixed point ``u = x - r f_x / N``, ``v = y - r f_y / N`` is iterated (it
+        converges where the surface's curvature radius exceeds ``r``), with central
+        differences (step 1e-6 m) for the slopes. Exact for planes.
+        """
         x, y = self.grid()
+        X, Y = np.meshgrid(x, y)
         if offset <= 0.0:
-            return x, y, self.sample(x, y)
-        s = self.spacing
-        pad = math.ceil(offset / s)
-        xp = x[0] + s * np.arange(-pad, x.size + pad)
-        yp = y[0] + s * np.arange(-pad, y.size + pad)
-        Zp = self.sample(xp, yp)
-        top = np.full((y.size, x.size), np.inf)
-        for di in range(-pad, pad + 1):
-            for dj in range(-pad, pad + 1):
-                d2 = (di * s) ** 2 + (dj * s) ** 2
-                if d2 > offset * offset:
-                    continue
-                block = Zp[pad + di : pad + di + y.size, pad + dj : pad + dj + x.size]
-                np.minimum(top, block - math.sqrt(offset * offset - d2), out=top)
-        return x, y, top
+            return x, y, self._eval(X, Y)
+        r, e = float(offset), 1e-6
+        U, V = X.copy(), Y.copy()
+        for _ in range(50):
+            fx = (self._eval(U + e, V) - self._eval(U - e, V)) / (2 * e)
+            fy = (self._eval(U, V + e) - self._eval(U, V - e)) / (2 * e)
+            N = np.sqrt(1.0 + fx * fx + fy * fy)
+            U_new, V_new = X - r * fx / N, Y - r * fy / N
+            moved = float(np.max(np.abs(U_new - U)) + np.max(np.abs(V_new - V)))
+            U, V = U_new, V_new
+            if moved < 1e-12:
+                break
+        else:
+            raise PlantModelError(
+                f"the height field's offset by the tool radius {r} m did not converge: the "
+                "surface curves more tightly than the tool (curvature radius < tool radius)."
+            )
+        return x, y, self._eval(U, V) - r / N
 
 
 # ---------------------------------------------------------------------------- contact
@@ -552,7 +566,8 @@ def _heightfield_surface(c: FunctionConstraint, hf: HeightField, d: float) -> _S
     _, _, top = hf.solid_top(d)
     zmin, zmax = float(top.min()), float(top.max())
     span = max(zmax - zmin, 1e-9)
-    elev = (top - zmin) / span
+    # MJCF elevation rows run from +y to -y (row 0 at y max), columns from -x to +x
+    elev = ((top - zmin) / span)[::-1]
     rx = 0.5 * (x[-1] - x[0])
     ry = 0.5 * (y[-1] - y[0])
     base = 0.05
@@ -647,7 +662,8 @@ def build_mjcf(
     * ``Moving(c, motion)``: the geoms of ``c`` on a body ``mf_surface`` of mass
       ``surface_mass`` (kg, gravity compensated) on 3 slides and a ball joint, which the
       plant drives along ``motion`` (qpos and qvel prescribed each step; not a mocap body,
-      which makes a moving contact chatter);
+      which makes a moving contact chatter); a moving plane is a box (MuJoCo allows planes
+      only in static bodies);
     * ``FunctionConstraint`` with ``heightfield``: a MuJoCo height field
       (:class:`HeightField`); any other user function raises.
 
@@ -750,7 +766,9 @@ def build_mjcf(
                     f"{constraint!r}: a Moving of a Moving is not supported by the MuJoCo plant; "
                     "compose the two motions into one FunctionMotion."
                 )
-        surf = _surface_of(inner, tool, surface_shape, surface_size, heightfield)
+        # MuJoCo allows planes only in static bodies: a moving plane is a box's top face
+        shape = "box" if motion is not None else surface_shape
+        surf = _surface_of(inner, tool, shape, surface_size, heightfield)
         assets += surf.assets
         geom_lines = []
         for k, g in enumerate(surf.geoms):
