@@ -102,9 +102,9 @@ def _tool_distance(xml: str, robot: Robot, q: np.ndarray, surface: str = "mf_sur
 @pytest.mark.parametrize(
     "make",
     [
-        lambda p: Plane(p + [0.0, 0.0, -0.01], (0.2, -0.1, 1.0)),
-        lambda p: Sphere(p + [0.05, 0.0, -0.3], 0.3),
-        lambda p: Cylinder(p + [0.0, 0.0, -0.25], (1.0, 0.3, 0.0), 0.25),
+        lambda p: Plane(p + np.array([0.0, 0.0, -0.01]), (0.2, -0.1, 1.0)),
+        lambda p: Sphere(p + np.array([0.05, 0.0, -0.3]), 0.3),
+        lambda p: Cylinder(p + np.array([0.0, 0.0, -0.25]), (1.0, 0.3, 0.0), 0.25),
     ],
     ids=["plane", "sphere", "cylinder"],
 )
@@ -126,7 +126,7 @@ def test_the_tool_sphere_touches_the_geom_where_h_is_zero(make: object) -> None:
 def test_a_box_surface_has_its_top_face_at_the_plane() -> None:
     robot = _robot("panda")
     p = robot.state_at(robot.q_ref).position
-    c = Plane(p + [0.0, 0.0, -0.004], (0.0, 0.1, 1.0))
+    c = Plane(p + np.array([0.0, 0.0, -0.004]), (0.0, 0.1, 1.0))
     xml = build_mjcf(robot, c, ToolSphere(0.01), surface_shape="box").xml
     h = float(c.value(robot.state_at(robot.q_ref).placement)[0])
     assert _tool_distance(xml, robot, robot.q_ref) == pytest.approx(h, abs=1e-9)
@@ -136,7 +136,7 @@ def test_a_flat_face_lies_on_the_plane_where_h_is_zero() -> None:
     robot = _robot("ur5")
     q = np.array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
     p = robot.state_at(q).position
-    c = FlatFaceOnPlane(p + [0.0, 0.0, -0.003], (0.0, 0.0, 1.0))
+    c = FlatFaceOnPlane(p + np.array([0.0, 0.0, -0.003]), (0.0, 0.0, 1.0))
     xml = build_mjcf(robot, c, ToolFace(0.02, 0.03, 0.005), surface_shape="box").xml
     # tool axis z points down here: the face is 3 mm above the plane
     assert _tool_distance(xml, robot, q) == pytest.approx(0.003, abs=1e-9)
