@@ -1,0 +1,173 @@
+"""MujocoPlant: the controller's loop against MuJoCo (tracking, contact loss, sensor, options).
+
+The tracking case is the issue's must-show (``benchmarks/bench_mujoco.py``, loaded here so
+the benchmark and the test run the same case), over a shorter time: the force ramp and
+the acceleration phase of the circle.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from motionforce import SimulationLog
+from motionforce.constraints import Plane
+from motionforce.errors import ContactLostError, ContactWarning, PlantOptionError
+
+mujoco = pytest.importorskip("mujoco")
+
+from motionforce.plants.mujoco import MujocoLog, MujocoPlant, run_on_mujoco  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench() -> Any:
+    spec = importlib.util.spec_from_file_location(
+        "bench_mujoco", ROOT / "benchmarks" / "bench_mujoco.py"
+    )
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["bench_mujoco"] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+BENCH = _bench()
+
+
+@pytest.fixture(scope="module")
+def panda() -> Any:
+    return BENCH.circle_case("panda")
+
+
+@pytest.fixture(scope="module")
+def ur5() -> Any:
+    return BENCH.circle_case("ur5")
+
+
+def _run(case: Any, t_final: float, **options: Any) -> MujocoLog:
+    plant = MujocoPlant(case.robot, options.pop("constraint", case.plane), **options)
+    q0, v0 = case.start()
+    return plant.run(case.controller(), case.reference.t0 + t_final, q0=q0, v0=v0)
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_frictionless_stiff_contact_meets_the_must_show_figures(
+    name: str, request: pytest.FixtureRequest
+) -> None:
+    case = request.getfixturevalue(name)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ContactWarning)  # no lift-off after the start
+        log = _run(case, 0.3)
+    f = BENCH.figures(case, log, wall=1.0, after=0.15)
+    assert f.tangential_rms <= 20e-6
+    assert f.force_rms <= 10e-3
+    assert log.contact_loss_steps == 0
+    assert bool(np.all(log.in_contact[log.t >= 0.01]))
+    # the contact is stiff: the tool sits micrometres deep (positive penetration), and the
+    # controller's h at the measured pose is minus that depth (the surface at the tool offset)
+    w = log.t >= 0.15
+    assert 0.0 < float(np.mean(log.penetration[w])) < 5e-6
+    assert -log.h[w, 0] == pytest.approx(log.penetration[w], abs=1e-8)
+
+
+def test_the_log_is_a_simulation_log_that_exports(panda: Any, tmp_path: Path) -> None:
+    log = _run(panda, 0.01)
+    assert isinstance(log, SimulationLog)
+    assert log.t.shape == (11,) and log.q.shape == (11, 7) and log.wrench.shape == (11, 6)
+    log.to_csv(tmp_path / "run.csv")
+    header = (tmp_path / "run.csv").read_text().splitlines()[0].split(",")
+    assert header[:2] == ["t", "q1"] and "fz" in header and "motion_leak" in header
+
+
+def test_a_surface_below_the_controllers_is_a_reported_contact_loss(panda: Any) -> None:
+    # the real table is 5 mm lower than the controller believes: the tool never touches
+    low = Plane(panda.plane.point - np.array([0.0, 0.0, 0.005]), panda.plane.normal)
+    with pytest.warns(ContactWarning, match="lost contact"):
+        log = _run(panda, 0.02, constraint=low)
+    assert log.contact_loss_steps > 0 and log.lost_contact
+    assert 0.0 < log.first_contact_loss < 0.02
+    with pytest.raises(ContactLostError, match="lost contact"):
+        _run(panda, 0.02, constraint=low, contact_check="raise")
+
+
+@pytest.mark.filterwarnings("ignore::motionforce.errors.ContactWarning")
+def test_the_sensor_noise_is_seeded_and_of_the_given_size(panda: Any) -> None:
+    sigma = 0.2
+    # (noise on a force ramping from 0 N lifts the tool for a few steps: warnings ignored)
+    a = _run(panda, 0.05, wrench_noise=sigma, noise_seed=7)
+    b = _run(panda, 0.05, wrench_noise=sigma, noise_seed=7)
+    c = _run(panda, 0.05, wrench_noise=sigma, noise_seed=8)
+    assert np.array_equal(a.wrench_measured, b.wrench_measured)
+    assert not np.array_equal(a.wrench_measured, c.wrench_measured)
+    # the moments are far from the contact dynamics' reach: their noise is the noise itself
+    moments = a.wrench_measured[1:, 3:] - a.wrench[:-1, 3:]
+    assert float(np.std(moments)) == pytest.approx(sigma, rel=0.15)
+
+
+def test_a_sensor_delay_gives_the_controller_the_first_sample_meanwhile(panda: Any) -> None:
+    log = _run(panda, 0.01, sensor_delay=3e-3)
+    assert np.array_equal(log.wrench_measured[:4], np.repeat(log.wrench_measured[:1], 4, 0))
+    assert np.any(log.wrench_measured[4:] != log.wrench_measured[0])
+
+
+def test_a_loop_latency_holds_the_previous_torque(panda: Any) -> None:
+    log = _run(panda, 0.005, latency=2e-3)
+    # the torque logged at t is the one applied then: zero until the first command arrives
+    assert np.all(log.tau[:2] == 0.0) and np.any(log.tau[2] != 0.0)
+
+
+def test_run_on_mujoco_runs_a_worked_examples_pieces(panda: Any) -> None:
+    q0, v0 = panda.start()
+    log = run_on_mujoco(
+        panda.robot, panda.plane, panda.controller(), 0.01, tool_radius=0.01, q0=q0, v0=v0
+    )
+    assert isinstance(log, MujocoLog) and log.t[-1] == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"contact_check": "maybe"}, "contact_check"),
+        ({"torque_limits": "soft"}, "torque_limits"),
+        ({"latency": 1.5e-3}, "latency"),
+        ({"latency": -1.0}, "latency"),
+        ({"wrench_noise": -0.1}, "wrench_noise"),
+        ({"wrench_noise": [0.1, 0.2]}, "wrench_noise"),
+        ({"noise_seed": 1.5}, "noise_seed"),
+        ({"loss_force": math.nan}, "loss_force"),
+        ({"timestep": -1e-3}, "timestep"),
+    ],
+)
+def test_bad_plant_options_are_refused(panda: Any, kwargs: dict[str, Any], match: str) -> None:
+    with pytest.raises(PlantOptionError, match=match):
+        MujocoPlant(panda.robot, panda.plane, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"control_period": 1.5e-3}, "control_period"),
+        ({"control_period": 0.0}, "control_period"),
+        ({"t_final": -1.0}, "t_final"),
+        ({"log_every": 0}, "log_every"),
+    ],
+)
+def test_bad_run_options_are_refused(panda: Any, kwargs: dict[str, Any], match: str) -> None:
+    plant = MujocoPlant(panda.robot, panda.plane)
+    args = {"t_final": 0.01, **kwargs}
+    with pytest.raises(PlantOptionError, match=match):
+        plant.run(panda.controller(), **args)
+
+
+def test_a_sensor_delay_that_is_not_whole_periods_is_refused(panda: Any) -> None:
+    plant = MujocoPlant(panda.robot, panda.plane, sensor_delay=1.5e-3)
+    with pytest.raises(PlantOptionError, match="sensor_delay"):
+        plant.run(panda.controller(), 0.01)
