@@ -377,8 +377,16 @@ class MujocoPlant:
         first_loss = math.nan
         step = 0
 
-        def lost(reading: Any, desired_normal: float) -> bool:
-            return reading.active == 0 and desired_normal > self._loss_force
+        tool = self._tool
+
+        def lost(desired_normal: float) -> bool:
+            """No tool contact in the step just taken (cheap: no force extraction)."""
+            if desired_normal <= self._loss_force:
+                return False
+            if d.ncon == 0:
+                return True
+            c = d.contact
+            return not bool(np.any((c.geom1 == tool) | (c.geom2 == tool)))
 
         desired_normal = 0.0
         for i in range(n + 1):
@@ -414,7 +422,7 @@ class MujocoPlant:
                 self._place_surface(float(d.time))
                 mujoco.mj_step(model, d)
                 step += 1
-                if man is not None and lost(self.reading(), desired_normal):
+                if man is not None and lost(desired_normal):
                     loss_steps += 1
                     if math.isnan(first_loss):
                         first_loss = float(d.time) - self._dt
