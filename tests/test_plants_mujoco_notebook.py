@@ -1,0 +1,76 @@
+"""The MuJoCo notebook is stored clean and runs headless (the mechanism of test_notebooks.py).
+
+``examples/notebooks/05_mujoco_vs_ideal.ipynb`` is executed by ``nbclient`` in a fresh
+kernel with a per-cell timeout; a last cell, added here, checks that it closed every
+meshcat server it started. (``test_notebooks.py`` globs the folder, so it runs this
+notebook too once merged; this file keeps it tested on its own meanwhile.)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat")
+nbclient = pytest.importorskip("nbclient", reason="pip install nbclient ipykernel")
+pytest.importorskip("ipykernel", reason="pip install ipykernel")
+pytest.importorskip("mujoco")
+
+NOTEBOOK = (
+    Path(__file__).resolve().parents[1] / "examples" / "notebooks" / "05_mujoco_vs_ideal.ipynb"
+)
+CELL_TIMEOUT = 120  # s; the two 0.6 s runs take ~10-40 s on a loaded machine
+
+_CHECK = """
+import os
+
+import psutil
+
+from motionforce.viz import server as _mf_server
+
+_left = [s for s in list(_mf_server._LIVE) if s.running]
+_procs = [
+    p
+    for p in psutil.Process(os.getpid()).children(recursive=True)
+    if p.status() != psutil.STATUS_ZOMBIE
+    and "motionforce.viz._server_main" in " ".join(p.cmdline())
+]
+assert not _left and not _procs, f"meshcat servers left running: {_left} {_procs}"
+# the notebook's figures: the must-show bounds of issue 12 over its 0.6 s run
+assert mj.contact_loss_steps == 0
+assert np.sqrt(np.mean(tangential_error(mj)[window] ** 2)) <= 20e-6
+assert np.sqrt(np.mean((mj.wrench_desired - mj.wrench)[window, 2] ** 2)) <= 10e-3
+"""
+
+
+def test_the_notebook_is_stored_without_outputs() -> None:
+    book = nbformat.read(NOTEBOOK, as_version=nbformat.NO_CONVERT)
+    assert book.nbformat == 4
+    nbformat.validate(book)
+    for cell in book.cells:
+        if cell.cell_type == "code":
+            assert cell.outputs == [] and cell.execution_count is None
+    sources = "\n".join(c.source for c in book.cells if c.cell_type == "code")
+    assert ".close()" in sources
+    assert "(eqn" in "\n".join(c.source for c in book.cells if c.cell_type == "markdown")
+
+
+def test_the_notebook_runs_headless(tmp_path: Path) -> None:
+    book = nbformat.read(NOTEBOOK, as_version=4)
+    book.cells.append(nbformat.v4.new_code_cell(_CHECK))
+    client = nbclient.NotebookClient(
+        book,
+        timeout=CELL_TIMEOUT,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(tmp_path)}},
+    )
+    client.execute()
+    errors = [
+        out
+        for cell in book.cells
+        if cell.cell_type == "code"
+        for out in cell.outputs
+        if out.output_type == "error"
+    ]
+    assert not errors
