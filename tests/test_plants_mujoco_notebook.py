@@ -17,31 +17,23 @@ nbclient = pytest.importorskip("nbclient", reason="pip install nbclient ipykerne
 pytest.importorskip("ipykernel", reason="pip install ipykernel")
 pytest.importorskip("mujoco")
 
+from test_notebooks import _CHECK_SERVERS  # noqa: E402 - the same mechanism, one copy
+
 NOTEBOOK = (
     Path(__file__).resolve().parents[1] / "examples" / "notebooks" / "05_mujoco_vs_ideal.ipynb"
 )
 CELL_TIMEOUT = 120  # s; the two 0.6 s runs take ~10-40 s on a loaded machine
 
-_CHECK = """
-import os
-
-import psutil
-
-from motionforce.viz import server as _mf_server
-
-_left = [s for s in list(_mf_server._LIVE) if s.running]
-_procs = [
-    p
-    for p in psutil.Process(os.getpid()).children(recursive=True)
-    if p.status() != psutil.STATUS_ZOMBIE
-    and "motionforce.viz._server_main" in " ".join(p.cmdline())
-]
-assert not _left and not _procs, f"meshcat servers left running: {_left} {_procs}"
-# the notebook's figures: the must-show bounds of issue 12 over its 0.6 s run
+# the server check of test_notebooks.py, then this notebook's figures: the must-show bounds
+# of issue 12 over its 0.6 s run
+_CHECK = (
+    _CHECK_SERVERS
+    + """
 assert mj.contact_loss_steps == 0
 assert np.sqrt(np.mean(tangential_error(mj)[window] ** 2)) <= 20e-6
 assert np.sqrt(np.mean((mj.wrench_desired - mj.wrench)[window, 2] ** 2)) <= 10e-3
 """
+)
 
 
 def test_the_notebook_is_stored_without_outputs() -> None:
