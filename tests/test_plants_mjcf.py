@@ -258,3 +258,18 @@ def test_the_end_effector_site_is_the_pinocchio_frame_even_with_offsets() -> Non
     M = pin.SE3(robot.state_at(q).placement)
     site = m.site("tool0")  # every Pinocchio frame is a site
     assert np.asarray(d.site_xpos[site.id]) == pytest.approx(np.asarray(M.translation), abs=1e-12)
+
+
+def test_a_circle_of_a_planar_arm_is_a_capsule_at_the_tool_offset() -> None:
+    from motionforce.constraints import Circle
+
+    robot = _robot("planar")
+    q = np.array([0.3, 0.8])
+    p = robot.state_at(q).position
+    u = np.array([0.6, -0.8])
+    centre = p[:2] + 0.4 * u
+    for radius in (0.4, 0.37):  # the tool centre on the circle, then 3 cm outside it
+        c = Circle(centre, radius, plane="xy", side="outside")
+        xml = build_mjcf(robot, c, ToolSphere(0.02)).xml
+        expected = float(np.linalg.norm(p[:2] - centre)) - radius  # closed form
+        assert _tool_distance(xml, robot, q) == pytest.approx(expected, abs=1e-9)
