@@ -23,6 +23,7 @@ from motionforce.errors import ContactLostError, ContactWarning, PlantOptionErro
 
 mujoco = pytest.importorskip("mujoco")
 
+from motionforce.plants.mjcf import ContactSettings  # noqa: E402
 from motionforce.plants.mujoco import MujocoLog, MujocoPlant, run_on_mujoco  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,6 +41,8 @@ def _bench() -> Any:
 
 
 BENCH = _bench()
+#: the notes' setting for moving surfaces: solimp dmin 0.95
+BENCH_CONTACT_MOVING = ContactSettings(solimp=(0.95, 0.99, 0.001, 0.5, 2.0))
 
 
 @pytest.fixture(scope="module")
@@ -171,3 +174,41 @@ def test_a_sensor_delay_that_is_not_whole_periods_is_refused(panda: Any) -> None
     plant = MujocoPlant(panda.robot, panda.plane, sensor_delay=1.5e-3)
     with pytest.raises(PlantOptionError, match="sensor_delay"):
         plant.run(panda.controller(), 0.01)
+
+
+def test_a_moving_surface_body_keeps_to_its_motion_within_a_step(panda: Any) -> None:
+    # the prescribed acceleration is applied too: one free step from the motion's state at
+    # t lands on the motion at t + dt (to the step's O(dt^3) error), not on a straight line
+    from motionforce.constraints import Moving, Oscillation
+
+    motion = Oscillation((0.0, 0.0, 1.0), 0.02, math.pi)
+    far = Plane(panda.plane.point - np.array([0.0, 0.0, 0.5]), panda.plane.normal)  # no contact
+    plant = MujocoPlant(panda.robot, Moving(far, motion))
+    q_far = panda.robot.q_ref.copy()
+    plant.set_state(q_far, np.zeros(panda.robot.nv), 0.3)
+    z0 = float(plant.data.body("mf_surface").xpos[2])
+    assert z0 == pytest.approx(float(motion.placement(0.3).translation[2]), abs=1e-15)
+    plant.data.qfrc_applied[: panda.robot.nv] = 0.0
+    mujoco.mj_step(plant.model, plant.data)
+    mujoco.mj_kinematics(plant.model, plant.data)
+    z1 = float(plant.data.body("mf_surface").xpos[2])
+    exact = float(motion.placement(0.3 + plant.timestep).translation[2])
+    straight = z0 + plant.timestep * float(motion.velocity(0.3)[2])
+    assert abs(z1 - exact) < 1e-9 < abs(straight - exact)  # jerk term: a w^3 dt^3 / 6
+
+
+def test_a_moving_plane_is_tracked_without_contact_loss(panda: Any) -> None:
+    from motionforce import MotionForceController
+    from motionforce.constraints import Moving, Oscillation
+
+    moving = Moving(panda.plane, Oscillation((0.0, 0.0, 1.0), 0.005, math.pi))
+    ctrl = MotionForceController(
+        panda.robot, moving, panda.reference, panda.force, panda.gains, control_period=1e-3
+    )
+    plant = MujocoPlant(panda.robot, moving, contact=BENCH_CONTACT_MOVING, contact_check="raise")
+    q0, v0 = panda.start()
+    log = plant.run(ctrl, 0.3, q0=q0, v0=v0)
+    w = log.t >= 0.15
+    normal_error = (log.wrench_desired - log.wrench)[w, 2]
+    assert log.contact_loss_steps == 0
+    assert float(np.sqrt(np.mean(normal_error**2))) < 0.1  # N; 10 N pressed

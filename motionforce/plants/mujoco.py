@@ -230,6 +230,10 @@ class MujocoPlant:
         self._effort = np.where(eff > 0, eff, np.inf)
         self._surface_q: list[int] = []
         self._surface_v: list[int] = []
+        body = self._model.body("mf_surface") if self._mjcf.motion is not None else None
+        self._surface_mass = (
+            (float(body.mass[0]), float(body.inertia[0])) if body is not None else (0.0, 0.0)
+        )
         for name in self._mjcf.surface_joints:
             jnt = self._model.joint(name)
             self._surface_q.append(int(jnt.qposadr[0]))
@@ -273,7 +277,7 @@ class MujocoPlant:
         motion = self._mjcf.motion
         if motion is None:
             return
-        M, vel, _ = motion.state(t)
+        M, vel, acc = motion.state(t)
         d = self._data
         qa, va = self._surface_q, self._surface_v
         p = np.asarray(M.translation)
@@ -285,6 +289,13 @@ class MujocoPlant:
         mujoco.mju_mat2Quat(quat, R.reshape(9))
         d.qpos[qa[3] : qa[3] + 4] = quat
         d.qvel[va[3] : va[3] + 3] = R.T @ vel[3:]  # ball joint: body-frame angular velocity
+        # the force that gives the body the motion's acceleration within the step: its mass
+        # (slides) and isotropic inertia (ball) about its centre of mass at the frame origin,
+        # gravity being compensated (gravcomp) and the gyroscopic term zero
+        mass = self._surface_mass
+        for i in range(3):
+            d.qfrc_applied[va[i]] = mass[0] * acc[i]
+        d.qfrc_applied[va[3] : va[3] + 3] = mass[1] * (R.T @ acc[3:])
 
     def state(self) -> tuple[FloatArray, FloatArray]:
         """``(q, v)`` of the robot now, Pinocchio coordinates."""
@@ -392,6 +403,7 @@ class MujocoPlant:
         for i in range(n + 1):
             t = t0 + i * Tc
             if i > 0:
+                self._place_surface(t)  # the surface exactly where its motion puts it at t
                 mujoco.mj_forward(model, d)
             q, v = self.state()
             true6 = self.reading().wrench
