@@ -661,8 +661,9 @@ def build_mjcf(
       ``FlatFaceOnPlane``): the surface, with a :class:`ToolFace` realising the tilts;
     * ``Moving(c, motion)``: the geoms of ``c`` on a body ``mf_surface`` of mass
       ``surface_mass`` (kg, gravity compensated) on 3 slides and a ball joint, which the
-      plant drives along ``motion`` (qpos and qvel prescribed each step; not a mocap body,
-      which makes a moving contact chatter); a moving plane is a box (MuJoCo allows planes
+      plant drives along ``motion`` (qpos and qvel prescribed each step, and the motion's
+      acceleration applied as a force, so that the body keeps to it within the step; not a
+      mocap body, which makes a moving contact chatter); a moving plane is a box (MuJoCo allows planes
       only in static bodies);
     * ``FunctionConstraint`` with ``heightfield``: a MuJoCo height field
       (:class:`HeightField`); any other user function raises.

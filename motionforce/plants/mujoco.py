@@ -9,7 +9,8 @@ surface (:func:`~motionforce.plants.mjcf.build_mjcf`) and runs a
         omega_meas = wrench(t_k - delay) + noise      # the sensor (plants.wrench)
         tau_k = controller.compute(t_k, q, v, omega_meas)
         apply clip(tau_k) from t_k + latency on (zero-order hold, MuJoCo qfrc_applied)
-        T / timestep MuJoCo steps, the surface's qpos/qvel prescribed at each
+        T / timestep MuJoCo steps, the surface's qpos/qvel prescribed at each (and the
+            force that gives its body the motion's acceleration)
 
 The log is a :class:`MujocoLog`, a :class:`~motionforce.SimulationLog` (plots, replay
 HTML, analysis and CSV take it unchanged) with the contact's own figures. Its ``wrench`` is
