@@ -663,8 +663,8 @@ def build_mjcf(
       ``surface_mass`` (kg, gravity compensated) on 3 slides and a ball joint, which the
       plant drives along ``motion`` (qpos and qvel prescribed each step, and the motion's
       acceleration applied as a force, so that the body keeps to it within the step; not a
-      mocap body, which makes a moving contact chatter); a moving plane is a box (MuJoCo allows planes
-      only in static bodies);
+      mocap body, which makes a moving contact chatter); a moving plane is a box (MuJoCo
+      allows planes only in static bodies);
     * ``FunctionConstraint`` with ``heightfield``: a MuJoCo height field
       (:class:`HeightField`); any other user function raises.
 
