@@ -45,6 +45,9 @@ __all__ = [
     "SaturationWarning",
     "AnalysisError",
     "OutputPathError",
+    "PlantModelError",
+    "PlantOptionError",
+    "MissingDependencyError",
 ]
 
 
@@ -175,3 +178,19 @@ class AnalysisError(MotionForceError, ValueError):
 
 class OutputPathError(MotionForceError, ValueError):
     """An output folder (``--out``) that cannot be created or written."""
+
+
+# ---------------------------------------------------------------------------- plants (issue 12)
+class PlantModelError(MotionForceError, ValueError):
+    """A robot, tool or constraint that an independent plant (MuJoCo) cannot model: an
+    unsupported joint type or surface; the message says what is supported."""
+
+
+class PlantOptionError(MotionForceError, ValueError):
+    """An out-of-range option of an independent plant (timestep, integrator, contact
+    settings, noise, delay); the message names the value, the range and the fix."""
+
+
+class MissingDependencyError(MotionForceError, ImportError):
+    """An optional dependency (e.g. ``mujoco``, extra ``motionforce[mujoco]``) is not
+    installed."""
