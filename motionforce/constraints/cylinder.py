@@ -7,9 +7,9 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_vector
@@ -43,7 +43,9 @@ class Cylinder(RoundSurface):
             where the gradient is undefined.
     """
 
-    def __init__(self, point: Any, axis: Any, radius: float, side: str = "outside") -> None:
+    def __init__(
+        self, point: npt.ArrayLike, axis: npt.ArrayLike, radius: float, side: str = "outside"
+    ) -> None:
         self._point = as_vector(point, 3, "Cylinder point")
         a = as_vector(axis, 3, "Cylinder axis")
         norm = float(np.sqrt(a @ a))

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_scalar, as_vector
@@ -156,7 +157,7 @@ class Rotation(RigidMotion):
     ``a_s = omega_s x v_s``, ``alpha_s = 0``.
     """
 
-    def __init__(self, axis: Any, point: Any, rate: float) -> None:
+    def __init__(self, axis: npt.ArrayLike, point: npt.ArrayLike, rate: float) -> None:
         self._axis = _unit(axis, "Rotation axis")
         self._point = as_vector(point, 3, "Rotation point")
         self._rate = as_scalar(rate, "Rotation rate")

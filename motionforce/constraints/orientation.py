@@ -12,6 +12,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_matrix, as_vector
@@ -67,7 +68,7 @@ class AxisAlignment(Constraint):
         ConstraintError: a zero ``tool_axis`` or ``direction``.
     """
 
-    def __init__(self, tool_axis: Any, direction: Any) -> None:
+    def __init__(self, tool_axis: npt.ArrayLike, direction: npt.ArrayLike) -> None:
         self._a = _unit(tool_axis, "AxisAlignment tool_axis", "(0, 0, 1) in the tool frame")
         self._d = _unit(direction, "AxisAlignment direction", "(0, 0, -1) in the world frame")
         # t1: the world axis least aligned with d, projected on the plane normal to d.
@@ -174,7 +175,7 @@ class FixedOrientation(Constraint):
             half turn from ``Rt``, where ``h`` is undefined.
     """
 
-    def __init__(self, rotation: Any) -> None:
+    def __init__(self, rotation: npt.ArrayLike) -> None:
         Rt = as_matrix(rotation, (3, 3), "FixedOrientation rotation")
         ortho = float(np.max(np.abs(Rt.T @ Rt - np.eye(3))))
         det = float(np.linalg.det(Rt))
@@ -269,7 +270,12 @@ class FlatFaceOnPlane(Stack):
         tool_axis: the tool-face axis in the end-effector's local frame, default z.
     """
 
-    def __init__(self, point: Any, normal: Any, tool_axis: Any = (0.0, 0.0, 1.0)) -> None:
+    def __init__(
+        self,
+        point: npt.ArrayLike,
+        normal: npt.ArrayLike,
+        tool_axis: npt.ArrayLike = (0.0, 0.0, 1.0),
+    ) -> None:
         plane = Plane(point, normal)
         alignment = AxisAlignment(tool_axis, -plane.normal)
         super().__init__(plane, alignment)

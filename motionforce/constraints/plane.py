@@ -6,9 +6,8 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_vector
@@ -38,7 +37,7 @@ class Plane(Constraint):
         ShapeError, NonFiniteError: if ``point`` or ``normal`` is not a finite 3-vector.
     """
 
-    def __init__(self, point: Any, normal: Any) -> None:
+    def __init__(self, point: npt.ArrayLike, normal: npt.ArrayLike) -> None:
         p0 = as_vector(point, 3, "Plane point")
         n = as_vector(normal, 3, "Plane normal")
         norm = float(np.sqrt(n @ n))

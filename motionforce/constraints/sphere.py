@@ -7,9 +7,9 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_vector
@@ -42,7 +42,7 @@ class Sphere(RoundSurface):
             is undefined.
     """
 
-    def __init__(self, center: Any, radius: float, side: str = "outside") -> None:
+    def __init__(self, center: npt.ArrayLike, radius: float, side: str = "outside") -> None:
         self._center = as_vector(center, 3, "Sphere center")
         r, side = check_radius_side(
             "Sphere",

@@ -26,6 +26,7 @@ import time
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from .._validation import FloatArray, as_vector
 from .scene import Scene
@@ -81,9 +82,9 @@ class LiveView:
     def update(
         self,
         t: float,
-        q: Any,
-        wrench: Any | None = None,
-        wrench_desired: Any | None = None,
+        q: npt.ArrayLike,
+        wrench: npt.ArrayLike | None = None,
+        wrench_desired: npt.ArrayLike | None = None,
     ) -> bool:
         """Show ``(t, q, wrench, wrench_desired)`` if the rate allows; True if sent.
 

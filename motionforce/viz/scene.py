@@ -26,6 +26,7 @@ from typing import Any
 import meshcat
 import meshcat.geometry as mg
 import numpy as np
+import numpy.typing as npt
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
@@ -299,7 +300,7 @@ class Scene:
         return str(self._vis.url())
 
     # ------------------------------------------------------------------ drawing
-    def geometry_placements(self, q: Any) -> list[tuple[str, FloatArray]]:
+    def geometry_placements(self, q: npt.ArrayLike) -> list[tuple[str, FloatArray]]:
         """``(node path relative to /meshcat, 4 x 4 world placement)`` of each geometry.
 
         Placements are unscaled (mesh scales are set once by the static display).
@@ -313,7 +314,7 @@ class Scene:
             for i, node in enumerate(self._geometry_nodes)
         ]
 
-    def end_effector_position(self, q: Any) -> FloatArray:
+    def end_effector_position(self, q: npt.ArrayLike) -> FloatArray:
         """End-effector origin (m, world) at ``q``."""
         return self._ee(as_vector(q, self._robot.nq, "q"))[0]
 
@@ -362,7 +363,7 @@ class Scene:
         for name, pose in self.arrow_poses(tip, wrench, wrench_desired).items():
             self._send_arrow(name, pose)
 
-    def set_trail(self, points: Any) -> None:
+    def set_trail(self, points: npt.ArrayLike) -> None:
         """Draw the end-effector path ``points`` (N, 3) (m) as a yellow line."""
         P = np.asarray(points, dtype=float)
         if P.ndim != 2 or P.shape[1] != 3:
