@@ -356,13 +356,18 @@ def _choice_option(value: object, name: str, choices: tuple[str, ...]) -> str:
     return value
 
 
-def _state_vector(value: ArrayLike, size: int, name: str, robot: Robot) -> FloatArray:
+def _state_vector(value: ArrayLike, size: int, name: str, robot: Robot, what: str) -> FloatArray:
     """``value`` as a finite float vector of ``size``: real numbers only (no str/bool/complex)."""
-    what = "configuration (nq)" if name == "q0" else "velocity (nv)"
-    fix = (
-        f"Pass a real {what} vector of {size} entries for the robot {robot.name!r}, or omit "
-        "q0 and v0 to start from the motion reference."
-    )
+    if name in ("q0", "v0"):
+        fix = (
+            f"Pass a real {what} vector of {size} entries for the robot {robot.name!r}, or "
+            "omit q0 and v0 to start from the motion reference."
+        )
+    else:
+        fix = (
+            f"Make the motion reference return a real {what} vector of {size} entries for "
+            f"the robot {robot.name!r}, or pass q0 and v0."
+        )
     try:
         arr = np.asarray(value)
     except (TypeError, ValueError) as exc:
@@ -786,7 +791,8 @@ class Simulator:
                 "surface)."
             )
         if q0 is not None and v0 is not None:
-            return _state_vector(q0, r.nq, "q0", r), _state_vector(v0, r.nv, "v0", r)
+            q = _state_vector(q0, r.nq, "q0", r, "configuration (nq)")
+            return q, _state_vector(v0, r.nv, "v0", r, "velocity (nv)")
         motion = getattr(self._ctrl, "motion", None)  # MotionForceController.motion
         if motion is None:
             raise SimulationOptionError(
@@ -794,8 +800,8 @@ class Simulator:
                 "the start cannot be taken from it; pass q0 and v0 explicitly."
             )
         ref = motion.sample(t0)
-        q = _state_vector(ref.q, r.nq, "the motion reference's q_D(t0)", r)
-        v = _state_vector(ref.v, r.nv, "the motion reference's qd_D(t0)", r)
+        q = _state_vector(ref.q, r.nq, "the motion reference's q_D(t0)", r, "configuration (nq)")
+        v = _state_vector(ref.v, r.nv, "the motion reference's qd_D(t0)", r, "velocity (nv)")
         if self._constraint is None:
             return q, v
         man = self._ctrl.manifold
