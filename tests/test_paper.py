@@ -58,7 +58,7 @@ def default_run() -> PaperResult:
 
 # ---------------------------------------------------------------------- closed forms
 def paper_reference(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """q1D, q1D_d, q1D_dd of eqns 5.6-5.8 (5.7-5.8 corrected, docs/method.md), y_PD = l sin t / 2."""
+    """q1D, q1D_d, q1D_dd of eqns 5.6-5.8 (5.7-5.8 as corrected in docs/method.md)."""
     y, yd, ydd = 0.5 * L * np.sin(t), 0.5 * L * np.cos(t), -0.5 * L * np.sin(t)
     q1 = np.pi / 3 + np.arcsin(y / L)
     q1d = yd / (L * np.cos(q1 - np.pi / 3))
