@@ -25,10 +25,15 @@ exclude_patterns = ["_build"]
 myst_enable_extensions = ["dollarmath"]
 myst_heading_anchors = 3
 autodoc_member_order = "bysource"
-autodoc_default_options = {"members": True, "show-inheritance": True}
+# only what each module defines (re-exports are documented where they are defined, once)
+autodoc_default_options = {"members": True, "show-inheritance": True, "ignore-module-all": True}
 autodoc_typehints = "description"
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
+# an unqualified name in a docstring (``:class:`Robot```) that matches several documented
+# objects resolves to one of them; only that ambiguity is tolerated (a reference that
+# resolves to nothing, or a docstring that does not render, still fails -W)
+suppress_warnings = ["ref.python"]
 html_theme = "furo"
 html_title = f"motionforce {release}"
 html_static_path: list[str] = []

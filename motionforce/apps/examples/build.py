@@ -1,7 +1,8 @@
 """Build the worked examples: the robot, the surface, the task reference (a path on the
 surface, a time scaling and an orientation rule) and the force reference of each.
 
-Each ``build_NAME`` returns a :class:`Scenario`; :mod:`.measure` runs and measures it. The
+Each ``build_NAME`` returns a :class:`Scenario`; :mod:`motionforce.apps.examples.measure`
+runs and measures it. The
 6-joint arm of ``custom_surface`` is the URDF file ``motionforce/data/spatial_6dof.urdf``
 (:func:`spatial_arm_urdf`).
 """

@@ -56,45 +56,54 @@ class PaperConfig:
     """Every parameter of the Section 5 reproduction (defaults: the paper's values).
 
     Arm and task:
-        urdf: the plant's URDF, a path or the URDF text (default: the packaged arm). If its
-            link lengths or masses differ from ``length``, ``m1``, ``m2`` the packaged file
-            is replaced by ``planar_arm_urdf(2, lengths=length, masses=[m1, m2])``; a user
-            URDF must match them.
-        ee_frame: the tip frame.
-        length: ``l``, link length and circle radius (m).
-        m1, m2: point masses at the distal link ends (kg).
-        gravity: ``g`` (m/s^2), along ``-y``.
-        alpha: force scale (N): ``omega_cD = alpha (l^2 + y^2) / l^3 [x, y]``.
-        y_amplitude, y_frequency: ``y_PD(t) = y_amplitude l sin(y_frequency t)`` (-, rad/s).
-        branch: ``-1`` for ``q2 = -2 pi/3`` (the paper's), ``+1`` for ``+2 pi/3``.
+
+    * ``urdf``: the plant's URDF, a path or the URDF text (default: the packaged arm). If its
+      link lengths or masses differ from ``length``, ``m1``, ``m2`` the packaged file
+      is replaced by ``planar_arm_urdf(2, lengths=length, masses=[m1, m2])``; a user
+      URDF must match them.
+    * ``ee_frame``: the tip frame.
+    * ``length``: ``l``, link length and circle radius (m).
+    * ``m1, m2``: point masses at the distal link ends (kg).
+    * ``gravity``: ``g`` (m/s^2), along ``-y``.
+    * ``alpha``: force scale (N): ``omega_cD = alpha (l^2 + y^2) / l^3 [x, y]``.
+    * ``y_amplitude, y_frequency``: ``y_PD(t) = y_amplitude l sin(y_frequency t)`` (-, rad/s).
+    * ``branch``: ``-1`` for ``q2 = -2 pi/3`` (the paper's), ``+1`` for ``+2 pi/3``.
 
     Controller:
-        poles: closed-loop error poles (1/s), 3 (PID) or 2 (PD) negative reals.
-        kf: force feedback gain ``K_F`` (-).
-        surface_motion_terms: keep eqn 16' (False drops the moving-surface terms).
-        controller_m2_scale: the controller's model uses ``m2 * controller_m2_scale``.
+
+    * ``poles``: closed-loop error poles (1/s), 3 (PID) or 2 (PD) negative reals.
+    * ``kf``: force feedback gain ``K_F`` (-).
+    * ``surface_motion_terms``: keep eqn 16' (False drops the moving-surface terms).
+    * ``controller_m2_scale``: the controller's model uses ``m2 * controller_m2_scale``.
 
     Initial state:
-        e0, ed0: ``e(0) = q1D(0) - q1(0)`` (rad) and ``e'(0)`` (rad/s).
+
+    * ``e0, ed0``: ``e(0) = q1D(0) - q1(0)`` (rad) and ``e'(0)`` (rad/s).
 
     Simulation:
-        t_final: s. dt: RK4 step (s, continuous mode). mode: ``"continuous"`` or
-        ``"sampled"``. control_period: s (sampled mode). substeps: plant RK4 steps per
-        period (sampled mode). baumgarte: constraint stabilisation rate (1/s).
-        progress: show progress bars.
+
+    * ``t_final``: simulated time (s).
+    * ``dt``: RK4 step (s, continuous mode).
+    * ``mode``: ``"continuous"`` or ``"sampled"``.
+    * ``control_period``: controller period (s, sampled mode).
+    * ``substeps``: plant RK4 steps per period (sampled mode).
+    * ``baumgarte``: constraint stabilisation rate (1/s).
+    * ``progress``: show progress bars.
 
     Surface:
-        moving: the circle's centre moves as ``(moving_amplitude sin(moving_frequency t),
+
+    * ``moving``: the circle's centre moves as ``(moving_amplitude sin(moving_frequency t),
         0)`` (m, rad/s) in the main run.
 
     Studies:
-        decoupling, decoupling_alpha, decoupling_kf: rerun with these ``alpha``, ``K_F``.
-        mismatch, mismatch_kf, mismatch_m2_scale: the model-error study.
-        moving_study: run the moving surface with and without the 16' terms.
-        steady_start: start (s) of the window of the "steady" force error; clipped to
-            ``t_final / 2`` for short runs.
-        jobs: processes for the studies' simulations (0: one per CPU core, 1: in this
-            process). The main run always runs alone first, so its wall time is honest.
+
+    * ``decoupling, decoupling_alpha, decoupling_kf``: rerun with these ``alpha``, ``K_F``.
+    * ``mismatch, mismatch_kf, mismatch_m2_scale``: the model-error study.
+    * ``moving_study``: run the moving surface with and without the 16' terms.
+    * ``steady_start``: start (s) of the window of the "steady" force error; clipped to
+      ``t_final / 2`` for short runs.
+    * ``jobs``: processes for the studies' simulations (0: one per CPU core, 1: in this
+      process). The main run always runs alone first, so its wall time is honest.
     """
 
     urdf: str = str(PACKAGED_URDF)
