@@ -92,8 +92,8 @@ class PaperConfig:
 
     Surface:
 
-    * ``moving``: the circle's centre moves as ``(moving_amplitude sin(moving_frequency t),
-        0)`` (m, rad/s) in the main run.
+    * ``moving``: the circle's centre moves as
+      ``(moving_amplitude sin(moving_frequency t), 0)`` (m, rad/s) in the main run.
 
     Studies:
 
