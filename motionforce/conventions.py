@@ -38,8 +38,9 @@ Configurations
 
 Equation numbers
     ``(eqn 4.24)`` refers to the paper's Section 4, equation 24; primes (``3.7''``) are the
-    paper's moving-surface variants (Remark 4.2). ``../shared/paper/ERRATA.md`` lists the
-    corrected forms of the equations the OCR copy damaged.
+    paper's moving-surface variants (Remark 4.2). The documentation's method page
+    (``docs/method.md``, section "The corrected equations") lists the corrected forms of
+    the equations the OCR copy damaged.
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 In sampled time (controller period ``T``, zero-order hold) with a perfectly stiff contact
 and the wrench measured at the sample instant (so it reflects the previous period's
 torque), the force error obeys ``eps_k = -K_F eps_{k-1}``: it is multiplied by ``-K_F``
-each period. ``K_F < 1`` decays, ``K_F = 1`` is marginal, ``K_F > 1`` diverges (ERRATA,
-Remark 4.3; the paper works in continuous time and does not say this).
+each period. ``K_F < 1`` decays, ``K_F = 1`` is marginal, ``K_F > 1`` diverges (Remark 4.3
+in the corrected equations of ``docs/method.md``; the paper works in continuous time and
+does not say this).
 
 A first-order low-pass ``y_k = y_{k-1} + alpha (x_k - y_{k-1})`` on the measured wrench
 changes the loop to ``eta_k = (1 - alpha (1 + K_F)) eta_{k-1}``: one real pole

@@ -4,7 +4,7 @@ Every expected torque is assembled here from plain Pinocchio (``crba``,
 ``nonLinearEffects``, ``computeFrameJacobian`` in ``LOCAL_WORLD_ALIGNED``,
 ``getFrameClassicalAcceleration``, ``rnea``) and from manifold terms derived by hand:
 
-* the paper's planar arm on the circle ``x^2 + y^2 = l^2`` (Section 5, ERRATA 5.5):
+* the paper's planar arm on the circle ``x^2 + y^2 = l^2`` (Section 5, docs/method.md 5.5):
   ``q2 = -2 pi / 3``, ``J_g = [1 0]'``, ``Jdot_g = 0``, force subspace = the radial line;
 * a UR5 on a plane oscillating along its unit normal ``n``,
   ``h = n . (p - p0) - a sin(w t)``: ``A = n' J_lin``, ``h_t = -a w cos(w t)``,
@@ -41,7 +41,7 @@ from motionforce.errors import GainError, InvalidReferenceError, NonFiniteError,
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
-Q2_ON_CIRCLE = -2.0 * np.pi / 3.0  # ERRATA 5.5: |p| = l for l = 1
+Q2_ON_CIRCLE = -2.0 * np.pi / 3.0  # docs/method.md 5.5: |p| = l for l = 1
 ALPHA = 5.0  # the paper's force amplitude (Section 5)
 UR5_Q = np.array([0.3, -1.2, 1.5, -1.9, -1.57, 0.2])  # a comfortable, non-singular pose
 AMP, OMEGA = 0.05, 2.0  # surface oscillation a sin(w t)
@@ -114,7 +114,7 @@ def _planar_case(planar: Robot, seed: int, kf: float = 0.7) -> dict[str, Any]:
 
 
 def _planar_eqn24(planar: Robot, case: dict[str, Any], z: float, w: np.ndarray) -> np.ndarray:
-    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (ERRATA 4.24)."""
+    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (docs/method.md 4.24)."""
     model, data, fid = planar.model, planar.model.createData(), planar.ee_frame_id
     q, v, g = case["q"], case["v"], case["gains"]
     D = pin.crba(model, data, q)
@@ -583,7 +583,7 @@ def test_check_sampled_stability_returns_the_predicted_pole(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SampledForceLoopWarning)
         pole = ctrl.check_sampled_stability(1e-3)
-    # ERRATA (Remark 4.3): eps_k = -K_F eps_{k-1}; with the low-pass, 1 - alpha (1 + K_F)
+    # docs/method.md (Remark 4.3): eps_k = -K_F eps_{k-1}; with the low-pass, 1 - alpha (1 + K_F)
     np.testing.assert_allclose(pole, 1.0 - alpha * (1.0 + kf), rtol=0, atol=1e-15)
 
 

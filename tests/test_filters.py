@@ -1,6 +1,6 @@
 """Tests of :mod:`motionforce.filters` against recurrences and closed forms written here.
 
-The sampled force loop (ERRATA, Remark 4.3) is re-derived in the test as a scalar
+The sampled force loop (docs/method.md Remark 4.3) is re-derived in the test as a scalar
 recurrence: with the wrench measured one period late, ``w_k = (1 + K_F) w_D - K_F y_k``
 where ``y_k`` is the (filtered) measurement of ``w_{k-1}``.
 """

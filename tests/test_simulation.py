@@ -5,7 +5,7 @@
   ``lti_error_solution`` (itself checked against closed forms in ``test_lti.py``), and the
   contact wrench equals the desired one (eqn 4.23); the end-effector stays on the surface,
   checked from its logged position with the surface equation written here.
-* Sampled mode (ERRATA, Remark 4.3): the force error is multiplied by ``-K_F`` each period;
+* Sampled mode (docs/method.md Remark 4.3): the force error is multiplied by ``-K_F`` each period;
   with a low-pass ``alpha`` by ``1 - alpha (1 + K_F)``.
 * Model mismatch, continuous mode: the motion does not depend on ``K_F`` and the force
   error scales exactly by ``1 / (1 + K_F)`` (derivation in the test's docstring).
@@ -205,7 +205,7 @@ def planar() -> Robot:
 
 
 def _paper_ref(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Section 5: y_D = 0.5 l sin t on the circle, q2 = -2 pi / 3 (ERRATA 5.5-5.8)."""
+    """Section 5: y_D = 0.5 l sin t on the circle, q2 = -2 pi / 3 (docs/method.md 5.5-5.8)."""
     y, yd, ydd = 0.5 * L * np.sin(t), 0.5 * L * np.cos(t), -0.5 * L * np.sin(t)
     q1 = np.pi / 3 + np.arcsin(y / L)
     c = np.cos(q1 - np.pi / 3)

@@ -15,10 +15,10 @@ with twist ``[v; omega]``, and ``d = p - p_s``. The relative placement
     ``nu_r = [R_s' (v - v_s - omega_s x d);  R_s' (omega - omega_s)]``
 
 (from ``d/dt R_s' = -R_s' [omega_s]x``) and, when the end-effector's own classical
-acceleration is zero, the classical acceleration
+acceleration is zero, the classical acceleration::
 
-    ``nudot_r = [R_s' (-2 omega_s x (v - v_s) + omega_s x (omega_s x d) - a_s - alpha_s x d);
-                 R_s' (-omega_s x omega - alpha_s)]``
+    nudot_r = [R_s' (-2 omega_s x (v - v_s) + omega_s x (omega_s x d) - a_s - alpha_s x d);
+               R_s' (-omega_s x omega - alpha_s)]
 
 (Coriolis, centripetal, transport and Euler terms; a non-zero end-effector acceleration
 ``nudot`` adds ``diag(R_s', R_s') nudot``). Then ``hdot = G_c nu_r + c_t`` and
