@@ -42,6 +42,8 @@ __all__ = [
     "SampledForceLoopWarning",
     "ContactWarning",
     "SaturationWarning",
+    "StudyError",
+    "SweepError",
 ]
 
 
@@ -157,3 +159,14 @@ class ContactWarning(MotionForceWarning):
 
 class SaturationWarning(MotionForceWarning):
     """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""
+
+
+# ---------------------------------------------------------------------- sweeps (issue 15)
+class StudyError(MotionForceError, ValueError):
+    """A study definition (a study file, a parameter space, a builder's parameters, a metric
+    name) that cannot be run; the message names the field. Raised before any run starts."""
+
+
+class SweepError(MotionForceError, RuntimeError):
+    """A sweep that cannot proceed as asked (a missing optional dependency, an executor that
+    cannot be reached, a cache directory that cannot be written)."""
