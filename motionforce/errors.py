@@ -42,6 +42,7 @@ __all__ = [
     "SampledForceLoopWarning",
     "ContactWarning",
     "SaturationWarning",
+    "AnalysisError",
     "StudyError",
     "SweepError",
 ]
@@ -159,6 +160,11 @@ class ContactWarning(MotionForceWarning):
 
 class SaturationWarning(MotionForceWarning):
     """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""
+
+
+class AnalysisError(MotionForceError, ValueError):
+    """A measurement asked of :mod:`motionforce.analysis` with inconsistent inputs (series
+    of different lengths, a bad window, tolerance or wrench part)."""
 
 
 # ---------------------------------------------------------------------- sweeps (issue 15)
