@@ -10,9 +10,9 @@ from :mod:`motionforce.analysis`; ``t_from`` (s) is the start of the window they
 over (after the transient):
 
 * ``tracking_error``: ``analysis.tracking_error`` -> ``tracking_error_rms``,
-  ``tracking_error_max`` (rad, the motion error ``e``);
+  ``tracking_error_max`` (rad, ``|e|`` of the motion error, eqn 4.18);
 * ``force_error``: ``analysis.force_error`` -> ``force_error_rms``, ``force_error_max``
-  (N, ``|omega_cD - omega_c|``);
+  (N, ``|Pi_f omega_cD - omega_c|``);
 * ``settling_time``: ``analysis.settling_time`` of ``max_j |e_j|`` with ``tolerance``
   (rad) -> ``settling_time`` (s, ``inf`` if it has not settled by the end);
 * ``lti_deviation``: ``analysis.lti_deviation`` against the trial's gains -> ``lti_deviation``
@@ -103,8 +103,7 @@ def _force_error(log: SimulationLog, trial: Trial, t_from: float) -> Any:
 
 
 def _settling_time(log: SimulationLog, trial: Trial, tolerance: float) -> float:
-    signal = np.max(np.abs(log.e), axis=1) if log.e.shape[1] else np.zeros(log.t.size)
-    return float(_analysis().settling_time(log.t, signal, tolerance))
+    return float(_analysis().settling_time(log.t, log.e, tolerance))
 
 
 def _lti_deviation(log: SimulationLog, trial: Trial) -> float:

@@ -1,0 +1,86 @@
+"""Scenario builders: declared parameters, and the physics each parameter changes."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from motionforce.errors import StudyError
+from motionforce.sweep import Builder, Param, Trial, builder_names, get_builder, register
+from motionforce.sweep.builders import _panda, _panda_scaled
+
+SHORT = {"t_final": 0.6, "dt": 5e-3}
+
+
+def test_registered_builders_are_listed():
+    assert {"planar_circle", "panda_plane"} <= set(builder_names())
+
+
+def test_unknown_parameter_is_named_before_building():
+    b = get_builder("planar_circle")
+    with pytest.raises(StudyError, match="'friction'") as info:
+        b({"friction": 0.1}, 0)
+    assert "kf" in str(info.value)  # lists what it accepts
+
+
+def test_out_of_range_and_wrongly_typed_values_are_named():
+    b = get_builder("planar_circle")
+    with pytest.raises(StudyError, match="'kf'"):
+        b.resolve({"kf": -1.0})
+    with pytest.raises(StudyError, match="'mode'"):
+        b.resolve({"mode": "discrete"})
+    with pytest.raises(StudyError, match="'substeps'"):
+        b.resolve({"substeps": 2.5})
+
+
+def test_unknown_builder_lists_the_registered_ones():
+    with pytest.raises(StudyError, match="planar_circle"):
+        get_builder("no_such_builder")
+    with pytest.raises(StudyError, match="cannot import"):
+        get_builder("no_such_module_xyz:thing")
+
+
+def test_force_error_of_a_mass_error_scales_as_one_over_one_plus_kf():
+    # closed form (continuous time, exact plant, model m2 off): the force-subspace part of
+    # the plant equation gives (1 + K_F)(omega_c - omega_cD) = J_E'^-1 r(t), with the
+    # model-error torque r independent of K_F as long as the motion is (it is: eqn 4.20)
+    b = get_builder("planar_circle")
+    logs = {kf: b({**SHORT, "kf": kf, "model_m2_scale": 1.2}, 0).simulate() for kf in (0.0, 2.0)}
+    f0, f2 = (np.linalg.norm(logs[k].force_error, axis=1) for k in (0.0, 2.0))
+    assert np.max(f0) > 0.1  # the mass error is visible
+    np.testing.assert_allclose(f2[1:], f0[1:] / 3.0, rtol=1e-6)
+
+
+def test_exact_planar_model_tracks_force_exactly():
+    log = get_builder("planar_circle")(SHORT, 0).simulate()
+    assert np.max(np.abs(log.force_error)) < 1e-9
+
+
+def test_surface_offset_puts_the_tip_on_the_real_circle():
+    log = get_builder("planar_circle")({**SHORT, "surface_offset": 0.01}, 0).simulate()
+    np.testing.assert_allclose(np.linalg.norm(log.position[:, :2], axis=1), 1.01, atol=1e-9)
+
+
+def test_seed_moves_the_initial_error_only_with_a_spread():
+    b = get_builder("planar_circle")
+    e = [b({**SHORT, "e0_spread": 0.02}, s).simulate().e[0, 0] for s in (1, 2)]
+    assert e[0] != e[1] and abs(e[0] + 0.1) < 0.1
+    assert b(SHORT, 1).simulate().e[0, 0] == pytest.approx(-0.1, abs=1e-12)
+
+
+def test_panda_plant_mass_scale_scales_every_link_mass_and_inertia():
+    nominal, heavy = _panda().model, _panda_scaled(1.3).model
+    assert pin.computeTotalMass(heavy) == pytest.approx(1.3 * pin.computeTotalMass(nominal))
+    q = _panda().q_ref
+    D0 = pin.crba(nominal, nominal.createData(), q)
+    D1 = pin.crba(heavy, heavy.createData(), q)
+    np.testing.assert_allclose(D1, 1.3 * D0, rtol=1e-12)
+
+
+def test_a_user_builder_declares_its_parameters():
+    def build(params, seed):
+        return Trial(simulate=lambda: params["x"])
+
+    b = register(Builder("user_toy", build, {"x": Param(1.0, "a number", low=0.0)}))
+    assert b({"x": 2}, 0).simulate() == 2.0  # an int is accepted for a float
+    with pytest.raises(StudyError, match="'y'"):
+        b({"y": 1.0}, 0)
