@@ -222,6 +222,14 @@ def _is_number(v: Any) -> bool:
 
 
 def _range(field_name: str, spec: Any) -> Range:
+    try:
+        return _parse_range(field_name, spec)
+    except StudyError as exc:
+        msg = str(exc)
+        raise StudyError(msg if msg.startswith(field_name) else f"{field_name}: {msg}") from None
+
+
+def _parse_range(field_name: str, spec: Any) -> Range:
     if isinstance(spec, list):
         if len(spec) != 2 or not all(_is_number(v) for v in spec):
             raise StudyError(f"{field_name}: expected [low, high] (two numbers), got {spec!r}.")
