@@ -13,7 +13,17 @@ import time
 import psutil
 import pytest
 
-from motionforce.sweep import ParameterSpace, Range, RunCache, Study, dask_client, run_study
+from motionforce.sweep import (
+    ParameterSpace,
+    Range,
+    ResultTable,
+    RunCache,
+    Study,
+    dask_client,
+    load_study,
+    run_study,
+)
+from motionforce.sweep.cli import main
 
 pytest.importorskip("distributed")
 
@@ -128,3 +138,18 @@ def test_a_killed_worker_has_its_tasks_retried_and_the_sweep_completes(serial, c
     assert result.failed == 0 and len(result.table) == 20
     strip = ("wall_time_s", "key")
     assert result.table.without(strip) == serial.table.without(strip)
+
+
+def test_cli_runs_on_a_scheduler_address(serial, client, tmp_path, capsys):
+    study = tmp_path / "study.toml"
+    study.write_text(
+        '[study]\nname = "cli_scheduler"\nbuilder = "planar_circle"\n'
+        'metrics = ["force_error"]\n[fixed]\nt_final = 0.25\ndt = 5e-3\n'
+        "[grid]\nkf = [0.0, 2.0]\n"
+    )
+    address = client.scheduler.address
+    code = main([str(study), "--scheduler", address, "--out", str(tmp_path), "--no-progress"])
+    assert code == 0 and "2 run now, 0 from the cache" in capsys.readouterr().out
+    assert len(client.scheduler_info()["workers"]) >= 1  # the cluster is still ours, open
+    table = ResultTable.load(tmp_path / "results.parquet")
+    assert table.without() == run_study(load_study(study)).table.without()
