@@ -104,7 +104,9 @@ def test_a_sweep_killed_halfway_restarts_without_redoing_a_finished_run(tmp_path
 def test_bad_study_file_is_reported_with_its_field_before_any_run(tmp_path):
     study = _study_file(tmp_path, "cli_bad", "[0.0, -1.0]", 0.2)
     out = tmp_path / "out"
-    proc = subprocess.run(_cli(study, "--workers", 2, "--out", out), capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        _cli(study, "--workers", 2, "--out", out), capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 2
     assert "[grid] kf[1]" in proc.stderr and "'kf'" in proc.stderr
     assert not out.exists()  # nothing started, nothing written
@@ -113,8 +115,14 @@ def test_bad_study_file_is_reported_with_its_field_before_any_run(tmp_path):
 def test_add_subparser_wires_the_sweep_command(tmp_path):
     parser = argparse.ArgumentParser(prog="motionforce")
     add_subparser(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["sweep", "s.toml", "--workers", "3", "--scheduler", "tcp://h:1", "--out", "o"])
+    args = parser.parse_args(
+        ["sweep", "s.toml", "--workers", "3", "--scheduler", "tcp://h:1", "--out", "o"]
+    )
     assert (args.command, args.study, args.workers, args.scheduler, args.out) == (
-        "sweep", "s.toml", 3, "tcp://h:1", "o"
+        "sweep",
+        "s.toml",
+        3,
+        "tcp://h:1",
+        "o",
     )
     assert args.func is run_from_args

@@ -5,12 +5,12 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
 
-from motionforce.errors import StudyError  # noqa: E402
-from motionforce.sweep import ResultTable, aggregate, heatmap, robustness_curve  # noqa: E402
+from motionforce.errors import StudyError
+from motionforce.sweep import ResultTable, aggregate, heatmap, robustness_curve
 
 COLS = ("run", "kf", "m", "f", "status")
 
@@ -20,7 +20,15 @@ def _table():
     for kf in (0.0, 1.0, 2.0):
         for m in (0.9, 1.1):
             for rep in (0, 1):  # two replicates: f = (m - 1) / (1 + kf) +- 0.01
-                rows.append({"run": i, "kf": kf, "m": m, "f": (m - 1) / (1 + kf) + 0.01 * (2 * rep - 1), "status": "ok"})
+                rows.append(
+                    {
+                        "run": i,
+                        "kf": kf,
+                        "m": m,
+                        "f": (m - 1) / (1 + kf) + 0.01 * (2 * rep - 1),
+                        "status": "ok",
+                    }
+                )
                 i += 1
     rows.append({"run": i, "kf": 2.0, "m": 1.1, "f": math.nan, "status": "failed"})
     return ResultTable(COLS, tuple(rows))
@@ -48,7 +56,9 @@ def test_robustness_curve_has_one_line_per_group_through_the_means_and_a_band():
     assert len(ax.lines) == 2 and len(ax.collections) == 2
     for line, m in zip(ax.lines, (0.9, 1.1), strict=True):
         np.testing.assert_allclose(line.get_xdata(), [0.0, 1.0, 2.0])
-        np.testing.assert_allclose(line.get_ydata(), [(m - 1) / (1 + k) for k in (0, 1, 2)], atol=1e-15)
+        np.testing.assert_allclose(
+            line.get_ydata(), [(m - 1) / (1 + k) for k in (0, 1, 2)], atol=1e-15
+        )
     plt.close(fig)
 
 

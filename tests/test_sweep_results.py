@@ -13,10 +13,26 @@ COLS = ("run", "seed", "kf", "mode", "force_error_max", "status", "error", "wall
 
 def _table():
     rows = (
-        {"run": 0, "seed": 11, "kf": 0.1, "mode": "sampled", "force_error_max": 1 / 3,
-         "status": "ok", "error": "", "wall_time_s": 0.25},
-        {"run": 1, "seed": 12, "kf": 2.0, "mode": "continuous", "force_error_max": math.nan,
-         "status": "failed", "error": "ContactLostError: contact lost", "wall_time_s": 0.5},
+        {
+            "run": 0,
+            "seed": 11,
+            "kf": 0.1,
+            "mode": "sampled",
+            "force_error_max": 1 / 3,
+            "status": "ok",
+            "error": "",
+            "wall_time_s": 0.25,
+        },
+        {
+            "run": 1,
+            "seed": 12,
+            "kf": 2.0,
+            "mode": "continuous",
+            "force_error_max": math.nan,
+            "status": "failed",
+            "error": "ContactLostError: contact lost",
+            "wall_time_s": 0.5,
+        },
     )
     return ResultTable(COLS, rows)
 

@@ -75,8 +75,16 @@ def test_valid_file_gives_the_space_it_describes(tmp_path):
         ("t_final = 0.2", "t_final = -0.2", "[fixed] t_final"),
         ('method = "random"', 'method = "sobol"', "[sample] method"),
         ("n = 3", "n = 0", "[sample] n"),
-        ("model_m2_scale = [0.9, 1.1]", "model_m2_scale = [1.1, 0.9]", "[sample.ranges] model_m2_scale"),
-        ("model_m2_scale = [0.9, 1.1]", "model_m2_scale = [0.0, 1.1]", "[sample.ranges] model_m2_scale"),
+        (
+            "model_m2_scale = [0.9, 1.1]",
+            "model_m2_scale = [1.1, 0.9]",
+            "[sample.ranges] model_m2_scale",
+        ),
+        (
+            "model_m2_scale = [0.9, 1.1]",
+            "model_m2_scale = [0.0, 1.1]",
+            "[sample.ranges] model_m2_scale",
+        ),
         ('metric = "force_error_max"', 'metric = "force"', "plot metric 'force'"),
         ("[fixed]", "[fixd]", "[fixd]"),
         ("[grid]\nkf = [0.0, 1.0]", "[grid]\nkf = [0.0, 1.0", "not valid TOML"),
@@ -117,6 +125,9 @@ def test_run_key_changes_with_every_input():
 
 
 def test_run_key_is_the_same_in_another_process():
-    code = "from motionforce.sweep import run_key; print(run_key('s', 'b', {'kf': 0.1, 'm': 3}, 7, ['x']))"
+    code = (
+        "from motionforce.sweep import run_key; "
+        "print(run_key('s', 'b', {'kf': 0.1, 'm': 3}, 7, ['x']))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == run_key("s", "b", {"m": 3, "kf": 0.1}, 7, ["x"])

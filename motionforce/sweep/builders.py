@@ -35,7 +35,7 @@ import importlib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -134,7 +134,7 @@ class Trial:
     info: Mapping[str, Any] = field(default_factory=dict)
 
 
-BuildFunction = Callable[[Mapping[str, Value], int], Union[Trial, Callable[[], SimulationLog]]]
+BuildFunction = Callable[[Mapping[str, Value], int], Trial | Callable[[], SimulationLog]]
 
 
 @dataclass(frozen=True)
@@ -224,7 +224,9 @@ def get_builder(name: str) -> Builder:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise StudyError(f"builder {name!r}: cannot import module {module_name!r} ({exc}).") from None
+        raise StudyError(
+            f"builder {name!r}: cannot import module {module_name!r} ({exc})."
+        ) from None
     obj = getattr(module, attr, None)
     if not isinstance(obj, Builder):
         raise StudyError(
@@ -371,7 +373,9 @@ def _panda_scaled(scale: float) -> Robot:
     for i in range(1, model.njoints):
         inertia = model.inertias[i]
         # scaling the density: mass and rotational inertia together, centre of mass kept
-        model.inertias[i] = pin.Inertia(inertia.mass * scale, inertia.lever, inertia.inertia * scale)
+        model.inertias[i] = pin.Inertia(
+            inertia.mass * scale, inertia.lever, inertia.inertia * scale
+        )
     return Robot(model, nominal.ee_frame, q_ref=nominal.q_ref, name=f"panda x{scale:g} mass")
 
 

@@ -114,9 +114,17 @@ def robustness_curve(
     for level in levels:
         keys = sorted(k for k in mean if group is None or k[1] == level)
         xs = [k[0] for k in keys]
-        label = None if group is None else f"{group} = {level:g}" if isinstance(level, float) else f"{group} = {level}"
+        label = (
+            None
+            if group is None
+            else f"{group} = {level:g}"
+            if isinstance(level, float)
+            else f"{group} = {level}"
+        )
         (line,) = ax.plot(xs, [mean[k] for k in keys], marker="o", label=label)
-        ax.fill_between(xs, [lo[k] for k in keys], [hi[k] for k in keys], alpha=0.2, color=line.get_color())
+        ax.fill_between(
+            xs, [lo[k] for k in keys], [hi[k] for k in keys], alpha=0.2, color=line.get_color()
+        )
     if log:
         ax.set_yscale("log")
     ax.set_xlabel(x)

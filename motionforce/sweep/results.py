@@ -104,7 +104,9 @@ class ResultTable:
             with open(p, newline="") as fh:
                 rd = csv.reader(fh)
                 cols = tuple(next(rd))
-                rows = tuple({c: _parse_cell(v) for c, v in zip(cols, line, strict=True)} for line in rd)
+                rows = tuple(
+                    {c: _parse_cell(v) for c, v in zip(cols, line, strict=True)} for line in rd
+                )
             return cls(cols, rows)
         raise SweepError(f"cannot read a table from {p.name!r}: use a .parquet or .csv file.")
 
@@ -146,7 +148,9 @@ class RunCache:
         try:
             self._dir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise SweepError(f"cannot create the cache directory {str(self._dir)!r}: {exc}") from None
+            raise SweepError(
+                f"cannot create the cache directory {str(self._dir)!r}: {exc}"
+            ) from None
 
     @property
     def directory(self) -> Path:

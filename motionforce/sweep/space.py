@@ -22,7 +22,7 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Literal, Union
+from typing import Literal
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from ..errors import StudyError
 __all__ = ["Point", "Range", "ParameterSpace", "Value", "latin_hypercube"]
 
 #: A parameter value: a number, a string (e.g. a mode name) or a flag.
-Value = Union[float, int, str, bool]
+Value = float | int | str | bool
 
 _METHODS = ("random", "lhs")
 

@@ -123,16 +123,21 @@ class Study:
     space: ParameterSpace
     metrics: Sequence[Metric | str]
     plots: Sequence[PlotSpec] = field(default_factory=tuple)
+    _builder: Builder = field(init=False, repr=False, compare=False)
+    _metrics: tuple[Metric, ...] = field(init=False, repr=False, compare=False)
+    _tasks: tuple[Task, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
             raise StudyError(f"a study needs a non-empty name, got {self.name!r}.")
         b = self.builder if isinstance(self.builder, Builder) else get_builder(self.builder)
         object.__setattr__(self, "builder", b)
+        object.__setattr__(self, "_builder", b)
         ms = tuple(m if isinstance(m, Metric) else metric_by_name(m) for m in self.metrics)
         if not ms:
             raise StudyError(f"study {self.name!r} has no metrics; list at least one.")
         object.__setattr__(self, "metrics", ms)
+        object.__setattr__(self, "_metrics", ms)
         object.__setattr__(self, "plots", tuple(self.plots))
         taken = {"run", "seed", *META_COLUMNS}
         for p in self.space.names:
@@ -175,7 +180,7 @@ class Study:
 
     @property
     def metric_columns(self) -> tuple[str, ...]:
-        return tuple(c for m in self.metrics for c in m.columns)  # type: ignore[union-attr]
+        return tuple(c for m in self._metrics for c in m.columns)
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -183,16 +188,15 @@ class Study:
         return ("run", "seed", *self.space.names, *self.metric_columns, *META_COLUMNS)
 
     def _task(self, point: Point) -> Task:
-        b = self.builder
-        assert isinstance(b, Builder)  # noqa: S101 - set in __post_init__
+        b = self._builder
         resolved = b.resolve(point.params)
-        metric_ids = [m.name for m in self.metrics]  # type: ignore[union-attr]
+        metric_ids = [m.name for m in self._metrics]
         key = run_key(self.name, b.name, resolved, point.seed, metric_ids)
-        return Task(self.name, b, self.metrics, point, resolved, key, __version__)  # type: ignore[arg-type]
+        return Task(self.name, b, self._metrics, point, resolved, key, __version__)
 
     def tasks(self) -> tuple[Task, ...]:
         """Every run, in study order."""
-        return self._tasks  # type: ignore[attr-defined,no-any-return]
+        return self._tasks
 
     def __len__(self) -> int:
         return len(self.space)
@@ -207,7 +211,9 @@ def _toml() -> Any:
     try:
         import tomli
     except ImportError:  # pragma: no cover - python < 3.11 without the sweep extra
-        raise StudyError("reading study files on Python 3.10 needs tomli (motionforce[sweep]).") from None
+        raise StudyError(
+            "reading study files on Python 3.10 needs tomli (motionforce[sweep])."
+        ) from None
     return tomli
 
 
@@ -272,7 +278,9 @@ def load_study(path: str | os.PathLike[str]) -> Study:
 
     for section in doc:
         if section not in _SECTIONS:
-            raise fail(f"[{section}]", f"not a section of a study file; sections: {list(_SECTIONS)}.")
+            raise fail(
+                f"[{section}]", f"not a section of a study file; sections: {list(_SECTIONS)}."
+            )
     st = doc.get("study")
     if not isinstance(st, dict):
         raise fail("[study]", "the section is required (name, builder, metrics).")
@@ -288,11 +296,16 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     for key in ("seed", "replicates"):
         v = st.get(key, 0 if key == "seed" else 1)
         if not isinstance(v, int) or isinstance(v, bool) or v < (0 if key == "seed" else 1):
-            raise fail(f"[study] {key}", f"expected an integer >= {0 if key == 'seed' else 1}, got {v!r}.")
+            raise fail(
+                f"[study] {key}", f"expected an integer >= {0 if key == 'seed' else 1}, got {v!r}."
+            )
     for key, default in (("t_from", 0.0), ("settle_tolerance", 1e-3)):
         v = st.get(key, default)
         if not _is_number(v) or v < 0 or (key == "settle_tolerance" and v == 0):
-            raise fail(f"[study] {key}", f"expected a number {'>= 0' if key == 't_from' else '> 0'}, got {v!r}.")
+            raise fail(
+                f"[study] {key}",
+                f"expected a number {'>= 0' if key == 't_from' else '> 0'}, got {v!r}.",
+            )
     names = st["metrics"]
     if not isinstance(names, list) or not names:
         raise fail("[study] metrics", f"expected a non-empty list of metric names, got {names!r}.")
@@ -302,7 +315,11 @@ def load_study(path: str | os.PathLike[str]) -> Study:
             if not isinstance(m, str):
                 raise StudyError(f"expected a metric name, got {m!r}.")
             metrics.append(
-                metric_by_name(m, t_from=float(st.get("t_from", 0.0)), tolerance=float(st.get("settle_tolerance", 1e-3)))
+                metric_by_name(
+                    m,
+                    t_from=float(st.get("t_from", 0.0)),
+                    tolerance=float(st.get("settle_tolerance", 1e-3)),
+                )
             )
         except StudyError as exc:
             raise _where(p, f"[study] metrics[{i}]", exc) from None
@@ -328,10 +345,13 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     sample = _section(doc, "sample", fail)
     for key in sample:
         if key not in _SAMPLE_KEYS:
-            raise fail(f"[sample] {key}", f"unknown key; keys: {list(_SAMPLE_KEYS)} (ranges go in [sample.ranges]).")
+            raise fail(
+                f"[sample] {key}",
+                f"unknown key; keys: {list(_SAMPLE_KEYS)} (ranges go in [sample.ranges]).",
+            )
     method = sample.get("method", "lhs")
     if method not in ("lhs", "random"):
-        raise fail("[sample] method", f"expected \"lhs\" or \"random\", got {method!r}.")
+        raise fail("[sample] method", f'expected "lhs" or "random", got {method!r}.')
     ranges: dict[str, Range] = {}
     raw_ranges = sample.get("ranges", {})
     if not isinstance(raw_ranges, dict):
@@ -346,7 +366,9 @@ def load_study(path: str | os.PathLike[str]) -> Study:
             check_value(field_name, name, bound)
     n = sample.get("n", 0)
     if ranges and (not isinstance(n, int) or isinstance(n, bool) or n < 1):
-        raise fail("[sample] n", f"expected an integer >= 1 (the number of sample points), got {n!r}.")
+        raise fail(
+            "[sample] n", f"expected an integer >= 1 (the number of sample points), got {n!r}."
+        )
     plots = []
     raw_plots = doc.get("plot", [])
     if not isinstance(raw_plots, list):
