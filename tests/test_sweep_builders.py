@@ -84,3 +84,26 @@ def test_a_user_builder_declares_its_parameters():
     assert b({"x": 2}, 0).simulate() == 2.0  # an int is accepted for a float
     with pytest.raises(StudyError, match="'y'"):
         b({"y": 1.0}, 0)
+
+
+def _toy_check(p):
+    if p["plant"] == "simulator" and p["friction"] != 0.0:
+        raise StudyError(f"friction = {p['friction']} needs plant = 'mujoco'")
+
+
+def test_a_plant_is_a_parameter_and_its_rules_are_checked_before_any_run():
+    from motionforce.sweep import ParameterSpace, Study
+
+    b = Builder(
+        "user_plants",
+        lambda params, seed: Trial(simulate=lambda: None),
+        {
+            "plant": Param("simulator", "plant engine", choices=("simulator", "mujoco")),
+            "friction": Param(0.0, "Coulomb friction coefficient", low=0.0),
+        },
+        check=_toy_check,
+    )
+    assert b.resolve({"plant": "mujoco", "friction": 0.3})["friction"] == 0.3
+    space = ParameterSpace(grid={"plant": ["mujoco", "simulator"]}, fixed={"friction": 0.3})
+    with pytest.raises(StudyError, match="needs plant = 'mujoco'"):
+        Study("plants", b, space, ["max_residual"])

@@ -149,12 +149,17 @@ class Builder:
             run in other processes.
         parameters: ``{name: Param}``.
         doc: one line for listings.
+        check: optional ``check(resolved_params)`` for rules across parameters, raising
+            :class:`StudyError`; e.g. with a ``plant`` parameter (``"simulator"`` or
+            ``"mujoco"``), that ``friction`` is 0 unless the plant models it. It runs when
+            a study is defined, so before any run.
     """
 
     name: str
     build: BuildFunction
     parameters: Mapping[str, Param]
     doc: str = ""
+    check: Callable[[Mapping[str, Value]], None] | None = None
 
     def resolve(self, params: Mapping[str, Any]) -> dict[str, Value]:
         """Every declared parameter: ``params`` checked, defaults for the rest.
@@ -173,6 +178,8 @@ class Builder:
         out: dict[str, Value] = {}
         for name, spec in self.parameters.items():
             out[name] = spec.check(name, params[name]) if name in params else spec.default
+        if self.check is not None:
+            self.check(out)
         return out
 
     def __call__(self, params: Mapping[str, Any], seed: int) -> Trial:

@@ -12,6 +12,10 @@ Dask distributed is the scale-out engine: :func:`dask_client` starts a ``LocalCl
 of worker processes (one thread each) or connects to a scheduler address, and closes what
 it started. A worker that dies mid-run has its tasks rescheduled on the others by the
 scheduler (up to ``distributed.scheduler.allowed-failures`` times per task).
+
+The ``warnings`` column records the warnings a run issued; Python's warning filters are
+shared by the threads of a process, so with a ``ThreadPoolExecutor`` a run's column may
+show another thread's warnings (use processes: Dask, ``ProcessPoolExecutor``).
 """
 
 from __future__ import annotations
