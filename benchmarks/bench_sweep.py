@@ -66,7 +66,8 @@ def main() -> None:
     print(f"{'speedup (including start-up)':<34} {t_serial / (t_dask + t_start):8.2f} x")
     print(f"{'tables equal bit for bit':<34} {same!s:>8}")
     print(f"{'failed runs':<34} {serial.failed:8d}")
-    print(f"load average (1 min) before / after: {load0:.2f} / {load1:.2f} on {os.cpu_count()} cores")
+    cores = os.cpu_count()
+    print(f"load average (1 min) before / after: {load0:.2f} / {load1:.2f} on {cores} cores")
 
 
 if __name__ == "__main__":
