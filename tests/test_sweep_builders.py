@@ -107,3 +107,24 @@ def test_a_plant_is_a_parameter_and_its_rules_are_checked_before_any_run():
     space = ParameterSpace(grid={"plant": ["mujoco", "simulator"]}, fixed={"friction": 0.3})
     with pytest.raises(StudyError, match="needs plant = 'mujoco'"):
         Study("plants", b, space, ["max_residual"])
+
+
+def _paper_module():
+    import importlib
+
+    for name in ("motionforce.apps.paper", "motionforce.paper"):  # moving (issue 10)
+        try:
+            return importlib.import_module(name)
+        except ImportError:
+            pass
+    pytest.skip("the paper reproduction module is not importable")
+
+
+def test_planar_circle_is_the_papers_simulation():
+    # the paper's task, written independently in the paper reproduction: same trajectory
+    paper = _paper_module()
+    cfg = paper.PaperConfig(t_final=0.6, dt=5e-3, kf=2.0, controller_m2_scale=1.2)
+    ref = paper.simulate(cfg)
+    log = get_builder("planar_circle")({**SHORT, "kf": 2.0, "model_m2_scale": 1.2}, 0).simulate()
+    np.testing.assert_allclose(log.q, ref.q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(log.wrench, ref.wrench, rtol=0, atol=1e-9)
