@@ -128,3 +128,10 @@ def test_planar_circle_is_the_papers_simulation():
     log = get_builder("planar_circle")({**SHORT, "kf": 2.0, "model_m2_scale": 1.2}, 0).simulate()
     np.testing.assert_allclose(log.q, ref.q, rtol=0, atol=1e-12)
     np.testing.assert_allclose(log.wrench, ref.wrench, rtol=0, atol=1e-9)
+
+
+def test_panda_surface_offset_puts_the_hand_on_the_raised_plane():
+    b = get_builder("panda_plane")
+    log = b({"t_final": 0.03, "surface_offset": 0.002}, 0).simulate()
+    z0 = _panda().state_at(_panda().q_ref).position[2]
+    np.testing.assert_allclose(log.position[:, 2], z0 + 0.002, rtol=0, atol=1e-9)

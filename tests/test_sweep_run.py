@@ -153,3 +153,9 @@ def test_cli_runs_on_a_scheduler_address(serial, client, tmp_path, capsys):
     assert len(client.scheduler_info()["workers"]) >= 1  # the cluster is still ours, open
     table = ResultTable.load(tmp_path / "results.parquet")
     assert table.without() == run_study(load_study(study)).table.without()
+
+
+def test_progress_bar_counts_cached_and_new_runs(tmp_path, capsys):
+    study = _study("progress_test", n=1)
+    run_study(study, cache=tmp_path, progress=True)
+    assert "4/4" in capsys.readouterr().err
