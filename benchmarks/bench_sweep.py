@@ -58,7 +58,11 @@ def main() -> None:
     load1 = os.getloadavg()[0]
     same = dask.table.without() == serial.table.without()
     mean_run = sum(r["wall_time_s"] for r in serial.table) / len(serial.table)
-    print(f"\n{len(s)} runs, {args.t_final} s simulated each, mean run {mean_run * 1e3:.0f} ms")
+    mean_worker = sum(r["wall_time_s"] for r in dask.table) / len(dask.table)
+    print(
+        f"\n{len(s)} runs, {args.t_final} s simulated each; mean run {mean_run * 1e3:.0f} ms "
+        f"serially, {mean_worker * 1e3:.0f} ms on a worker (equal on an idle machine)"
+    )
     print(f"{'serial (this process)':<34} {t_serial:8.2f} s")
     print(f"{'LocalCluster start + imports':<34} {t_start:8.2f} s")
     print(f"{f'LocalCluster, {args.workers} worker processes':<34} {t_dask:8.2f} s")
