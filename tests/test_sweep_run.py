@@ -159,3 +159,16 @@ def test_progress_bar_counts_cached_and_new_runs(tmp_path, capsys):
     study = _study("progress_test", n=1)
     run_study(study, cache=tmp_path, progress=True)
     assert "4/4" in capsys.readouterr().err
+
+
+def test_sampled_kf_above_one_loses_contact_and_is_a_failed_row():
+    # the sampled-time K_F study: with the wrench measured each period on a stiff contact
+    # the force error is multiplied by -K_F per period, so K_F = 2 diverges, K_F = 0.5 not
+    space = ParameterSpace(
+        grid={"kf": [0.5, 2.0]},
+        fixed={"mode": "sampled", "t_final": 0.05, "model_m2_scale": 1.2},
+    )
+    stable, unstable = run_study(Study("kf_test", "planar_circle", space, ["force_error"])).table
+    assert stable["status"] == "ok" and stable["warnings"] == ""
+    assert unstable["status"] == "failed" and unstable["error"].startswith("ContactLostError")
+    assert unstable["warnings"] == "SampledForceLoopWarning"

@@ -48,6 +48,7 @@ def _write(tmp_path, text):
 def test_example_study_loads_with_its_runs_and_plots():
     study = load_study(EXAMPLE)
     assert len(study) == 5 * 5 * 2 and len(study.tasks()) == 50
+    assert len(load_study(EXAMPLE.with_name("sampled_kf.toml"))) == 7
     assert study.builder.name == "planar_circle"
     assert [p.kind for p in study.plots] == ["heatmap", "curve"]
     assert study.columns[:4] == ("run", "seed", "kf", "model_m2_scale")
