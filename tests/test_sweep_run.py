@@ -172,3 +172,20 @@ def test_sampled_kf_above_one_loses_contact_and_is_a_failed_row():
     assert stable["status"] == "ok" and stable["warnings"] == ""
     assert unstable["status"] == "failed" and unstable["error"].startswith("ContactLostError")
     assert unstable["warnings"] == "SampledForceLoopWarning"
+
+
+def _buggy_build(params, seed):
+    raise TypeError("a bug in the builder")
+
+
+def test_only_failures_of_the_runs_inputs_are_cached(tmp_path):
+    from motionforce.sweep import Builder, Param
+
+    buggy = Builder("buggy", _buggy_build, {"x": Param(1.0, "unused")})
+    physics = ParameterSpace(grid={"alpha": [-5.0]}, fixed={"t_final": 0.1, "dt": 5e-3})
+    lost = Study("lost_contact", "planar_circle", physics, ["force_error"])
+    bug = Study("bug", buggy, ParameterSpace(fixed={"x": 2.0}), ["force_error"])
+    for study in (lost, bug):
+        assert run_study(study, cache=tmp_path).failed == 1
+    assert run_study(lost, cache=tmp_path).cached == 1  # contact lost: a result of its inputs
+    assert run_study(bug, cache=tmp_path).cached == 0  # a bug: run again once fixed

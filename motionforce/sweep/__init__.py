@@ -17,7 +17,7 @@ from .builders import Builder, Param, Trial, builder_names, get_builder, registe
 from .metrics import Metric, metric_by_name, metric_names
 from .plots import aggregate, heatmap, robustness_curve
 from .results import ResultTable, RunCache
-from .run import SweepResult, dask_client, run_study, run_task
+from .run import RunOutcome, SweepResult, dask_client, run_study, run_task
 from .space import ParameterSpace, Point, Range, latin_hypercube
 from .study import PlotSpec, Study, Task, load_study, run_key
 
@@ -31,6 +31,7 @@ __all__ = [
     "Range",
     "ResultTable",
     "RunCache",
+    "RunOutcome",
     "Study",
     "SweepResult",
     "Task",

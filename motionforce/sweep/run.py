@@ -2,11 +2,14 @@
 
 Each run is one task (:func:`run_task`): build, simulate, measure, in the worker. A run
 that raises becomes a row with ``status = "failed"`` and the reason; it never stops the
-sweep. Finished runs (successful or failed by their own inputs) go to the
-:class:`~motionforce.sweep.results.RunCache` as they arrive, so a killed sweep restarts
-where it stopped. A task lost to the infrastructure (a worker killed more often than the
-scheduler allows, a broken process pool) is a failed row too, but is not cached: a restart
-runs it again.
+sweep. Finished runs go to the :class:`~motionforce.sweep.results.RunCache` as they
+arrive, so a killed sweep restarts where it stopped: the successful ones and those that
+failed with a :class:`~motionforce.MotionForceError` (a consequence of their inputs, such
+as a lost contact). A run that failed with another exception (a bug in a user's builder,
+an exhausted machine) and a task lost to the infrastructure (a worker killed more often
+than the scheduler allows, a broken process pool) are failed rows too, but are not cached:
+a restart runs them again. The cache key does not cover the code: after changing a
+builder or a metric, rename the study or use a new cache directory.
 
 Dask distributed is the scale-out engine: :func:`dask_client` starts a ``LocalCluster``
 of worker processes (one thread each) or connects to a scheduler address, and closes what
@@ -28,16 +31,23 @@ import warnings
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
-from ..errors import SweepError
+from ..errors import MotionForceError, SweepError
 from .results import ResultTable, Row, RunCache, nan_row
 from .study import Study, Task
 
-__all__ = ["SweepResult", "dask_client", "run_study", "run_task"]
+__all__ = ["RunOutcome", "SweepResult", "dask_client", "run_study", "run_task"]
 
 
-def run_task(task: Task) -> Row:
+class RunOutcome(NamedTuple):
+    """What a worker returns: the run's row, and whether it may be cached (see above)."""
+
+    row: Row
+    cacheable: bool
+
+
+def run_task(task: Task) -> RunOutcome:
     """One run: build, simulate, measure; a raised exception becomes the failure reason."""
     start = time.perf_counter()
     metric_cols = [c for m in task.metrics for c in m.columns]
@@ -51,10 +61,11 @@ def run_task(task: Task) -> Row:
             for m in task.metrics:
                 values.update(m.measure(log, trial))
             row.update(values)
-            status, error = "ok", ""
+            status, error, cacheable = "ok", "", True
         except Exception as exc:  # a failed run is a row, not a crash of the sweep
             row.update(nan_row(metric_cols))
             status, error = "failed", f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+            cacheable = isinstance(exc, MotionForceError)
     kinds = sorted({w.category.__name__ for w in caught})
     row.update(
         status=status,
@@ -64,7 +75,7 @@ def run_task(task: Task) -> Row:
         version=task.version,
         key=task.key,
     )
-    return row
+    return RunOutcome(row, cacheable)
 
 
 def _lost(task: Task, exc: BaseException) -> Row:
@@ -157,7 +168,7 @@ def run_study(
     try:
         if executor is None:
             for task in pending:
-                done(task, run_task(task), True)
+                done(task, *run_task(task))
         elif _is_dask_client(executor):
             _run_dask(executor, pending, done)
         elif isinstance(executor, cf.Executor):
@@ -165,9 +176,10 @@ def run_study(
             for fut in cf.as_completed(futures):
                 task = futures[fut]
                 try:
-                    done(task, fut.result(), True)
+                    outcome = fut.result()
                 except Exception as exc:  # lost to the executor, not to the run's inputs
-                    done(task, _lost(task, exc), False)
+                    outcome = RunOutcome(_lost(task, exc), False)
+                done(task, *outcome)
         else:
             raise SweepError(
                 "executor must be None, a concurrent.futures.Executor or a distributed.Client, "
@@ -195,10 +207,11 @@ def _run_dask(client: Any, pending: list[Task], done: Callable[[Task, Row, bool]
     for fut in as_completed(list(futures)):
         task = futures[fut]
         try:
-            done(task, fut.result(), True)
+            outcome = fut.result()
         except Exception as exc:  # e.g. KilledWorker: lost too often, retried on a restart
-            done(task, _lost(task, exc), False)
+            outcome = RunOutcome(_lost(task, exc), False)
         fut.release()
+        done(task, *outcome)
 
 
 @contextlib.contextmanager
