@@ -5,6 +5,10 @@ runs in ``DIR/cache/`` (``--cache`` elsewhere) so that a killed sweep restarts w
 stopped, draws the study's ``[[plot]]`` figures as ``DIR/<kind>_<metric>_<x>[_<y>].png``,
 and prints a summary. ``--workers 0`` runs in this process without Dask.
 
+A run's cache key covers the study's name, the builder's name, the run's parameters and
+seed, the metrics and the package version, not the code: after editing a builder of your
+own, delete the cache directory (or rename the study).
+
 Exit codes: 0 every run succeeded, 1 some runs failed (they are rows of the table),
 2 a bad study file or option (nothing ran).
 """
