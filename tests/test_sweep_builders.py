@@ -135,3 +135,27 @@ def test_panda_surface_offset_puts_the_hand_on_the_raised_plane():
     log = b({"t_final": 0.03, "surface_offset": 0.002}, 0).simulate()
     z0 = _panda().state_at(_panda().q_ref).position[2]
     np.testing.assert_allclose(log.position[:, 2], z0 + 0.002, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("delay", [0, 1])
+def test_sensor_noise_gives_the_force_error_of_the_sampled_force_loop(delay):
+    # stiff contact, exact model, sampled: the force error obeys e_{k+1} = -K_F (e_{k-d} +
+    # n_{k-d}) with n the sensor noise projected on the (1-D, radial) force subspace, std
+    # sigma; each of the d + 1 interleaved sequences is an AR(1) process, so for any delay d
+    # the stationary RMS is K_F sigma / sqrt(1 - K_F^2)
+    kf, sigma = 0.5, 0.1
+    params = {"mode": "sampled", "t_final": 0.3, "substeps": 1, "kf": kf}
+    log = get_builder("planar_circle")(
+        {**params, "wrench_noise": sigma, "delay": delay}, 1
+    ).simulate()
+    steady = log.t >= 0.05
+    rms = np.sqrt(np.mean(np.sum(log.force_error[steady] ** 2, axis=1)))
+    assert rms == pytest.approx(kf * sigma / np.sqrt(1 - kf**2), rel=0.1)
+
+
+def test_sensor_model_needs_the_sampled_mode_and_is_refused_before_any_run():
+    from motionforce.sweep import ParameterSpace, Study
+
+    space = ParameterSpace(grid={"wrench_noise": [0.0, 0.1]})
+    with pytest.raises(StudyError, match='mode = "sampled"'):
+        Study("noise", "planar_circle", space, ["force_error"])

@@ -11,8 +11,9 @@ others reject them.
 
 Two builders are registered here, on the public core API, both cheap (a run is well under a
 second) and both on the package's constrained-dynamics :class:`~motionforce.Simulator`
-(which models masses, the surface's position and the gains, not friction, contact stiffness,
-noise or delay):
+(which models masses, the surface's position and the gains, not friction or a contact
+stiffness). Both take the simulation mode, and in sampled mode a force-sensor model
+(:class:`SensedController`): ``wrench_noise`` (seeded Gaussian, N) and ``delay`` (periods):
 
 * ``planar_circle``: the paper's 2-link planar arm (``l = 1`` m) keeping its tip inside the
   circle ``x^2 + y^2 = l^2 + ...``, ``y_D(t) = 0.5 l sin t``, radial force
@@ -33,6 +34,7 @@ from __future__ import annotations
 import functools
 import importlib
 import math
+from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -56,6 +58,7 @@ from .space import Value
 __all__ = [
     "Builder",
     "Param",
+    "SensedController",
     "Trial",
     "builder_names",
     "get_builder",
@@ -244,6 +247,56 @@ def get_builder(name: str) -> Builder:
     return obj
 
 
+# ------------------------------------------------------------------ sensor model
+class SensedController(MotionForceController):
+    """A controller fed by a modelled force sensor (for sampled-mode studies).
+
+    :meth:`compute` receives the wrench the plant exerts at the sample instant and hands
+    the law the one measured ``delay`` periods earlier (the first one while the buffer
+    fills), plus Gaussian noise of standard deviation ``noise`` (N or N m, independent per
+    workspace component) drawn from a generator seeded with ``seed``. :meth:`reset`
+    (called by ``Simulator.run``) empties the buffer and reseeds, so a run is reproducible.
+    Every other argument is :class:`~motionforce.MotionForceController`'s.
+    """
+
+    def __init__(
+        self, *args: Any, noise: float = 0.0, delay: int = 0, seed: int = 0, **kwargs: Any
+    ) -> None:
+        super().__init__(*args, **kwargs)
+        if not (math.isfinite(noise) and noise >= 0):
+            raise StudyError(f"sensor noise must be a standard deviation >= 0, got {noise!r}.")
+        if not isinstance(delay, int) or delay < 0:
+            raise StudyError(f"sensor delay must be an integer >= 0 periods, got {delay!r}.")
+        self._noise, self._delay, self._seed = float(noise), delay, int(seed)
+        self._buffer: deque[FloatArray] = deque()
+        self._rng = np.random.default_rng(self._seed)
+
+    def reset(self) -> None:
+        super().reset()
+        self._buffer.clear()
+        self._rng = np.random.default_rng(self._seed)
+
+    def compute(self, t: float, q: Any, v: Any, wrench: Any | None = None) -> FloatArray:
+        if wrench is None:
+            return super().compute(t, q, v, wrench)
+        self._buffer.append(np.array(wrench, dtype=float))
+        if len(self._buffer) > self._delay + 1:
+            self._buffer.popleft()
+        w = self._buffer[0]
+        if self._noise:
+            w = w + self._noise * self._rng.standard_normal(w.shape)
+        return super().compute(t, q, v, w)
+
+
+def _check_sensor(p: Mapping[str, Value]) -> None:
+    if p["mode"] != "sampled" and (p["wrench_noise"] != 0.0 or p["delay"] != 0):
+        raise StudyError(
+            f"wrench_noise = {p['wrench_noise']} and delay = {p['delay']} model the force "
+            'sensor of a sampled loop: set mode = "sampled" (the continuous mode has no '
+            "measurement instants)."
+        )
+
+
 # ------------------------------------------------------------------ shared parameters
 def _gain_params(pole: float, kf: float) -> dict[str, Param]:
     return {
@@ -259,7 +312,16 @@ def _sim_params(t_final: float, dt: float) -> dict[str, Param]:
         "dt": Param(dt, "RK4 step (continuous mode)", "s", low=1e-6, high=0.1),
         "control_period": Param(1e-3, "controller period (sampled mode)", "s", low=1e-6),
         "substeps": Param(4, "plant RK4 steps per control period (sampled mode)", "", low=1),
+        "wrench_noise": Param(
+            0.0, "std of seeded Gaussian noise on each measured wrench component", "N", low=0.0
+        ),
+        "delay": Param(0, "measurement delay of the force sensor", "periods", low=0),
     }
+
+
+def _sensor(p: Mapping[str, Value], seed: int) -> dict[str, Any]:
+    # the sensor's generator is apart from the initial-error one (same run seed)
+    return {"noise": float(p["wrench_noise"]), "delay": int(p["delay"]), "seed": seed + 1}
 
 
 def _simulator(ctrl: MotionForceController, p: Mapping[str, Value], **kw: Any) -> Simulator:
@@ -314,7 +376,7 @@ def _build_planar_circle(p: Mapping[str, Value], seed: int) -> Trial:
         g,
     )
     gains = Gains.from_poles([float(p["pole"])] * 3, kf=float(p["kf"]))
-    ctrl = MotionForceController(
+    ctrl = SensedController(
         model,
         Circle(radius=1.0, side="inside"),
         JointFunction(_planar_reference, 2),
@@ -322,6 +384,7 @@ def _build_planar_circle(p: Mapping[str, Value], seed: int) -> Trial:
         gains,
         partition=["joint2"],
         manifold_options={"auto_repartition": False},
+        **_sensor(p, seed),
     )
     surface = Circle(radius=1.0 + float(p["surface_offset"]), side="inside")
     rng = np.random.default_rng(seed)
@@ -361,6 +424,7 @@ register(
             **_sim_params(2.0, 2e-3),
         },
         "paper's planar arm on a circle (plant masses, model mass error, gains, offset)",
+        check=_check_sensor,
     )
 )
 
@@ -401,8 +465,13 @@ def _build_panda_plane(p: Mapping[str, Value], seed: int) -> Trial:
     plane, ref = _panda_reference(float(p["radius"]), float(p["duration"]))
     gains = Gains.from_poles([float(p["pole"])] * 3, kf=float(p["kf"]))
     force = float(p["force"])
-    ctrl = MotionForceController(
-        model, plane, ref, ConstraintForce(force, ramp_time=float(p["ramp_time"])), gains
+    ctrl = SensedController(
+        model,
+        plane,
+        ref,
+        ConstraintForce(force, ramp_time=float(p["ramp_time"])),
+        gains,
+        **_sensor(p, seed),
     )
     offset = float(p["surface_offset"])
     surface = Plane(point=plane.point + np.array([0.0, 0.0, offset]), normal=(0.0, 0.0, 1.0))
@@ -443,5 +512,6 @@ register(
             **_sim_params(0.3, 1e-3),
         },
         "Panda pressing on a plane along a circle (plant mass scale, gains, plane offset)",
+        check=_check_sensor,
     )
 )
