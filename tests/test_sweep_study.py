@@ -132,3 +132,11 @@ def test_run_key_is_the_same_in_another_process():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == run_key("s", "b", {"m": 3, "kf": 0.1}, 7, ["x"])
+
+
+def test_a_value_allowed_only_with_another_parameter_loads_with_it(tmp_path):
+    text = VALID.replace("t_final = 0.2", 't_final = 0.2\nmode = "sampled"\nwrench_noise = 0.1')
+    study = load_study(_write(tmp_path, text))
+    assert all(t.resolved["wrench_noise"] == 0.1 for t in study.tasks())
+    with pytest.raises(StudyError, match='mode = "sampled"'):
+        load_study(_write(tmp_path, VALID.replace("t_final = 0.2", "wrench_noise = 0.1")))

@@ -164,13 +164,18 @@ class Builder:
     doc: str = ""
     check: Callable[[Mapping[str, Value]], None] | None = None
 
-    def resolve(self, params: Mapping[str, Any]) -> dict[str, Value]:
-        """Every declared parameter: ``params`` checked, defaults for the rest.
+    def check_value(self, name: str, value: Any) -> Value:
+        """One parameter's value checked against its declaration (not the cross-parameter
+        ``check``, which needs every value).
 
         Raises:
             StudyError: a name the builder does not declare, or a bad value.
         """
-        unknown = [k for k in params if k not in self.parameters]
+        self._known([name])
+        return self.parameters[name].check(name, value)
+
+    def _known(self, names: Any) -> None:
+        unknown = [k for k in names if k not in self.parameters]
         if unknown:
             raise StudyError(
                 f"builder {self.name!r} has no parameter {unknown[0]!r}; it accepts "
@@ -178,6 +183,14 @@ class Builder:
                 "or contact stiffness on the constrained-dynamics Simulator) needs a builder "
                 "that declares it."
             )
+
+    def resolve(self, params: Mapping[str, Any]) -> dict[str, Value]:
+        """Every declared parameter: ``params`` checked, defaults for the rest.
+
+        Raises:
+            StudyError: a name the builder does not declare, or a bad value.
+        """
+        self._known(params)
         out: dict[str, Value] = {}
         for name, spec in self.parameters.items():
             out[name] = spec.check(name, params[name]) if name in params else spec.default

@@ -157,7 +157,7 @@ class Study:
         # every run's parameters are checked now, before any run starts
         for name, rng in self.space.sample.items():
             for bound in (rng.low, rng.high):
-                b.resolve({name: bound})
+                b.check_value(name, bound)
         tasks = tuple(self._task(p) for p in self.space.points())
         object.__setattr__(self, "_tasks", tasks)
         for plot in self.plots:
@@ -330,7 +330,7 @@ def load_study(path: str | os.PathLike[str]) -> Study:
 
     def check_value(field_name: str, name: str, value: Any) -> Value:
         try:
-            return builder.resolve({name: value})[name]
+            return builder.check_value(name, value)
         except StudyError as exc:
             raise _where(p, field_name, exc) from None
 
