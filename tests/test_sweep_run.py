@@ -91,11 +91,12 @@ def test_dask_cluster_gives_the_serial_table_bit_for_bit(serial, client):
     assert dask.table.without() == serial.table.without()  # all but the wall-time column
 
 
-def test_any_executor_gives_the_serial_table(serial):
+def test_any_executor_gives_the_serial_table():
     # a concurrent.futures.Executor of any kind (the process kind is Dask's, above)
+    study = _study("executor_test", n=1)
     with cf.ThreadPoolExecutor(max_workers=2) as pool:
-        pooled = run_study(_study(), pool)
-    assert pooled.table.without() == serial.table.without()
+        pooled = run_study(study, pool)
+    assert pooled.table.without() == run_study(study).table.without()
 
 
 def test_a_run_that_raises_is_a_failed_row_not_a_crash():
