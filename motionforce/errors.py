@@ -48,6 +48,8 @@ __all__ = [
     "PlantModelError",
     "PlantOptionError",
     "MissingDependencyError",
+    "StudyError",
+    "SweepError",
 ]
 
 
@@ -194,3 +196,14 @@ class PlantOptionError(MotionForceError, ValueError):
 class MissingDependencyError(MotionForceError, ImportError):
     """An optional dependency (e.g. ``mujoco``, extra ``motionforce[mujoco]``) is not
     installed."""
+
+
+# ---------------------------------------------------------------------- sweeps (issue 15)
+class StudyError(MotionForceError, ValueError):
+    """A study definition (a study file, a parameter space, a builder's parameters, a metric
+    name) that cannot be run; the message names the field. Raised before any run starts."""
+
+
+class SweepError(MotionForceError, RuntimeError):
+    """A sweep that cannot proceed as asked (a missing optional dependency, an executor that
+    cannot be reached, a cache directory that cannot be written)."""
