@@ -126,3 +126,16 @@ def test_add_subparser_wires_the_sweep_command(tmp_path):
         "o",
     )
     assert args.func is run_from_args
+
+
+def test_the_motionforce_command_runs_a_sweep(tmp_path, capsys):
+    from motionforce.apps.cli import main as motionforce_main
+
+    study = _study_file(tmp_path, "cli_top", "[0.0]", 0.2)
+    out = tmp_path / "out"
+    code = motionforce_main(
+        ["sweep", str(study), "--workers", "0", "--out", str(out)] + ["--no-progress", "--no-plots"]
+    )
+    assert code == 0
+    assert _counts(capsys.readouterr().out) == (2, 0, 0)
+    assert (out / "results.parquet").is_file()

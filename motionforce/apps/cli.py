@@ -14,6 +14,10 @@ Subcommands:
     One of the worked examples (:mod:`motionforce.apps.examples`): a real arm following a path
     on a surface while pressing on it, with its tracking and force figures.
 
+``sweep STUDY.toml --workers N [--scheduler ADDR] --out DIR``
+    A robustness or tuning study (:mod:`motionforce.sweep`): one simulation per point of the
+    study's parameter space, on a Dask cluster, into a resumable table and plots.
+
 Adding a subcommand takes two small functions: ``_cmd_NAME(args) -> int`` doing the work
 and ``_register_NAME(subparsers)`` declaring its arguments with
 ``parser.set_defaults(func=_cmd_NAME)``; then append ``_register_NAME`` to
@@ -300,6 +304,17 @@ def _register_example(subparsers: _Subparsers) -> None:
 
 
 _COMMANDS.append(_register_example)
+
+
+def _register_sweep(subparsers: _Subparsers) -> None:
+    # the study runner lives with its library (motionforce.sweep); importing its CLI loads
+    # neither Dask nor pyarrow, which it imports only when a study runs
+    from ..sweep.cli import add_subparser
+
+    add_subparser(subparsers)
+
+
+_COMMANDS.append(_register_sweep)
 
 
 # ---------------------------------------------------------------------- entry point
