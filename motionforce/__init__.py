@@ -12,7 +12,8 @@ applications (the paper reproduction, the worked examples' runner, the command l
 
 from . import constraints, conventions, errors, paths, timing
 from ._version import __version__
-from .controller import ControlOutput, MotionForceController
+from .control_output import ControlOutput
+from .controller import MotionForceController
 from .errors import (
     ForceReferenceWarning,
     MotionForceError,
@@ -21,6 +22,7 @@ from .errors import (
 )
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
 from .gains import Gains
+from .log import SimulationLog
 from .lti import lti_error_solution
 from .manifold import ConstraintManifold, ManifoldState, Partition
 from .references import (
@@ -34,7 +36,7 @@ from .references import (
     ZeroForce,
 )
 from .robot import Robot, RobotState, WorkspaceDynamics
-from .simulation import SimulationLog, Simulator
+from .simulation import Simulator
 from .task_space import TaskReference
 from .urdf_tools import planar_arm_urdf
 

@@ -30,14 +30,7 @@ from .errors import MotionForceError, NonFiniteError, ShapeError
 
 FloatArray = npt.NDArray[np.float64]
 
-# np.add.reduce directly: ndarray.sum adds a Python-level wrapper call per use
-_add_reduce = np.add.reduce
 _REAL_KINDS = ("i", "u", "f")
-
-
-def fast_sum(arr: FloatArray) -> float:
-    """Sum of all entries of a float array (NaN or inf if any entry is)."""
-    return float(_add_reduce(arr, None))
 
 
 def all_finite(arr: FloatArray) -> bool:
@@ -64,9 +57,14 @@ def as_real(
     *,
     error: type[MotionForceError] | None = None,
     hint: str = "",
+    expected: str = "",
 ) -> float:
     """Return ``value`` as a finite float or raise (``str``, ``bool``, ``complex``, ``None``
-    and NaN/inf are rejected)."""
+    and NaN/inf are rejected).
+
+    ``expected`` describes the value (e.g. ``"(the end time in seconds)"``) and ``hint``
+    is the fix; both go into the message.
+    """
     if type(value) is float and math.isfinite(value):  # fast path for the control loop
         return value
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
@@ -74,14 +72,14 @@ def as_real(
             value = value.item()
         else:
             raise (error or ShapeError)(
-                f"{name} must be a real number (int or float), got {_short(value)} of type "
-                f"{type(value).__name__}."
+                f"{name} must be a real number {expected or '(int or float)'}, got "
+                f"{_short(value)} of type {type(value).__name__}."
                 + (f" {hint}" if hint else " Pass a plain number, e.g. 0.5.")
             )
     x = float(value)
     if not math.isfinite(x):
         raise (error or NonFiniteError)(
-            f"{name} must be a finite number, got {x!r}."
+            f"{name} must be a finite number{(' ' + expected) if expected else ''}, got {x!r}."
             + (f" {hint}" if hint else " Replace the NaN or inf by a finite value.")
         )
     return x
@@ -98,15 +96,25 @@ def as_positive(
     error: type[MotionForceError] | None = None,
     allow_zero: bool = False,
     unit: str = "",
+    what: str = "",
+    example: str = "",
+    hint: str = "",
 ) -> float:
-    """A finite real ``> 0`` (``>= 0`` with ``allow_zero``) or raise ``error``."""
-    x = as_real(value, name, error=error)
+    """A finite real ``> 0`` (``>= 0`` with ``allow_zero``) or raise ``error``.
+
+    ``what`` says what the value is (``"the integration step in seconds"``), ``example`` a
+    good value (``"1e-3"``, the message then says ``Pass ... e.g. name=1e-3``); ``hint``
+    replaces that fix.
+    """
+    need = ">= 0" if allow_zero else "> 0"
+    expected = f"{need}{(' ' + unit) if unit else ''}{f' ({what})' if what else ''}"
+    sign = "non-negative" if allow_zero else "positive"
+    fix = hint or (
+        f"Pass a {sign} value, e.g. {name}={example}." if example else f"Pass a {sign} number."
+    )
+    x = as_real(value, name, error=error, expected=expected if what else "", hint=fix)
     if x < 0.0 or (x == 0.0 and not allow_zero):
-        need = ">= 0" if allow_zero else "> 0"
-        raise (error or ShapeError)(
-            f"{name} must be {need}{(' ' + unit) if unit else ''}, got {value!r}; "
-            f"pass a {'non-negative' if allow_zero else 'positive'} number."
-        )
+        raise (error or ShapeError)(f"{name} must be {expected}, got {x!r}. {fix}")
     return x
 
 
@@ -116,17 +124,40 @@ def as_int(
     *,
     minimum: int = 0,
     error: type[MotionForceError] | None = None,
+    what: str = "",
+    example: int | None = None,
 ) -> int:
-    """An integer ``>= minimum`` (``bool``, floats and strings are rejected)."""
+    """An integer ``>= minimum`` (``bool``, floats and strings are rejected).
+
+    ``what`` says what the value is, ``example`` a good value for the fix.
+    """
+    expected = f"an integer >= {minimum}{f' ({what})' if what else ''}"
+    good = max(minimum, 1) if example is None else example
+    fix = f"Pass an integer >= {minimum}, e.g. {name}={good}."
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         raise (error or ShapeError)(
-            f"{name} must be an integer >= {minimum}, got {_short(value)} of type "
-            f"{type(value).__name__}; pass e.g. {max(minimum, 1)}."
+            f"{name} must be {expected}, got {_short(value)} of type {type(value).__name__}. " + fix
         )
     n = int(value)
     if n < minimum:
-        raise (error or ShapeError)(f"{name} must be an integer >= {minimum}, got {n}.")
+        raise (error or ShapeError)(f"{name} must be {expected}, got {n}. {fix}")
     return n
+
+
+def as_choice(
+    value: Any,
+    name: str,
+    choices: tuple[str, ...],
+    *,
+    error: type[MotionForceError] | None = None,
+) -> str:
+    """One of the strings ``choices`` or raise ``error`` (the message lists them)."""
+    if not isinstance(value, str) or value not in choices:
+        listed = ", ".join(repr(c) for c in choices)
+        raise (error or ShapeError)(
+            f"{name} must be one of {listed}, got {_short(value)}. Pass e.g. {name}={choices[0]!r}."
+        )
+    return value
 
 
 def as_array(

@@ -1,7 +1,7 @@
 """Measurements of a simulated (or logged) run: error statistics, settling, the LTI law.
 
 Reusable by the paper reproduction, the worked examples and parameter studies. Every
-function takes a :class:`~motionforce.simulation.SimulationLog` (one row per logged
+function takes a :class:`~motionforce.log.SimulationLog` (one row per logged
 instant) or plain arrays, and returns plain floats or frozen records:
 
 * :class:`ErrorStats`: RMS and max of a non-negative error series over a time window;
@@ -35,8 +35,8 @@ import numpy.typing as npt
 from ._validation import FloatArray
 from .errors import AnalysisError
 from .gains import Gains
+from .log import SimulationLog
 from .lti import LTIErrorSolution, lti_error_solution
-from .simulation import SimulationLog
 
 __all__ = [
     "ErrorStats",

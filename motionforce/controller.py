@@ -32,7 +32,6 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -41,6 +40,7 @@ import pinocchio as pin
 
 from ._validation import ROBOT_HINT, FloatArray, all_finite, as_real, as_vector, require_instance
 from .constraints.base import Constraint
+from .control_output import ControlOutput
 from .errors import (
     ConstraintError,
     ForceReferenceWarning,
@@ -64,61 +64,11 @@ from .references import (
 from .robot import Robot, RobotState
 from .task_space import TaskReference
 
-__all__ = [
-    "ControlOutput",
-    "MotionForceController",
-]
+__all__ = ["MotionForceController"]
 
 
 _WRENCH_HINT = "(workspace components [force; torque])"
 _T_HINT = "Pass the time in s as a float, e.g. 0.001 (not a string or a bool)."
-
-
-@dataclass(slots=True)
-class ControlOutput:
-    """One evaluation of the control law; the torque is affine in the measured wrench.
-
-    A plain record (not frozen, for speed in the control loop): treat it as read-only.
-
-    ``tau = tau_free + wrench_gain @ omega_c`` for a measured wrench ``omega_c`` (k,).
-
-    Attributes:
-        t: time, s.
-        tau_free: torque for a zero measured wrench (nv,), N m / N.
-        wrench_gain: ``-J_E' Pi_f K_F Pi_f`` (nv, k).
-        e: motion error ``q1D - q1`` (l,) (eqn 4.18).
-        e_dot: ``q1D_d - qd1`` (l,).
-        integral: ``int e`` used (l,).
-        integral_rate: ``d/dt`` of the joint-space integral state (nv,): ``J_g e``.
-        u: ``q1D_dd + K_P e + K_D e_d + K_I int e`` (l,).
-        qdd_command: ``J_g u + accel_drift`` (nv,): the joint acceleration the law imposes.
-        wrench_desired: ``Pi_f omega_cD`` (k,).
-        wrench_desired_raw: ``omega_cD`` as the reference gave it (k,).
-        manifold: the manifold terms (None in free motion).
-    """
-
-    t: float
-    tau_free: FloatArray
-    wrench_gain: FloatArray
-    e: FloatArray
-    e_dot: FloatArray
-    integral: FloatArray
-    integral_rate: FloatArray
-    u: FloatArray
-    qdd_command: FloatArray
-    wrench_desired: FloatArray
-    wrench_desired_raw: FloatArray
-    manifold: ManifoldState | None
-
-    def torque(self, wrench: FloatArray) -> FloatArray:
-        """``tau`` for the measured wrench ``omega_c`` (k,)."""
-        return np.asarray(self.tau_free + self.wrench_gain @ wrench, dtype=float)
-
-    def force_error(self, wrench: FloatArray) -> FloatArray:
-        """``Pi_f omega_cD - Pi_f omega_c`` (k,)."""
-        if self.manifold is None:
-            return np.zeros_like(self.wrench_desired)
-        return np.asarray(self.wrench_desired - self.manifold.Pi_f @ wrench, dtype=float)
 
 
 class MotionForceController:
@@ -327,6 +277,11 @@ class MotionForceController:
     @property
     def robot(self) -> Robot:
         return self._robot
+
+    @property
+    def motion(self) -> MotionReference:
+        """The motion reference ``q_D(t)`` the controller tracks (read-only)."""
+        return self._motion
 
     @property
     def manifold(self) -> ConstraintManifold | None:

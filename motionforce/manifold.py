@@ -52,6 +52,8 @@ from .errors import (
 )
 from .robot import Robot, RobotState
 
+_T_HINT = "Pass the time in s as a float, e.g. 0.0."
+
 __all__ = [
     "ConstraintManifold",
     "ManifoldState",
@@ -273,6 +275,8 @@ class ConstraintManifold:
         self._constraint = constraint
         self._m = m
         self._nv = nv
+        self._hint_q = f"Pass a configuration of the robot {robot.name!r} (nq = {robot.nq})."
+        self._hint_v = f"Pass a velocity of the robot {robot.name!r} (nv = {nv})."
         self._auto = bool(auto_repartition)
         self._rep_thr = rep_thr
         self._sing_thr = sing_thr
@@ -655,7 +659,9 @@ class ConstraintManifold:
         self._last_scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
         return h, G @ J6
 
-    def solve(self, q: Any, t: float = 0.0, *, partition: Partition | None = None) -> FloatArray:
+    def solve(
+        self, q: npt.ArrayLike, t: float = 0.0, *, partition: Partition | None = None
+    ) -> FloatArray:
         """``q`` with its ``q2`` part replaced by ``g(q1, t)`` (eqns 3.3, 3.4'), by Newton.
 
         ``q`` is both the source of ``q1`` (kept) and the warm start of ``q2``.
@@ -665,8 +671,11 @@ class ConstraintManifold:
                 is out of reach with these ``q1``).
             SingularPartitionError: ``A2`` singular during the iteration.
         """
-        q = as_vector(q, self._robot.nq, "q")
-        t = as_real(t, "t")
+        q_, t_ = as_vector(q, self._robot.nq, "q", hint=self._hint_q), as_real(t, "t", hint=_T_HINT)
+        return self._solve(q_, t_, partition)
+
+    def _solve(self, q: FloatArray, t: float, partition: Partition | None) -> FloatArray:
+        """:meth:`solve` on checked inputs."""
         h, A = self._h_and_A(q, t)
         if partition is not None and not isinstance(partition, Partition):
             raise PartitionError(
@@ -716,7 +725,7 @@ class ConstraintManifold:
         )
 
     def project(
-        self, q: Any, t: float = 0.0, v: Any | None = None
+        self, q: npt.ArrayLike, t: float = 0.0, v: npt.ArrayLike | None = None
     ) -> tuple[FloatArray, FloatArray]:
         """Project an arbitrary configuration (and velocity) onto the manifold.
 
@@ -732,9 +741,12 @@ class ConstraintManifold:
             ConvergenceError: no configuration near ``q`` satisfies the constraint (for
                 example a plane out of reach); the message gives the remaining residual.
         """
-        q = as_vector(q, self._robot.nq, "q")
-        t = as_real(t, "t")
-        v = np.zeros(self._nv) if v is None else as_vector(v, self._nv, "v")
+        q_, t_ = as_vector(q, self._robot.nq, "q", hint=self._hint_q), as_real(t, "t", hint=_T_HINT)
+        v_ = np.zeros(self._nv) if v is None else as_vector(v, self._nv, "v", hint=self._hint_v)
+        return self._project(q_, t_, v_)
+
+    def _project(self, q: FloatArray, t: float, v: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`project` on checked inputs."""
         h, A = self._h_and_A(q, t)
         res = float(np.max(np.abs(h)))
         for _ in range(self._max_iter * 4):

@@ -1,4 +1,4 @@
-"""Plots of a :class:`~motionforce.simulation.SimulationLog` (matplotlib, headless).
+"""Plots of a :class:`~motionforce.log.SimulationLog` (matplotlib, headless).
 
 Each helper draws into a :class:`matplotlib.figure.Figure` and returns it; pass ``path`` to
 also save it (the format follows the file suffix, e.g. ``.png``, rendered by Agg). By
@@ -37,8 +37,8 @@ from matplotlib.figure import Figure
 from ._validation import FloatArray
 from .conventions import AXES
 from .errors import ShapeError
+from .log import SimulationLog
 from .lti import LTIErrorSolution
-from .simulation import SimulationLog
 
 __all__ = ["LOG_FLOOR", "plot_error_vs_lti", "plot_forces", "plot_path", "plot_residual"]
 

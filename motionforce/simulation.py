@@ -28,132 +28,39 @@ the controller's state or Data.
 
 from __future__ import annotations
 
-import csv
 import math
-import os
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ._validation import FloatArray, as_vector, fast_sum
+from ._validation import (
+    FloatArray,
+    all_finite,
+    as_choice,
+    as_int,
+    as_positive,
+    as_real,
+    as_vector,
+)
 from .constraints.base import Constraint
-from .controller import ControlOutput, MotionForceController
-from .conventions import AXES
+from .control_output import ControlOutput
+from .controller import MotionForceController
 from .errors import (
     ContactLostError,
     ContactWarning,
     SaturationWarning,
-    ShapeError,
     SimulationError,
     SimulationOptionError,
 )
+from .log import LogBuffer, SimulationLog, logged_rows
 from .manifold import ConstraintManifold
 from .robot import Robot
 
-__all__ = ["SimulationLog", "Simulator"]
-
-
-@dataclass
-class SimulationLog:
-    """Arrays of one simulation, one row per logged instant.
-
-    Attributes:
-        t: (N,) s.
-        q: (N, nq); v: (N, nv); tau: (N, nv) applied torque.
-        wrench: (N, k) contact wrench ``omega_c`` (ON the surface) with the applied torque.
-        wrench_measured: (N, k) what the controller was given (sampled mode: at the sample
-            instant, before the new torque; continuous mode: equal to ``wrench``).
-        wrench_desired: (N, k) ``Pi_f omega_cD`` at the actual pose.
-        e, e_dot, integral: (N, l) motion error, its rate, ``int e`` (eqn 4.18).
-        lam: (N, m) constraint multipliers (``omega_c = G' lambda``).
-        h: (N, m) constraint residual; hdot: (N, m) its rate.
-        motion_leak: (N,) ``|J' omega_c|`` (zero for a stiff contact, eqn 3.7).
-        position: (N, 3) end-effector origin, m.
-        dependent: (N, m) velocity indices of ``q2`` (changes when re-partitioned).
-        saturated: (N, nv) True where ``|tau|`` exceeded the plant's effort limit.
-        workspace: workspace axis names; joint_names: the plant's joints.
-    """
-
-    t: FloatArray
-    q: FloatArray
-    v: FloatArray
-    tau: FloatArray
-    wrench: FloatArray
-    wrench_measured: FloatArray
-    wrench_desired: FloatArray
-    e: FloatArray
-    e_dot: FloatArray
-    integral: FloatArray
-    lam: FloatArray
-    h: FloatArray
-    hdot: FloatArray
-    motion_leak: FloatArray
-    position: FloatArray
-    dependent: FloatArray
-    saturated: FloatArray
-    workspace: tuple[str, ...] = field(default=AXES)
-    joint_names: tuple[str, ...] = ()
-
-    @property
-    def saturation_count(self) -> int:
-        """Number of logged instants where at least one joint torque hit its limit."""
-        return int(np.count_nonzero(np.any(self.saturated, axis=1)))
-
-    @property
-    def force_error(self) -> FloatArray:
-        """``wrench_desired - wrench`` (N, k)."""
-        return self.wrench_desired - self.wrench
-
-    def columns(self) -> dict[str, FloatArray]:
-        """Named 1-D columns, in CSV order.
-
-        Leading columns: ``t, q1..qn, dq1..dqn, tau1..taun``, the measured wrench
-        ``f<axis>`` (``fx, fy, fz`` for forces, ``mx, my, mz`` for moments), the desired
-        wrench ``fd<axis>`` / ``md<axis>``, then ``e, de, int_e`` (numbered ``e1, ...`` when
-        ``l > 1``), then ``h``, ``lambda`` and ``motion_leak``.
-        """
-        cols: dict[str, FloatArray] = {"t": self.t}
-        nq, nv = self.q.shape[1], self.v.shape[1]
-        for i in range(nq):
-            cols[f"q{i + 1}"] = self.q[:, i]
-        for i in range(nv):
-            cols[f"dq{i + 1}"] = self.v[:, i]
-        for i in range(nv):
-            cols[f"tau{i + 1}"] = self.tau[:, i]
-        names = [("f" + a) if not a.startswith("r") else ("m" + a[1]) for a in self.workspace]
-        for j, n in enumerate(names):
-            cols[n] = self.wrench_measured[:, j]
-        for j, n in enumerate(names):
-            cols[n[0] + "d" + n[1:]] = self.wrench_desired[:, j]
-        l = self.e.shape[1]  # noqa: E741
-        sfx = [""] if l == 1 else [str(i + 1) for i in range(l)]
-        for i, s in enumerate(sfx):
-            cols["e" + s] = self.e[:, i]
-        for i, s in enumerate(sfx):
-            cols["de" + s] = self.e_dot[:, i]
-        for i, s in enumerate(sfx):
-            cols["int_e" + s] = self.integral[:, i]
-        m = self.h.shape[1]
-        for i in range(m):
-            cols["h" if m == 1 else f"h{i + 1}"] = self.h[:, i]
-        for i in range(m):
-            cols["lambda" if m == 1 else f"lambda{i + 1}"] = self.lam[:, i]
-        cols["motion_leak"] = self.motion_leak
-        return cols
-
-    def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Write :meth:`columns` as CSV with a header row (full float precision)."""
-        cols = self.columns()
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(list(cols))
-            data = np.column_stack(list(cols.values()))
-            for row in data:
-                w.writerow([repr(float(x)) for x in row])
+__all__ = ["Simulator"]
 
 
 # ---------------------------------------------------------------------- internal records
@@ -234,154 +141,25 @@ class _Stage:
     plant: _PlantTerms
 
 
-class _LogBuffer:
-    """The log arrays, allocated once for the run and filled one row at a time."""
-
-    __slots__ = (  # noqa: RUF023 - in SimulationLog's order
-        "row",
-        "t",
-        "q",
-        "v",
-        "tau",
-        "wrench",
-        "wrench_measured",
-        "wrench_desired",
-        "e",
-        "e_dot",
-        "integral",
-        "lam",
-        "h",
-        "hdot",
-        "motion_leak",
-        "position",
-        "dependent",
-        "saturated",
-    )
-
-    def __init__(self, rows: int, nq: int, nv: int, k: int, l: int, m: int, m_dep: int) -> None:  # noqa: E741
-        self.row = 0
-        self.t = np.zeros(rows)
-        self.q = np.zeros((rows, nq))
-        self.v = np.zeros((rows, nv))
-        self.tau = np.zeros((rows, nv))
-        self.wrench = np.zeros((rows, k))
-        self.wrench_measured = np.zeros((rows, k))
-        self.wrench_desired = np.zeros((rows, k))
-        self.e = np.zeros((rows, l))
-        self.e_dot = np.zeros((rows, l))
-        self.integral = np.zeros((rows, l))
-        self.lam = np.zeros((rows, m))
-        self.h = np.zeros((rows, m))
-        self.hdot = np.zeros((rows, m))
-        self.motion_leak = np.zeros(rows)
-        self.position = np.zeros((rows, 3))
-        self.dependent = np.zeros((rows, m_dep))
-        self.saturated = np.zeros((rows, nv), dtype=bool)
-
-    def to_log(self, workspace: tuple[str, ...], joint_names: tuple[str, ...]) -> SimulationLog:
-        n = self.row
-        return SimulationLog(
-            t=self.t[:n],
-            q=self.q[:n],
-            v=self.v[:n],
-            tau=self.tau[:n],
-            wrench=self.wrench[:n],
-            wrench_measured=self.wrench_measured[:n],
-            wrench_desired=self.wrench_desired[:n],
-            e=self.e[:n],
-            e_dot=self.e_dot[:n],
-            integral=self.integral[:n],
-            lam=self.lam[:n],
-            h=self.h[:n],
-            hdot=self.hdot[:n],
-            motion_leak=self.motion_leak[:n],
-            position=self.position[:n],
-            dependent=self.dependent[:n],
-            saturated=self.saturated[:n],
-            workspace=workspace,
-            joint_names=joint_names,
-        )
-
-
-def _logged_rows(n: int, every: int) -> int:
-    """Rows kept of steps ``0..n`` when logging every ``every``-th step and the last one."""
-    return n // every + 1 + (1 if n % every else 0)
-
-
-# ---------------------------------------------------------------------- option checks
-def _real_option(value: object, name: str, expected: str, fix: str) -> float:
-    """``value`` as a finite float; a bool, str, complex, None or non-finite value raises."""
-    if isinstance(value, bool | np.bool_) or not isinstance(
-        value, int | float | np.integer | np.floating
-    ):
-        raise SimulationOptionError(
-            f"{name} must be a real number {expected}, got {value!r} "
-            f"(type {type(value).__name__}). {fix}"
-        )
-    x = float(value)
-    if not math.isfinite(x):
-        raise SimulationOptionError(f"{name} must be a finite number {expected}, got {x!r}. {fix}")
-    return x
-
-
-def _positive_option(value: object, name: str, what: str, example: str) -> float:
-    expected = f"> 0 ({what})"
-    fix = f"Pass a positive value, e.g. {name}={example}."
-    x = _real_option(value, name, expected, fix)
-    if not x > 0.0:
-        raise SimulationOptionError(f"{name} must be {expected}, got {x!r}. {fix}")
-    return x
-
-
-def _int_option(value: object, name: str, what: str, example: str) -> int:
-    fix = f"Pass a positive integer, e.g. {name}={example}."
-    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
-        raise SimulationOptionError(
-            f"{name} must be an integer >= 1 ({what}), got {value!r} "
-            f"(type {type(value).__name__}). {fix}"
-        )
-    if value < 1:
-        raise SimulationOptionError(
-            f"{name} must be an integer >= 1 ({what}), got {value!r}. {fix}"
-        )
-    return int(value)
-
-
-def _choice_option(value: object, name: str, choices: tuple[str, ...]) -> str:
-    if not isinstance(value, str) or value not in choices:
-        listed = ", ".join(repr(c) for c in choices)
-        raise SimulationOptionError(
-            f"{name} must be one of {listed}, got {value!r}. Pass e.g. {name}={choices[0]!r}."
-        )
-    return value
-
-
-def _state_vector(value: ArrayLike, size: int, name: str, robot: Robot, what: str) -> FloatArray:
-    """``value`` as a finite float vector of ``size``: real numbers only (no str/bool/complex)."""
+def _start_hint(name: str, size: int, robot: Robot, what: str) -> str:
+    """The fix for a bad start-state vector: ``q0``/``v0``, or the reference's sample."""
     if name in ("q0", "v0"):
-        fix = (
+        return (
             f"Pass a real {what} vector of {size} entries for the robot {robot.name!r}, or "
             "omit q0 and v0 to start from the motion reference."
         )
-    else:
-        fix = (
-            f"Make the motion reference return a real {what} vector of {size} entries for "
-            f"the robot {robot.name!r}, or pass q0 and v0."
-        )
-    try:
-        arr = np.asarray(value)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a numeric vector; got {value!r} ({exc}). {fix}") from None
-    if arr.dtype.kind not in "iuf":
-        raise ShapeError(f"{name} must hold real numbers, got {value!r} (dtype {arr.dtype}). {fix}")
-    if arr.shape != (size,):
-        raise ShapeError(f"{name} must have shape ({size},), got shape {arr.shape}. {fix}")
-    return as_vector(arr, size, name).copy()
+    return (
+        f"Make the motion reference return a real {what} vector of {size} entries for "
+        f"the robot {robot.name!r}, or pass q0 and v0."
+    )
 
 
-def _all_finite(arr: FloatArray) -> bool:
-    """Overflow-safe finiteness: the sum is only a fast path (finite entries can sum to inf)."""
-    return math.isfinite(fast_sum(arr)) or bool(np.all(np.isfinite(arr)))
+def _state_vector(value: ArrayLike, size: int, name: str, robot: Robot, what: str) -> FloatArray:
+    """``value`` as a finite float vector of ``size`` (a copy), else ShapeError/NonFiniteError."""
+    return as_vector(value, size, name, hint=_start_hint(name, size, robot, what)).copy()
+
+
+_OPT = SimulationOptionError
 
 
 class Simulator:
@@ -456,42 +234,47 @@ class Simulator:
                 f"{type(plant).__name__}). Load it with Robot.from_urdf(...), or pass None to "
                 "simulate the controller's own robot."
             )
-        mode_ = _choice_option(mode, "mode", ("continuous", "sampled"))
-        check = _choice_option(contact_check, "contact_check", ("raise", "warn", "ignore"))
-        limits = _choice_option(torque_limits, "torque_limits", ("clip", "ignore"))
-        self._dt = _positive_option(dt, "dt", "the integration step in seconds", "1e-3")
-        self._Tc = _positive_option(
-            control_period, "control_period", "the controller period in seconds", "1e-3"
+        mode_ = as_choice(mode, "mode", ("continuous", "sampled"), error=_OPT)
+        check = as_choice(contact_check, "contact_check", ("raise", "warn", "ignore"), error=_OPT)
+        limits = as_choice(torque_limits, "torque_limits", ("clip", "ignore"), error=_OPT)
+        self._dt = as_positive(
+            dt, "dt", what="the integration step in seconds", example="1e-3", error=_OPT
         )
-        self._sub = _int_option(substeps, "substeps", "plant RK4 steps per period", "4")
-        a = _real_option(
+        self._Tc = as_positive(
+            control_period,
+            "control_period",
+            what="the controller period in seconds",
+            example="1e-3",
+            error=_OPT,
+        )
+        self._sub = as_int(
+            substeps, "substeps", minimum=1, what="plant RK4 steps per period", example=4,
+            error=_OPT,
+        )  # fmt: skip
+        self._a = as_positive(
             baumgarte,
             "baumgarte",
-            ">= 0 (the constraint stabilisation rate in 1/s)",
-            "Pass e.g. baumgarte=20.0, or 0.0 to disable the stabilisation.",
+            allow_zero=True,
+            what="the constraint stabilisation rate in 1/s",
+            hint="Pass e.g. baumgarte=20.0, or 0.0 to disable the stabilisation.",
+            error=_OPT,
         )
-        if a < 0.0:
-            raise SimulationOptionError(
-                f"baumgarte must be >= 0 (the constraint stabilisation rate in 1/s), got {a!r}: "
-                "a negative rate pushes the end-effector off the surface. Pass e.g. "
-                "baumgarte=20.0, or 0.0 to disable the stabilisation."
-            )
-        self._a = a
-        self._res_lim = _positive_option(
-            residual_limit, "residual_limit", "the largest admissible max|h|", "1e-6"
+        self._res_lim = as_positive(
+            residual_limit,
+            "residual_limit",
+            what="the largest admissible max|h|",
+            example="1e-6",
+            error=_OPT,
         )
-        pull = _real_option(
+        self._pull_tol = as_positive(
             pull_tolerance,
             "pull_tolerance",
-            ">= 0 (the largest admissible pull on the surface, N)",
-            "Pass e.g. pull_tolerance=1e-9.",
+            allow_zero=True,
+            unit="N",
+            what="the largest admissible pull on the surface",
+            example="1e-9",
+            error=_OPT,
         )
-        if pull < 0.0:
-            raise SimulationOptionError(
-                f"pull_tolerance must be >= 0 (the largest admissible pull on the surface, N), "
-                f"got {pull!r}. Pass e.g. pull_tolerance=1e-9."
-            )
-        self._pull_tol = pull
         r = controller.robot
         p = plant if plant is not None else r
         self._check_plant(p, r)
@@ -704,14 +487,25 @@ class Simulator:
                 "run() needs t_final, the end time in seconds; got None. Call e.g. "
                 "run(q0, v0, 2.0) or run(t_final=2.0)."
             )
-        t0_ = _real_option(t0, "t0", "(the start time in seconds)", "Pass e.g. t0=0.0.")
-        tf = _real_option(t_final, "t_final", "(the end time in seconds)", "Pass e.g. t_final=2.0.")
+        t0_ = as_real(
+            t0, "t0", expected="(the start time in seconds)", hint="Pass e.g. t0=0.0.", error=_OPT
+        )
+        tf = as_real(
+            t_final,
+            "t_final",
+            expected="(the end time in seconds)",
+            hint="Pass e.g. t_final=2.0.",
+            error=_OPT,
+        )
         if not tf > t0_:
             raise SimulationOptionError(
                 f"t_final = {tf!r} s must be after t0 = {t0_!r} s. Pass a later t_final, e.g. "
                 f"t_final={t0_ + 1.0!r}."
             )
-        every = _int_option(log_every, "log_every", "keep one row in this many steps", "1")
+        every = as_int(
+            log_every, "log_every", minimum=1, what="keep one row in this many steps", example=1,
+            error=_OPT,
+        )  # fmt: skip
         if progress is not None and not isinstance(progress, bool | np.bool_):
             raise SimulationOptionError(
                 f"progress must be True, False or None, got {progress!r}. Pass progress=True "
@@ -730,7 +524,7 @@ class Simulator:
             )
         q, v = self._initial_state(q0, v0, t0_)
         P = self._plant_terms(q, v, t0_)
-        if not (_all_finite(P.H) and _all_finite(P.Minv)):
+        if not (all_finite(P.H) and all_finite(P.Minv)):
             raise SimulationOptionError(
                 f"the plant's dynamics are not finite at the initial state (max |v0| = "
                 f"{float(np.max(np.abs(v))):.3g}): the velocity or configuration is far out "
@@ -748,7 +542,7 @@ class Simulator:
         ctrl = self._ctrl
         ctrl.reset()
         m_dep = self._m if ctrl.manifold is None else ctrl.robot.nv - ctrl.l
-        buf = _LogBuffer(_logged_rows(n, every), r.nq, r.nv, self._k, ctrl.l, self._m, m_dep)
+        buf = LogBuffer(logged_rows(n, every), r.nq, r.nv, self._k, ctrl.l, self._m, m_dep)
         bar = None
         if progress is None:
             progress = n > 5000 and sys.stderr.isatty()
@@ -793,13 +587,7 @@ class Simulator:
         if q0 is not None and v0 is not None:
             q = _state_vector(q0, r.nq, "q0", r, "configuration (nq)")
             return q, _state_vector(v0, r.nv, "v0", r, "velocity (nv)")
-        motion = getattr(self._ctrl, "motion", None)  # MotionForceController.motion
-        if motion is None:
-            raise SimulationOptionError(
-                "this controller does not expose its motion reference (controller.motion), so "
-                "the start cannot be taken from it; pass q0 and v0 explicitly."
-            )
-        ref = motion.sample(t0)
+        ref = self._ctrl.motion.sample(t0)
         q = _state_vector(ref.q, r.nq, "the motion reference's q_D(t0)", r, "configuration (nq)")
         v = _state_vector(ref.v, r.nv, "the motion reference's qd_D(t0)", r, "velocity (nv)")
         if self._constraint is None:
@@ -813,7 +601,7 @@ class Simulator:
 
     def _record(
         self,
-        buf: _LogBuffer,
+        buf: LogBuffer,
         t: float,
         q: FloatArray,
         v: FloatArray,
@@ -858,7 +646,7 @@ class Simulator:
         return _Stage(qdd, out.integral_rate, out.force_error(wrench), out, wrench, lam, tau, P)
 
     def _run_continuous(
-        self, q: FloatArray, v: FloatArray, t: float, n: int, buf: _LogBuffer, bar: Any, every: int
+        self, q: FloatArray, v: FloatArray, t: float, n: int, buf: LogBuffer, bar: Any, every: int
     ) -> None:
         model, dt = self._plant_model, self._dt
         Z = np.zeros(self._plant.nv)
@@ -896,7 +684,7 @@ class Simulator:
         return self._solve(self._plant_terms(q, v, t), tau, None).qdd
 
     def _run_sampled(
-        self, q: FloatArray, v: FloatArray, t: float, n: int, buf: _LogBuffer, bar: Any, every: int
+        self, q: FloatArray, v: FloatArray, t: float, n: int, buf: LogBuffer, bar: Any, every: int
     ) -> None:
         model = self._plant_model
         ctrl = self._ctrl

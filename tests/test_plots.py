@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 from motionforce.apps.paper import PaperConfig, arm_poses, circle_points, lti_solution, simulate
 from motionforce.errors import ShapeError
+from motionforce.log import SimulationLog
 from motionforce.lti import LTIErrorSolution
 from motionforce.plots import (
     LOG_FLOOR,
@@ -19,7 +20,6 @@ from motionforce.plots import (
     plot_path,
     plot_residual,
 )
-from motionforce.simulation import SimulationLog
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

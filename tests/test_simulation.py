@@ -483,21 +483,11 @@ def test_log_every_keeps_every_nth_step_and_the_last(planar: Robot) -> None:
 
 
 # ---------------------------------------------------------------------- default start state
-def _with_motion(ctrl: MotionForceController, ref: Any) -> MotionForceController:
-    """The controller, with ``ctrl.motion`` set if the controller does not expose it yet."""
-    if not hasattr(ctrl, "motion"):
-        ctrl.motion = ref  # type: ignore[attr-defined]
-    return ctrl
-
-
 def test_run_without_a_state_starts_at_the_reference_on_the_surface(planar: Robot) -> None:
     # the paper's reference lies on the circle, so the projected start is the reference
     ref = JointFunction(_paper_ref, 2)
-    ctrl = _with_motion(
-        MotionForceController(
-            planar, Circle(radius=L), ref, ConstraintForce(5.0), Gains.from_poles([-5, -5, -5])
-        ),
-        ref,
+    ctrl = MotionForceController(
+        planar, Circle(radius=L), ref, ConstraintForce(5.0), Gains.from_poles([-5, -5, -5])
     )
     log = Simulator(ctrl, dt=1e-3).run(t_final=0.002)
     q_d, v_d, _ = _paper_ref(0.0)
@@ -514,11 +504,8 @@ def _offset_ref(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("t0", [0.0, 0.7])
 def test_run_without_a_state_projects_an_off_surface_reference(planar: Robot, t0: float) -> None:
     ref = JointFunction(_offset_ref, 2)
-    ctrl = _with_motion(
-        MotionForceController(
-            planar, Circle(radius=L), ref, ConstraintForce(5.0), Gains.from_poles([-5, -5, -5])
-        ),
-        ref,
+    ctrl = MotionForceController(
+        planar, Circle(radius=L), ref, ConstraintForce(5.0), Gains.from_poles([-5, -5, -5])
     )
     log = Simulator(ctrl, dt=1e-3).run(t_final=t0 + 0.002, t0=t0)
     assert log.t[0] == t0
@@ -533,10 +520,7 @@ def test_run_without_a_state_projects_an_off_surface_reference(planar: Robot, t0
 
 def test_run_without_a_state_in_free_motion_starts_at_the_reference(planar: Robot) -> None:
     ref = JointFunction(_paper_ref, 2)
-    ctrl = _with_motion(
-        MotionForceController(planar, None, ref, ZeroForce(), Gains.from_poles([-5, -5, -5])),
-        ref,
-    )
+    ctrl = MotionForceController(planar, None, ref, ZeroForce(), Gains.from_poles([-5, -5, -5]))
     log = Simulator(ctrl, dt=1e-3).run(t_final=0.502, t0=0.5)
     q_d, v_d, _ = _paper_ref(0.5)
     np.testing.assert_allclose(log.q[0], q_d, rtol=0, atol=0)
@@ -622,10 +606,10 @@ RUN_CASES: list[tuple[dict[str, Any], type[Exception], str]] = [
     ({"progress": "yes"}, SimulationOptionError, r"progress must be True, False or None"),
     ({"q0": np.zeros(3)}, ShapeError, r"q0 must have shape \(2,\), got shape \(3,\)"),
     ({"v0": [[0.0, 0.0]]}, ShapeError, r"v0 must have shape \(2,\), got shape \(1, 2\)"),
-    ({"q0": ["1.0", "-2.0"]}, ShapeError, r"q0 must hold real numbers.*dtype <U"),
-    ({"q0": np.array([1.0 + 1j, -2.0])}, ShapeError, r"q0 must hold real numbers.*complex"),
-    ({"v0": [True, False]}, ShapeError, r"v0 must hold real numbers.*dtype bool"),
-    ({"v0": [0.0, [1.0, 2.0]]}, ShapeError, r"v0 must be a numeric vector"),
+    ({"q0": ["1.0", "-2.0"]}, ShapeError, r"q0 must be a real numeric vector .*got text.*Pass a"),
+    ({"q0": np.array([1.0 + 1j, -2.0])}, ShapeError, r"q0 must be a real .*got complex"),
+    ({"v0": [True, False]}, ShapeError, r"v0 must be a real numeric vector .*got booleans"),
+    ({"v0": [0.0, [1.0, 2.0]]}, ShapeError, r"v0 must be a real numeric vector.*omit q0 and v0"),
     ({"v0": [0.0, float("nan")]}, NonFiniteError, r"v0 contains a non-finite value"),
     ({"v0": None}, SimulationOptionError, r"q0 was given but v0 is None; pass both"),
     ({"v0": [1e200, 0.0]}, SimulationOptionError, r"not finite at the initial state.*1e\+200"),

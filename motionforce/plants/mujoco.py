@@ -55,8 +55,8 @@ from ..errors import (
     PlantOptionError,
     SaturationWarning,
 )
+from ..log import SimulationLog
 from ..robot import Robot
-from ..simulation import SimulationLog
 from .mjcf import EE_SITE, TOOL_GEOM, ContactSettings, HeightField, MjcfModel, Tool, build_mjcf
 
 try:

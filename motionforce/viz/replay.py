@@ -23,11 +23,11 @@ from typing import Any
 import numpy as np
 from meshcat.animation import Animation
 
-from .._validation import FloatArray
+from .._validation import FloatArray, as_positive
 from ..constraints.base import Constraint
 from ..errors import ShapeError
+from ..log import SimulationLog
 from ..robot import Robot
-from ..simulation import SimulationLog
 from .scene import ROOT, TRAIL_COLOR, Scene
 from .server import MeshcatServer, VisualizationError
 
@@ -43,11 +43,17 @@ def frame_rows(t: Any, fps: float, speed: float = 1.0) -> tuple[FloatArray, Floa
     """
     ts = np.asarray(t, dtype=float).reshape(-1)
     if ts.size == 0:
-        raise ShapeError("the log is empty: nothing to replay.")
-    if not (math.isfinite(fps) and fps > 0 and math.isfinite(speed) and speed > 0):
-        raise VisualizationError(
-            f"fps and speed must be positive, got fps={fps!r}, speed={speed!r}."
+        raise ShapeError(
+            "the log is empty (no rows): nothing to replay. Replay the log of a run that "
+            "took at least one step (Simulator.run with t_final > t0)."
         )
+    fps = as_positive(
+        fps, "fps", what="animation frames per second", example="30.0", error=VisualizationError
+    )
+    speed = as_positive(
+        speed, "speed", what="simulated seconds per animation second", example="1.0",
+        error=VisualizationError,
+    )  # fmt: skip
     duration = (ts[-1] - ts[0]) / speed
     n = math.floor(duration * fps + 1e-9) + 1
     wanted = ts[0] + speed * np.arange(n) / fps
@@ -60,13 +66,15 @@ def _check_log(log: SimulationLog, scene: Scene) -> None:
     robot = scene.robot
     if log.q.ndim != 2 or log.q.shape[1] != robot.nq:
         raise ShapeError(
-            f"log.q has shape {log.q.shape} but the scene's robot has nq={robot.nq}; replay "
-            "a log of this robot."
+            f"log.q has shape {log.q.shape} but the scene's robot {robot.name!r} has "
+            f"nq={robot.nq}; replay a log of this robot, or build the Scene with the robot "
+            "that made the log."
         )
     if tuple(log.workspace) != tuple(robot.workspace):
         raise ShapeError(
             f"the log's workspace {tuple(log.workspace)} differs from the robot's "
-            f"{tuple(robot.workspace)}."
+            f"{tuple(robot.workspace)}; build the Scene with the robot (and workspace) that "
+            "made the log."
         )
 
 
@@ -230,7 +238,8 @@ def write_replay_html(
             html = scene.static_html()
     else:
         raise VisualizationError(
-            f"write_replay_html needs a Scene or a Robot, got {type(scene_or_robot).__name__}."
+            f"write_replay_html needs a Scene or a Robot, got {type(scene_or_robot).__name__} "
+            f"({scene_or_robot!r:.80}). Pass the Scene you replayed on, or the Robot of the log."
         )
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html, encoding="utf-8")

@@ -22,7 +22,8 @@ from ..._validation import FloatArray
 from ...controller import MotionForceController
 from ...errors import InvalidReferenceError, ScenarioError
 from ...filters import LowPassWrenchFilter
-from ...simulation import SimulationLog, Simulator
+from ...log import SimulationLog
+from ...simulation import Simulator
 from .build import (
     Scenario,
     build_custom_surface,

@@ -25,9 +25,10 @@ from ...constraints.moving import Moving
 from ...controller import MotionForceController
 from ...errors import PaperConfigError, RobotModelError
 from ...gains import Gains
+from ...log import SimulationLog
 from ...references import JointFunction, WrenchFunction
 from ...robot import Robot
-from ...simulation import SimulationLog, Simulator
+from ...simulation import Simulator
 from ...urdf_tools import planar_arm_urdf
 
 __all__ = [

@@ -18,8 +18,8 @@ import numpy as np
 
 from ... import analysis
 from ...errors import MotionForceError
+from ...log import SimulationLog
 from ...lti import LTIErrorSolution
-from ...simulation import SimulationLog
 from .build import PaperConfig, desired_wrench, simulate
 
 __all__ = [

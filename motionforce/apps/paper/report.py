@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING, Any, TextIO
 import numpy as np
 
 from ..._validation import FloatArray
-from ...simulation import SimulationLog
+from ...log import SimulationLog
 from .._common import check_output_dir, json_ready, table
 from .build import PaperConfig, build_robots, desired_wrench, make_constraint, surface_centre
 from .measure import PaperResult, run_paper

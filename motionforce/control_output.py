@@ -1,0 +1,66 @@
+"""The record of one evaluation of the control law: :class:`ControlOutput`.
+
+:meth:`MotionForceController.evaluate <motionforce.MotionForceController.evaluate>` returns
+one, and :attr:`~motionforce.MotionForceController.last_output` keeps the last one of
+:meth:`~motionforce.MotionForceController.compute`. The torque is affine in the measured
+wrench (eqn 4.24), so a simulator can close the force loop exactly. Shapes and frames per
+:mod:`motionforce.conventions`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import FloatArray
+from .manifold import ManifoldState
+
+__all__ = ["ControlOutput"]
+
+
+@dataclass(slots=True)
+class ControlOutput:
+    """One evaluation of the control law; the torque is affine in the measured wrench.
+
+    A plain record (not frozen, for speed in the control loop): treat it as read-only.
+
+    ``tau = tau_free + wrench_gain @ omega_c`` for a measured wrench ``omega_c`` (k,).
+
+    Attributes:
+        t: time, s.
+        tau_free: torque for a zero measured wrench (nv,), N m / N.
+        wrench_gain: ``-J_E' Pi_f K_F Pi_f`` (nv, k).
+        e: motion error ``q1D - q1`` (l,) (eqn 4.18).
+        e_dot: ``q1D_d - qd1`` (l,).
+        integral: ``int e`` used (l,).
+        integral_rate: ``d/dt`` of the joint-space integral state (nv,): ``J_g e``.
+        u: ``q1D_dd + K_P e + K_D e_d + K_I int e`` (l,).
+        qdd_command: ``J_g u + accel_drift`` (nv,): the joint acceleration the law imposes.
+        wrench_desired: ``Pi_f omega_cD`` (k,).
+        wrench_desired_raw: ``omega_cD`` as the reference gave it (k,).
+        manifold: the manifold terms (None in free motion).
+    """
+
+    t: float
+    tau_free: FloatArray
+    wrench_gain: FloatArray
+    e: FloatArray
+    e_dot: FloatArray
+    integral: FloatArray
+    integral_rate: FloatArray
+    u: FloatArray
+    qdd_command: FloatArray
+    wrench_desired: FloatArray
+    wrench_desired_raw: FloatArray
+    manifold: ManifoldState | None
+
+    def torque(self, wrench: FloatArray) -> FloatArray:
+        """``tau`` for the measured wrench ``omega_c`` (k,)."""
+        return np.asarray(self.tau_free + self.wrench_gain @ wrench, dtype=float)
+
+    def force_error(self, wrench: FloatArray) -> FloatArray:
+        """``Pi_f omega_cD - Pi_f omega_c`` (k,)."""
+        if self.manifold is None:
+            return np.zeros_like(self.wrench_desired)
+        return np.asarray(self.wrench_desired - self.manifold.Pi_f @ wrench, dtype=float)
