@@ -175,3 +175,26 @@ def test_rejects_non_constraint() -> None:
 def test_rejects_zero_tolerances() -> None:
     with pytest.raises(ConstraintError, match="rtol >= 0 and atol >= 0, not both zero"):
         check_derivatives(Plane((0, 0, 0), (0, 0, 1)), rtol=0.0, atol=0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"samples": 0}, r"samples must be an integer >= 1 \(random samples\), got 0.*samples=8"),
+        ({"samples": 2.5}, r"samples must be an integer.*type float.*samples=8"),
+        ({"placement": "here"}, r"placement must be a pinocchio\.SE3 or None.*'here'.*Identity"),
+        ({"rtol": 0.0, "atol": 0.0}, r"not both zero; got rtol=0\.0, atol=0\.0\. Pass e\.g\."),
+        ({"step": -1.0}, r"step must be > 0 .*got -1\.0\. Pass a small positive step"),
+    ],
+)
+def test_check_derivatives_errors_name_the_value_and_the_fix(
+    kwargs: dict[str, object], match: str
+) -> None:
+    with pytest.raises(ConstraintError, match=match):
+        check_derivatives(Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), **kwargs)  # type: ignore[arg-type]
+
+
+def test_a_failed_check_says_how_to_fix_the_derivative() -> None:
+    report = check_derivatives(PlaneWithWrongDrift((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)))
+    with pytest.raises(DerivativeCheckError, match=r"(?s)drift.*Fix the analytic derivative"):
+        report.raise_if_failed()

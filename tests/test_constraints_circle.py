@@ -13,7 +13,7 @@ from _fd import (
 )
 
 from motionforce.constraints import Circle
-from motionforce.errors import ConstraintError
+from motionforce.errors import ConstraintError, ShapeError
 
 
 def _at(p) -> pin.SE3:
@@ -87,3 +87,20 @@ def test_bad_plane_is_rejected() -> None:
         ConstraintError, match=r"Circle plane must be one of \['xy', 'xz', 'yz'\], got 'zx'"
     ):
         Circle(radius=1.0, plane="zx")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"radius": 1.0, "plane": "ab"}, r"plane must be one of .*got 'ab'.*plane='xy'"),
+        ({"radius": 1.0, "side": "up"}, r"side must be .*got 'up'\. Pass e\.g\. side="),
+    ],
+)
+def test_circle_errors_name_the_value_and_the_fix(kwargs: dict[str, object], match: str) -> None:
+    with pytest.raises(ConstraintError, match=match):
+        Circle(**kwargs)  # type: ignore[arg-type]
+
+
+def test_a_radius_given_as_text_is_a_shape_error_with_the_fix() -> None:
+    with pytest.raises(ShapeError, match=r"Circle radius must be a real number.*'1'.*radius=0\.5"):
+        Circle(radius="1")  # type: ignore[arg-type]

@@ -255,3 +255,15 @@ def test_non_positive_drift_step_is_rejected() -> None:
 def test_zero_twist_on_a_stationary_surface_has_zero_drift() -> None:
     c = FunctionConstraint(ellipsoid, 1, stationary=True)
     np.testing.assert_array_equal(c.drift(pin.SE3.Identity(), 0.0, np.zeros(6)), [0.0])
+
+
+def test_function_constraint_errors_name_the_value_and_the_fix() -> None:
+    def h(M: pin.SE3, t: float) -> np.ndarray:
+        return np.array([M.translation[2]])
+
+    with pytest.raises(ConstraintError, match=r"m .* positive int, got 0\. Pass the length"):
+        FunctionConstraint(h, 0)
+    with pytest.raises(ConstraintError, match=r"jacobian must be a callable, got str.*Pass a"):
+        FunctionConstraint(h, 1, jacobian="G")  # type: ignore[arg-type]
+    with pytest.raises(ConstraintError, match=r"unilateral must be .*got \[True, False\]\. Pass"):
+        FunctionConstraint(h, 1, unilateral=[True, False])

@@ -171,3 +171,11 @@ def test_static_custom_motion_gives_the_inner_terms() -> None:
     terms, ref = Moving(plane, Still()).evaluate(M, 0.0, nu), plane.evaluate(M, 0.0, nu)
     for term in ("h", "G", "h_t", "drift"):
         np.testing.assert_allclose(getattr(terms, term), getattr(ref, term), rtol=0, atol=1e-15)
+
+
+def test_moving_errors_name_the_value_and_the_fix() -> None:
+    plane = Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+    with pytest.raises(ConstraintError, match=r"must be a Constraint.*'plane'.*Moving\(Plane"):
+        Moving("plane", Oscillation((0, 0, 1), 0.01, 3.0))  # type: ignore[arg-type]
+    with pytest.raises(ConstraintError, match=r"must be a RigidMotion.*got float.*Oscillation\("):
+        Moving(plane, 0.5)  # type: ignore[arg-type]

@@ -13,7 +13,7 @@ def check_radius_side(
     kind: str, radius: Any, side: str, sides: dict[str, str]
 ) -> tuple[float, str]:
     """Validate ``radius > 0`` (m) and ``side`` in ``sides`` (name -> meaning) or raise."""
-    r = as_scalar(radius, f"{kind} radius")
+    r = as_scalar(radius, f"{kind} radius", hint="Pass the radius in metres, e.g. radius=0.5.")
     names = list(sides)
     if r <= 0.0:
         raise ConstraintError(
@@ -22,7 +22,9 @@ def check_radius_side(
         )
     if side not in sides:
         options = " or ".join(f"'{k}' ({v})" for k, v in sides.items())
-        raise ConstraintError(f"{kind} side must be {options}, got {side!r}.")
+        raise ConstraintError(
+            f"{kind} side must be {options}, got {side!r}. Pass e.g. side={names[0]!r}."
+        )
     return r, side
 
 

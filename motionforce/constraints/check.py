@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .._validation import as_scalar, as_vector
+from .._validation import as_int, as_scalar, as_vector
 from ..errors import ConstraintError, DerivativeCheckError
 from .base import Constraint, FloatArray
 from .function import (
@@ -74,6 +74,9 @@ class DerivativeCheck:
             raise DerivativeCheckError(
                 f"Derivative check of {self.constraint} failed:\n  - "
                 + "\n  - ".join(self.failures)
+                + "\nFix the analytic derivative named above (its formula or its frame: "
+                "[pdot; omega] in LOCAL_WORLD_ALIGNED axes), or leave it out of the "
+                "FunctionConstraint so that finite differences are used."
             )
 
 
@@ -173,17 +176,21 @@ def check_derivatives(
         )
     if placement is not None and not isinstance(placement, pin.SE3):
         raise ConstraintError(
-            f"check_derivatives placement must be a pinocchio.SE3, got {type(placement).__name__}."
+            f"check_derivatives placement must be a pinocchio.SE3 or None, got "
+            f"{type(placement).__name__} ({placement!r:.80}). Pass e.g. pin.SE3.Identity(), or "
+            "None for random placements."
         )
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 1:
-        raise ConstraintError(f"check_derivatives samples must be a positive int, got {samples!r}.")
+    samples = as_int(
+        samples, "check_derivatives samples", minimum=1, what="random samples", example=8,
+        error=ConstraintError,
+    )  # fmt: skip
     t = as_scalar(t, "check_derivatives t")
     rtol = as_scalar(rtol, "check_derivatives rtol")
     atol = as_scalar(atol, "check_derivatives atol")
     if rtol < 0.0 or atol < 0.0 or rtol + atol == 0.0:
         raise ConstraintError(
             f"check_derivatives needs rtol >= 0 and atol >= 0, not both zero; got rtol={rtol!r}, "
-            f"atol={atol!r}."
+            f"atol={atol!r}. Pass e.g. rtol=1e-5, atol=1e-6 (the defaults)."
         )
     step = positive_step(step, "check_derivatives step")
     drift_step = positive_step(drift_step, "check_derivatives drift_step")

@@ -77,7 +77,10 @@ class Circle(RoundSurface):
             },
         )
         if plane not in _PLANES:
-            raise ConstraintError(f"Circle plane must be one of {sorted(_PLANES)}, got {plane!r}.")
+            raise ConstraintError(
+                f"Circle plane must be one of {sorted(_PLANES)}, got {plane!r}. Pass the two "
+                "world axes the circle lies in, e.g. plane='xy'."
+            )
         self._radius = r
         self._side = side
         self._plane = plane

@@ -73,7 +73,8 @@ def checked_output(
     except (TypeError, ValueError) as exc:  # ragged nested lists
         raise ConstraintOutputError(
             f"{what} must return a numeric array of shape {shape}; got {value!r:.120}{at()} "
-            f"({exc})."
+            f"({exc}). Return a flat list or numpy array of numbers (no ragged or nested "
+            "lists of different lengths)."
         ) from None
     if raw.dtype.kind not in "iuf":
         raise ConstraintOutputError(
@@ -171,7 +172,8 @@ def positive_step(step: Any, name: str) -> float:
     h = as_scalar(step, name)
     if h <= 0.0:
         raise ConstraintError(
-            f"{name} must be > 0 (m, rad and s of the finite differences), got {h!r}."
+            f"{name} must be > 0 (m, rad and s of the finite differences), got {h!r}. "
+            "Pass a small positive step, e.g. 1e-6, or omit it for the default."
         )
     return h
 
@@ -247,7 +249,8 @@ class FunctionConstraint(Constraint):
     ) -> None:
         if isinstance(m, bool) or not isinstance(m, (int, np.integer)) or m < 1:
             raise ConstraintError(
-                f"FunctionConstraint m (number of equations) must be a positive int, got {m!r}."
+                f"FunctionConstraint m (number of equations) must be a positive int, got {m!r}. "
+                "Pass the length of the vector h returns, e.g. m=1 for one surface."
             )
         for label, fn in (
             ("h", h),
@@ -258,7 +261,8 @@ class FunctionConstraint(Constraint):
             if fn is not None and not callable(fn):
                 raise ConstraintError(
                     f"FunctionConstraint {label} must be a callable, got {type(fn).__name__} "
-                    f"({fn!r})."
+                    f"({fn!r:.80}). Pass a function (e.g. a def or a lambda) taking the "
+                    "placement (pinocchio.SE3) and t, or None to use finite differences."
                 )
         if stationary and time_derivative is not None:
             raise ConstraintError(
@@ -285,7 +289,8 @@ class FunctionConstraint(Constraint):
         if len(flags) != self._m or not all(isinstance(f, (bool, np.bool_)) for f in flags):
             raise ConstraintError(
                 f"FunctionConstraint unilateral must be one bool or {self._m} bools (one per "
-                f"equation: True for a surface row), got {unilateral!r}."
+                f"equation: True for a surface row), got {unilateral!r}. Pass e.g. "
+                f"unilateral=True, or None for the default."
             )
         return tuple(bool(f) for f in flags)
 

@@ -258,7 +258,8 @@ class FunctionMotion(RigidMotion):
                 if not callable(fn):
                     raise ConstraintError(
                         f"FunctionMotion {label} must be a callable of t, got "
-                        f"{type(fn).__name__} ({fn!r})."
+                        f"{type(fn).__name__} ({fn!r:.80}). Pass a function of the time in s, "
+                        "e.g. lambda t: pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.01 * t]))."
                     )
         self._placement_fn = placement_fn
         self._velocity_fn = velocity_fn

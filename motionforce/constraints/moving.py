@@ -73,12 +73,14 @@ class Moving(Constraint):
         if not isinstance(constraint, Constraint):
             raise ConstraintError(
                 f"Moving constraint must be a Constraint (e.g. Plane(...)), got "
-                f"{type(constraint).__name__} ({constraint!r})."
+                f"{type(constraint).__name__} ({constraint!r:.80}). Pass the surface in its "
+                "own frame, e.g. Moving(Plane((0, 0, 0), (0, 0, 1)), Oscillation(...))."
             )
         if not isinstance(motion, RigidMotion):
             raise ConstraintError(
                 f"Moving motion must be a RigidMotion (Oscillation, Rotation, FunctionMotion "
-                f"or a subclass), got {type(motion).__name__} ({motion!r})."
+                f"or a subclass), got {type(motion).__name__} ({motion!r:.80}). Pass e.g. "
+                "Oscillation(direction=(0, 0, 1), amplitude=0.01, angular_frequency=3.14)."
             )
         self._c = constraint
         self._motion = motion
