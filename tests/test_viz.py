@@ -22,7 +22,6 @@ import sys
 import textwrap
 import threading
 import time
-import timeit
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -524,10 +523,14 @@ def test_scene_errors(recorder: Recorder, planar: Robot) -> None:
     bare = Robot.from_model(planar.model, "ee", workspace="xy")
     with pytest.raises(RobotModelError, match="no URDF"):
         Scene(bare, None, viewer=recorder.visualizer())
-    with pytest.raises(VisualizationError, match="viewer"):
+    with pytest.raises(VisualizationError, match=r"viewer must be .*got str.*Pass None to start"):
         Scene(planar, None, viewer="tcp://127.0.0.1:1")
-    with pytest.raises(VisualizationError, match="newtons_per_metre"):
+    with pytest.raises(VisualizationError, match=r"newtons_per_metre must be > 0.*=20\.0"):
         Scene(planar, None, viewer=recorder.visualizer(), newtons_per_metre=0.0)
+    with pytest.raises(VisualizationError, match=r"newtons_per_metre must be a real.*'x'"):
+        Scene(planar, None, viewer=recorder.visualizer(), newtons_per_metre="x")  # type: ignore[arg-type]
+    with pytest.raises(VisualizationError, match=r"camera must be .*got 'top'.*camera=\("):
+        Scene(planar, None, viewer=recorder.visualizer(), camera="top")
     scene = Scene(planar, None, viewer=recorder.visualizer())
     with pytest.raises(ShapeError):
         scene.display([0.0, 0.0], wrench=[1.0, 2.0, 3.0])
@@ -631,24 +634,122 @@ def test_write_replay_html_is_standalone(tmp_path: Path, planar: Robot) -> None:
 
 
 # ---------------------------------------------------------------------- live view
-def test_live_view_rate_limit(recorder: Recorder, planar: Robot) -> None:
+class _FakeClock:
+    """A wall clock that reads the times it is given (s)."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_live_view_sends_at_most_once_per_period(recorder: Recorder, planar: Robot) -> None:
     scene = Scene(planar, Circle(radius=1.0), viewer=recorder.visualizer(), camera=None)
-    live = LiveView(scene, rate_hz=20.0)
+    clock = _FakeClock()
+    # times in binary fractions of a second, so that the sums are exact
+    live = LiveView(scene, rate_hz=16.0, clock=clock)  # one send per 62.5 ms at most
     q = np.array([np.pi / 3, -2 * np.pi / 3])
-    start = time.perf_counter()
-    calls = 0
-    while time.perf_counter() - start < 0.25:
-        live.update(0.0, q, [5.0, 0.0], [5.0, 0.0])
-        calls += 1
-    assert calls > 1000
-    assert 4 <= live.sends <= 7  # 20 Hz over 0.25 s: first call, then every 50 ms
-    assert live.flush() and not live.flush()
+    sent = []
+    for i in range(257):  # 1024 Hz for 0.25 s
+        clock.now = i / 1024
+        if live.update(0.0, q, [5.0, 0.0], [5.0, 0.0]):
+            sent.append(i)
+    # the first call, then the first call at or after 62.5 ms past the previous send
+    assert sent == [0, 64, 128, 192, 256]
+    assert live.sends == 5
+    assert not live.flush()  # the last call was sent: nothing pending
+    clock.now = 0.26
+    assert not live.update(0.0, q)  # skipped (10 ms after the last send) ...
+    assert live.flush() and not live.flush()  # ... and sent by flush, once
+    assert live.sends == 6
+    clock.now = 0.32  # 60 ms after the flush: the flush restarted the period
+    assert not live.update(0.0, q)
+    clock.now = 0.33
+    assert live.update(0.0, q)
     assert "/meshcat/motionforce/trail/line" in recorder.paths("set_object")
-    idle = LiveView(scene, rate_hz=1e-3)  # after its first send, every call is skipped
-    assert idle.update(0.0, q) and not idle.update(0.0, q)
-    n = 100_000
-    per_call = min(timeit.repeat(lambda: idle.update(0.0, q), number=n, repeat=5)) / n
-    assert per_call < 1e-6, f"a skipped update costs {per_call * 1e6:.2f} us"
+
+
+def test_live_view_skips_irregular_calls_inside_a_period(recorder: Recorder, planar: Robot) -> None:
+    scene = Scene(planar, Circle(radius=1.0), viewer=recorder.visualizer(), camera=None)
+    clock = _FakeClock()
+    live = LiveView(scene, rate_hz=10.0, clock=clock)  # 100 ms period
+    q = np.array([0.1, 0.2])
+    times = [0.0, 0.03, 0.099, 0.1, 0.15, 0.25, 0.2501, 0.7]
+    sent = []
+    for t in times:
+        clock.now = t
+        sent.append(live.update(t, q))
+    assert sent == [True, False, False, True, False, True, False, True]
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"rate_hz": 0.0}, r"rate_hz must be > 0 .*got 0\.0.*rate_hz=30\.0"),
+        ({"rate_hz": "fast"}, r"rate_hz must be a real number.*'fast'.*rate_hz=30\.0"),
+        ({"rate_hz": float("nan")}, r"rate_hz must be a finite number.*nan"),
+        ({"max_trail_points": 1}, r"max_trail_points must be an integer >= 2.*got 1.*=2000"),
+        ({"max_trail_points": 2.5}, r"max_trail_points must be an integer.*type float"),
+        ({"clock": 1.0}, r"clock must be a function.*1\.0.*clock=time\.perf_counter"),
+    ],
+)
+def test_live_view_rejects_a_bad_option(
+    recorder: Recorder, planar: Robot, options: dict[str, Any], match: str
+) -> None:
+    scene = Scene(planar, Circle(radius=1.0), viewer=recorder.visualizer(), camera=None)
+    with pytest.raises(VisualizationError, match=match):
+        LiveView(scene, **options)
+
+
+def test_live_view_reset_trail(recorder: Recorder, planar: Robot) -> None:
+    scene = Scene(planar, Circle(radius=1.0), viewer=recorder.visualizer(), camera=None)
+    clock = _FakeClock()
+    live = LiveView(scene, rate_hz=20.0, clock=clock)
+    for i in range(3):
+        clock.now = 0.1 * i
+        live.update(0.0, np.array([0.1 * i, 0.2]))
+    line = "/meshcat/motionforce/trail/line"
+
+    def drawn() -> int:
+        return sum(1 for c, p, _ in recorder.commands if c == "set_object" and p == line)
+
     live.reset_trail()
-    with pytest.raises(VisualizationError, match="rate_hz"):
-        LiveView(scene, rate_hz=0.0)
+    assert "/meshcat/motionforce/trail" in recorder.paths("delete")
+    before = drawn()
+    clock.now = 1.0
+    assert live.update(0.0, np.array([0.5, 0.2]))
+    assert drawn() == before  # one point after the reset: no line yet
+    clock.now = 1.1
+    assert live.update(0.0, np.array([0.6, 0.2]))
+    assert drawn() == before + 1
+
+
+@pytest.mark.parametrize(
+    ("fps", "speed", "match"),
+    [
+        (0.0, 1.0, r"fps must be > 0 \(animation frames per second\), got 0\.0.*fps=30\.0"),
+        ("30", 1.0, r"fps must be a real number.*'30'.*type str"),
+        (30.0, -1.0, r"speed must be > 0 .*got -1\.0.*speed=1\.0"),
+    ],
+)
+def test_frame_rows_errors_name_the_value_and_the_fix(fps: Any, speed: Any, match: str) -> None:
+    with pytest.raises(VisualizationError, match=match):
+        frame_rows(np.linspace(0.0, 1.0, 11), fps, speed)
+
+
+def test_frame_rows_of_an_empty_log_says_what_to_do() -> None:
+    with pytest.raises(ShapeError, match=r"log is empty .*at least one step"):
+        frame_rows(np.zeros(0), 30.0)
+
+
+def test_sample_zero_set_errors_name_the_value_and_the_fix() -> None:
+    def plane(p: np.ndarray) -> float:
+        return float(p[2])
+
+    with pytest.raises(VisualizationError, match=r"resolution must be an integer >= 2.*got 1\."):
+        sample_zero_set(plane, np.zeros((1, 3)), resolution=1)
+    with pytest.raises(VisualizationError, match=r"resolution must be an integer.*type str"):
+        sample_zero_set(plane, np.zeros((1, 3)), resolution="9")  # type: ignore[arg-type]
+    with pytest.raises(ShapeError, match=r"at least one anchor point, got none\. Pass points"):
+        sample_zero_set(plane, np.zeros((0, 3)))

@@ -3,9 +3,9 @@
 :class:`LiveView` wraps a :class:`~motionforce.viz.Scene`. Call :meth:`LiveView.update` at
 every step of your loop (control loop, simulation, log playback); it sends to meshcat only
 when ``1 / rate_hz`` seconds of wall time have passed since the last send, and otherwise
-returns after one clock read and one comparison (well under a microsecond; the test suite
-measures it). A send costs one ZeroMQ round trip per robot geometry plus six for the arrows
-(about 0.1 ms each), so at 30 Hz the display takes a few per cent of one core at most.
+returns after one clock read and one comparison (well under a microsecond). A send costs
+one ZeroMQ round trip per robot geometry plus six for the arrows (about 0.1 ms each), so at
+30 Hz the display takes a few per cent of one core at most.
 
 Example, in your own loop (a real arm, or your own plant)::
 
@@ -23,12 +23,13 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from .._validation import FloatArray, as_vector
+from .._validation import FloatArray, as_int, as_positive, as_vector
 from .scene import Scene
 from .server import VisualizationError
 
@@ -42,10 +43,13 @@ class LiveView:
         scene: where to draw.
         rate_hz: largest number of sends per second of wall time (> 0).
         trail: append the end-effector position at each send and redraw the trail.
-        max_trail_points: keep the trail to its last points (each send redraws it).
+        max_trail_points: keep the trail to its last points (each send redraws it), >= 2.
+        clock: the wall clock, s (default :func:`time.perf_counter`); any monotonic
+            function of no arguments, e.g. a fake clock in a test.
 
     Raises:
-        VisualizationError: ``rate_hz`` not positive.
+        VisualizationError: ``rate_hz`` not a positive number, ``max_trail_points`` not an
+            integer >= 2, ``clock`` not callable.
     """
 
     def __init__(
@@ -55,17 +59,34 @@ class LiveView:
         *,
         trail: bool = True,
         max_trail_points: int = 2000,
+        clock: Callable[[], float] = time.perf_counter,
     ) -> None:
-        rate = float(rate_hz)
-        if not (math.isfinite(rate) and rate > 0):
+        rate = as_positive(
+            rate_hz,
+            "rate_hz",
+            what="the largest number of sends per second",
+            example="30.0",
+            error=VisualizationError,
+        )
+        keep = as_int(
+            max_trail_points,
+            "max_trail_points",
+            minimum=2,
+            what="the trail points kept",
+            example=2000,
+            error=VisualizationError,
+        )
+        if not callable(clock):
             raise VisualizationError(
-                f"rate_hz must be a positive number of sends per second, got {rate_hz!r}."
+                f"clock must be a function of no arguments returning seconds, got {clock!r} "
+                f"(type {type(clock).__name__}). Pass e.g. clock=time.perf_counter, or omit it."
             )
+        self._clock = clock
         self._scene = scene
         self._period = 1.0 / rate
         self._next = -math.inf
         self._trail_on = bool(trail)
-        self._max = max(2, int(max_trail_points))
+        self._max = keep
         self._trail: list[FloatArray] = []
         self._pending: tuple[float, Any, Any, Any] | None = None
         self.sends = 0
@@ -94,7 +115,7 @@ class LiveView:
             wrench, wrench_desired: measured and desired wrenches ON the surface,
                 workspace components (N, N m), or None (no arrow).
         """
-        now = time.perf_counter()
+        now = self._clock()
         if now < self._next:
             self._pending = (t, q, wrench, wrench_desired)
             return False
@@ -113,7 +134,7 @@ class LiveView:
             return False
         t, q, wrench, wrench_desired = self._pending
         self._pending = None
-        self._next = time.perf_counter() + self._period
+        self._next = self._clock() + self._period
         self._send(t, q, wrench, wrench_desired)
         return True
 

@@ -30,7 +30,7 @@ import numpy.typing as npt
 import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
-from .._validation import FloatArray, as_vector
+from .._validation import FloatArray, as_positive, as_vector
 from ..constraints.base import Constraint
 from ..errors import RobotModelError, ShapeError
 from ..robot import Robot
@@ -125,10 +125,13 @@ class Scene:
                 f"geometry must be 'visual' or 'collision', got {geometry!r}; 'collision' is "
                 "lighter for static HTML exports."
             )
-        if not float(newtons_per_metre) > 0:
-            raise VisualizationError(
-                f"newtons_per_metre must be > 0 (N per metre of arrow), got {newtons_per_metre!r}."
-            )
+        newtons_per_metre = as_positive(
+            newtons_per_metre,
+            "newtons_per_metre",
+            what="N per metre of arrow",
+            example="20.0",
+            error=VisualizationError,
+        )
         self._robot = robot
         self._constraint = constraint
         self._geometry_kind = geometry
@@ -148,7 +151,8 @@ class Scene:
         else:
             raise VisualizationError(
                 f"viewer must be None, a MeshcatServer or a meshcat.Visualizer, got "
-                f"{type(viewer).__name__}."
+                f"{type(viewer).__name__} ({viewer!r:.80}). Pass None to start a local "
+                "server, or a MeshcatServer() you keep open."
             )
         try:
             self._build(geom, q, float(t), points, times, trail, arrow_radius, surface_extent)
@@ -158,7 +162,8 @@ class Scene:
                 self.set_camera(camera)
             elif camera is not None:
                 raise VisualizationError(
-                    f"camera must be 'auto', None or a position (3,) in metres, got {camera!r}."
+                    f"camera must be 'auto', None or a position (3,) in metres, got {camera!r}. "
+                    "Pass e.g. camera=(1.5, 1.5, 1.0), or 'auto' to frame the robot."
                 )
         except BaseException:
             self.close()
@@ -367,7 +372,10 @@ class Scene:
         """Draw the end-effector path ``points`` (N, 3) (m) as a yellow line."""
         P = np.asarray(points, dtype=float)
         if P.ndim != 2 or P.shape[1] != 3:
-            raise ShapeError(f"trail points must be an (N, 3) array, got shape {P.shape}.")
+            raise ShapeError(
+                f"trail points must be an (N, 3) array, got shape {P.shape}. Pass positions "
+                "in metres, one row per point (e.g. log.position)."
+            )
         self._root["trail"].delete()
         if len(P) < 2:
             return

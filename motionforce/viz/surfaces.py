@@ -57,7 +57,7 @@ import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
-from .._validation import FloatArray
+from .._validation import FloatArray, as_int
 from ..constraints import (
     AxisAlignment,
     Circle,
@@ -159,7 +159,9 @@ def mesh_geometry(vertices: Any, faces: Any) -> Any:
     F = np.asarray(faces, dtype=np.int64)
     if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3:
         raise ShapeError(
-            f"mesh_geometry needs (V, 3) vertices and (F, 3) faces, got {V.shape} and {F.shape}."
+            f"mesh_geometry needs (V, 3) vertices and (F, 3) faces, got {V.shape} and "
+            f"{F.shape}. Pass vertex positions in metres and integer vertex indices, one row "
+            "per triangle."
         )
     normals = np.zeros_like(V)
     if len(F):
@@ -191,7 +193,10 @@ def tube_mesh(
     """
     P = np.asarray(points, dtype=float)
     if P.ndim != 2 or P.shape[1] != 3 or len(P) < 2:
-        raise ShapeError(f"tube_mesh needs (N >= 2, 3) points, got shape {P.shape}.")
+        raise ShapeError(
+            f"tube_mesh needs (N >= 2, 3) points, got shape {P.shape}. Pass at least two "
+            "positions in metres, one row per point."
+        )
     n = len(P)
     tangents = np.empty_like(P)
     if closed:
@@ -405,12 +410,14 @@ def sample_zero_set(
     """
     P = np.asarray(points, dtype=float).reshape(-1, 3)
     if len(P) == 0:
-        raise ShapeError("sample_zero_set needs at least one anchor point.")
-    if int(resolution) < 2:
-        raise VisualizationError(
-            f"resolution must be >= 2 grid nodes per side, got {resolution!r}."
+        raise ShapeError(
+            "sample_zero_set needs at least one anchor point, got none. Pass points near the "
+            "surface in metres, e.g. log.position."
         )
-    res = int(resolution)
+    res = as_int(
+        resolution, "resolution", minimum=2, what="grid nodes per side", example=41,
+        error=VisualizationError,
+    )  # fmt: skip
     step = 1e-4
     sel = P[np.unique(np.linspace(0, len(P) - 1, min(len(P), 25)).round().astype(int))]
     grads = np.zeros((len(sel), 3))
@@ -521,14 +528,18 @@ def surface_parts(
     if points is not None:
         P = np.asarray(points, dtype=float)
         if P.ndim != 2 or P.shape[1] != 3:
-            raise ShapeError(f"points must be an (N, 3) array of positions, got {P.shape}.")
+            raise ShapeError(
+                f"points must be an (N, 3) array of positions, got shape {P.shape}. Pass "
+                "positions in metres, one row per point (e.g. log.position)."
+            )
     T = None
     if times is not None:
         T = np.asarray(times, dtype=float).reshape(-1)
         if P is None or T.shape[0] != P.shape[0]:
             raise ShapeError(
                 f"times must have one entry per point: got {T.shape[0]} times for "
-                f"{0 if P is None else P.shape[0]} points."
+                f"{0 if P is None else P.shape[0]} points. Pass the times of the points "
+                "(e.g. log.t with log.position), or times=None."
             )
     R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float).reshape(3, 3)
     builder = _Builder(P, T, float(t), extent, R, resolution)
