@@ -150,7 +150,7 @@ def run_ideal(case: CircleCase, t_final: float) -> Figures:
 
 
 def run_mujoco(case: CircleCase, t_final: float, friction: float = 0.0) -> Figures:
-    from motionforce.plants.mjcf import ContactSettings, ToolSphere
+    from motionforce.plants import ContactSettings, ToolSphere
     from motionforce.plants.mujoco import MujocoPlant
 
     if friction > 0.0:

@@ -20,16 +20,8 @@ from motionforce.constraints import (
     Sphere,
 )
 from motionforce.errors import PlantModelError, PlantOptionError
-from motionforce.plants.mjcf import (
-    EE_SITE,
-    TOOL_GEOM,
-    ContactSettings,
-    HeightField,
-    JointMap,
-    ToolFace,
-    ToolSphere,
-    build_mjcf,
-)
+from motionforce.plants.contact import ContactSettings, HeightField, ToolFace, ToolSphere
+from motionforce.plants.mjcf import EE_SITE, TOOL_GEOM, JointMap, build_mjcf
 
 mujoco = pytest.importorskip("mujoco")
 

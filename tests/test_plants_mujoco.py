@@ -23,7 +23,7 @@ from motionforce.errors import ContactLostError, ContactWarning, PlantOptionErro
 
 mujoco = pytest.importorskip("mujoco")
 
-from motionforce.plants.mjcf import ContactSettings  # noqa: E402
+from motionforce.plants import ContactSettings  # noqa: E402
 from motionforce.plants.mujoco import MujocoLog, MujocoPlant, run_on_mujoco  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -19,7 +19,7 @@ import pytest
 
 from motionforce import Robot
 from motionforce.constraints import Constraint, Moving, Oscillation, Plane, Sphere
-from motionforce.plants.mjcf import ContactSettings, ToolSphere
+from motionforce.plants import ContactSettings, ToolSphere
 
 mujoco = pytest.importorskip("mujoco")
 

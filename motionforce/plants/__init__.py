@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .mjcf import ContactSettings, HeightField, MjcfModel, ToolFace, ToolSphere, build_mjcf
+from .contact import ContactSettings, HeightField, ToolFace, ToolSphere
+from .mjcf import MjcfModel, build_mjcf
 
 __all__ = [
     "ContactSettings",

@@ -35,15 +35,13 @@ dynamics); views use the Pinocchio geometry through :mod:`motionforce.viz`.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pinocchio as pin
 
-from .._validation import FloatArray, as_vector
+from .._validation import FloatArray
 from ..constraints import (
     AxisAlignment,
     Circle,
@@ -59,16 +57,10 @@ from ..constraints import (
 from ..constraints.motion import RigidMotion
 from ..errors import PlantModelError, PlantOptionError
 from ..robot import Robot
+from ._xml import num, positive, vec
+from .contact import ContactSettings, HeightField, Tool, ToolFace, ToolSphere
 
-__all__ = [
-    "ContactSettings",
-    "HeightField",
-    "JointMap",
-    "MjcfModel",
-    "ToolFace",
-    "ToolSphere",
-    "build_mjcf",
-]
+__all__ = ["JointMap", "MjcfModel", "build_mjcf"]
 
 #: MuJoCo names of the generated elements.
 EE_SITE = "mf_ee"
@@ -86,277 +78,10 @@ _UNBOUNDED = {
 }
 
 
-def _f(x: float) -> str:
-    return repr(float(x))
-
-
-def _v(a: Any) -> str:
-    return " ".join(_f(x) for x in np.asarray(a, dtype=float).ravel())
-
-
 def _quat(R: FloatArray) -> FloatArray:
     """MuJoCo quaternion ``(w, x, y, z)`` of a rotation matrix."""
     c = pin.Quaternion(np.asarray(R, dtype=float)).coeffs()  # (x, y, z, w)
     return np.array([c[3], c[0], c[1], c[2]])
-
-
-def _positive(value: Any, name: str, unit: str, fix: str) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise PlantOptionError(f"{name} must be a number ({unit}), got {value!r}.") from None
-    if not (math.isfinite(x) and x > 0.0):
-        raise PlantOptionError(f"{name} must be a finite number > 0 ({unit}), got {x!r}; {fix}")
-    return x
-
-
-# ---------------------------------------------------------------------------- tools
-@dataclass(frozen=True)
-class ToolSphere:
-    """A spherical tool tip of ``radius`` (m) centred on the end-effector frame origin.
-
-    The constraint's ``h = 0`` is the sphere touching the surface geom (offset ``radius``).
-    """
-
-    radius: float = 0.015
-
-    def __post_init__(self) -> None:
-        _positive(self.radius, "ToolSphere radius", "m", "e.g. ToolSphere(0.015).")
-
-    @property
-    def offset(self) -> float:
-        """Distance from the end-effector origin to the contact surface along the normal, m."""
-        return float(self.radius)
-
-
-@dataclass(frozen=True)
-class ToolFace:
-    """A flat tool face: a box whose face contains the end-effector origin.
-
-    The face is normal to ``axis`` (end-effector LOCAL frame, pointing INTO the surface
-    when the face lies flat, as in :class:`~motionforce.constraints.FlatFaceOnPlane`), of
-    half sizes ``half_width`` x ``half_length`` (m, along the box's local x and y, the
-    MuJoCo ``zaxis`` frame of ``axis``) and ``half_depth`` (m) behind the face. The offset
-    is 0: ``h = 0`` is the face on the surface.
-    """
-
-    half_width: float = 0.02
-    half_length: float = 0.02
-    half_depth: float = 0.005
-    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
-
-    def __post_init__(self) -> None:
-        for name in ("half_width", "half_length", "half_depth"):
-            _positive(getattr(self, name), f"ToolFace {name}", "m", "give a box half size.")
-        a = as_vector(self.axis, 3, "ToolFace axis")
-        if float(np.linalg.norm(a)) < 1e-12:
-            raise PlantModelError(
-                f"ToolFace axis must be a non-zero vector (end-effector local frame), got {a}."
-            )
-
-    @property
-    def offset(self) -> float:
-        """0: the face contains the end-effector origin."""
-        return 0.0
-
-    @property
-    def unit_axis(self) -> FloatArray:
-        a = np.asarray(self.axis, dtype=float)
-        return a / np.linalg.norm(a)
-
-
-Tool = ToolSphere | ToolFace
-
-
-# ---------------------------------------------------------------------------- height field
-@dataclass(frozen=True)
-class HeightField:
-    """A surface ``z = height(x, y)`` (m, world frame), the explicit form of a
-    :class:`~motionforce.constraints.FunctionConstraint` ``h = z - height(x, y)``.
-
-    A ``FunctionConstraint`` is an arbitrary function; MuJoCo needs a geometry. Passing a
-    ``HeightField`` says that the constraint is this height function (free space above);
-    :func:`build_mjcf` checks it at the grid points (``|h(x, y, height(x, y))| <= 1e-9`` m
-    and ``dh/dz > 0``) and raises :class:`~motionforce.errors.PlantModelError` if not.
-
-    The MuJoCo height field is sampled on a grid of ``spacing`` (m) over ``x_range`` x
-    ``y_range`` (m) and is piecewise linear (triangles) between the samples. With a
-    :class:`ToolSphere` it is the surface moved by the tool radius against its normal
-    (:meth:`solid_top`), so that ``h = 0`` is the sphere touching it.
-
-    Args:
-        height: ``height(x, y) -> z``; called with numpy arrays (it must broadcast).
-        x_range, y_range: ``(min, max)`` of the sampled area, m.
-        spacing: grid step, m (default 1 mm).
-    """
-
-    height: Callable[[FloatArray, FloatArray], Any]
-    x_range: tuple[float, float]
-    y_range: tuple[float, float]
-    spacing: float = 1e-3
-
-    def __post_init__(self) -> None:
-        if not callable(self.height):
-            raise PlantModelError(
-                f"HeightField height must be a callable height(x, y) -> z, got {self.height!r}."
-            )
-        _positive(self.spacing, "HeightField spacing", "m", "e.g. 1e-3.")
-        for name in ("x_range", "y_range"):
-            lo, hi = (float(x) for x in getattr(self, name))
-            if not (math.isfinite(lo) and math.isfinite(hi) and hi > lo):
-                raise PlantModelError(
-                    f"HeightField {name} must be (min, max) with max > min (m), got "
-                    f"{getattr(self, name)!r}."
-                )
-        n = self._counts()
-        if n[0] * n[1] > 4_000_000:
-            raise PlantModelError(
-                f"HeightField grid of {n[1]} x {n[0]} samples is too large (at most 4e6); "
-                "raise spacing or shrink the ranges."
-            )
-
-    def _counts(self) -> tuple[int, int]:
-        """``(nrow, ncol)``: samples along y and x."""
-        nx = math.ceil((self.x_range[1] - self.x_range[0]) / self.spacing) + 1
-        ny = math.ceil((self.y_range[1] - self.y_range[0]) / self.spacing) + 1
-        return ny, nx
-
-    def grid(self) -> tuple[FloatArray, FloatArray]:
-        """``(x, y)`` sample coordinates, shapes (ncol,), (nrow,), m."""
-        ny, nx = self._counts()
-        x = self.x_range[0] + self.spacing * np.arange(nx, dtype=float)
-        y = self.y_range[0] + self.spacing * np.arange(ny, dtype=float)
-        return np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-
-    def sample(self, x: FloatArray, y: FloatArray) -> FloatArray:
-        """``height`` on the grid ``x`` (ncol) by ``y`` (nrow), shape (nrow, ncol), m."""
-        X, Y = np.meshgrid(x, y)
-        return self._eval(X, Y)
-
-    def _eval(self, X: FloatArray, Y: FloatArray) -> FloatArray:
-        try:
-            Z = np.asarray(self.height(X, Y), dtype=float) * np.ones_like(X)
-        except Exception as exc:
-            raise PlantModelError(
-                f"HeightField height failed on numpy arrays ({type(exc).__name__}: {exc}); "
-                "write it with numpy functions so that it broadcasts."
-            ) from None
-        if not np.all(np.isfinite(Z)):
-            raise PlantModelError("HeightField height returned NaN or inf on the grid.")
-        return Z
-
-    def solid_top(self, offset: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(x, y, z)``: the surface moved by ``offset`` (m) against its normal, sampled on
-        the grid (``z`` shape (nrow, ncol)): the top of the solid that a tool sphere of
-        radius ``offset`` centred on the surface touches.
-
-        The offset point of ``(u, v, f(u, v))`` is ``(u + r f_x / N, v + r f_y / N,
-        f - r / N)`` with ``N = sqrt(1 + f_x^2 + f_y^2)``; for each grid point ``(x, y)``
-        the fixed point ``u = x - r f_x / N``, ``v = y - r f_y / N`` is iterated (it
-        converges where the surface's curvature radius exceeds ``r``), with central
-        differences (step 1e-6 m) for the slopes. Exact for planes.
-        """
-        x, y = self.grid()
-        X, Y = np.meshgrid(x, y)
-        if offset <= 0.0:
-            return x, y, self._eval(X, Y)
-        r, e = float(offset), 1e-6
-        U, V = X.copy(), Y.copy()
-        for _ in range(50):
-            fx = (self._eval(U + e, V) - self._eval(U - e, V)) / (2 * e)
-            fy = (self._eval(U, V + e) - self._eval(U, V - e)) / (2 * e)
-            N = np.sqrt(1.0 + fx * fx + fy * fy)
-            U_new, V_new = X - r * fx / N, Y - r * fy / N
-            moved = float(np.max(np.abs(U_new - U)) + np.max(np.abs(V_new - V)))
-            U, V = U_new, V_new
-            if moved < 1e-12:
-                break
-        else:
-            raise PlantModelError(
-                f"the height field's offset by the tool radius {r} m did not converge: the "
-                "surface curves more tightly than the tool (curvature radius < tool radius)."
-            )
-        return x, y, self._eval(U, V) - r / N
-
-
-# ---------------------------------------------------------------------------- contact
-@dataclass(frozen=True)
-class ContactSettings:
-    """The MuJoCo contact between the tool and the surface (one explicit ``<pair>``).
-
-    Args:
-        solref: ``(timeconst, dampratio)`` (s, -) of the normal contact; the default
-            ``(0.002, 1)`` (two 1 ms steps) is stiff and robust.
-        solimp: ``(dmin, dmax, width, midpoint, power)``; default ``(0.99, 0.999, 0.001,
-            0.5, 2)``, the stiffest clean setting measured (0.28 um at 10 N). Keep
-            ``dmin <= 0.99``, and 0.9-0.95 with friction, curved or moving surfaces.
-        friction: sliding friction coefficient ``mu`` (-), 0 = frictionless.
-        torsional: torsional friction coefficient (m), 0 = none.
-        solreffriction: ``(timeconst, dampratio)`` of the friction rows, or None for
-            MuJoCo's default (the normal ``solref``); ``(0.1, 1)`` keeps a sliding contact
-            at ``mu = 0.1``, 0.25 m/s clean (notes).
-        cone: ``"elliptic"`` or ``"pyramidal"`` friction cone.
-
-    ``condim`` is 1 without friction, 3 with sliding friction, 4 with torsional friction.
-    """
-
-    solref: tuple[float, float] = (0.002, 1.0)
-    solimp: tuple[float, float, float, float, float] = (0.99, 0.999, 0.001, 0.5, 2.0)
-    friction: float = 0.0
-    torsional: float = 0.0
-    solreffriction: tuple[float, float] | None = None
-    cone: str = "elliptic"
-
-    def __post_init__(self) -> None:
-        ref = tuple(float(x) for x in self.solref)
-        if len(ref) != 2 or not all(math.isfinite(x) for x in ref) or ref[0] <= 0 or ref[1] <= 0:
-            raise PlantOptionError(
-                f"solref must be (timeconst > 0 s, dampratio > 0), got {self.solref!r}; "
-                "e.g. (0.002, 1.0) for a stiff contact at a 1 ms step."
-            )
-        imp = tuple(float(x) for x in self.solimp)
-        if (
-            len(imp) != 5
-            or not (0.0 < imp[0] < 1.0 and 0.0 < imp[1] < 1.0)
-            or imp[2] <= 0.0
-            or not (0.0 < imp[3] < 1.0)
-            or imp[4] < 1.0
-        ):
-            raise PlantOptionError(
-                f"solimp must be (dmin, dmax in (0, 1), width > 0 m, midpoint in (0, 1), "
-                f"power >= 1), got {self.solimp!r}; e.g. (0.99, 0.999, 0.001, 0.5, 2)."
-            )
-        for name in ("friction", "torsional"):
-            x = float(getattr(self, name))
-            if not (math.isfinite(x) and x >= 0.0):
-                raise PlantOptionError(f"{name} must be a finite number >= 0, got {x!r}.")
-        if self.solreffriction is not None:
-            rf = tuple(float(x) for x in self.solreffriction)
-            if len(rf) != 2 or not all(math.isfinite(x) and x > 0 for x in rf):
-                raise PlantOptionError(
-                    f"solreffriction must be None or (timeconst > 0 s, dampratio > 0), got "
-                    f"{self.solreffriction!r}; e.g. (0.1, 1.0)."
-                )
-        if self.cone not in ("elliptic", "pyramidal"):
-            raise PlantOptionError(f"cone must be 'elliptic' or 'pyramidal', got {self.cone!r}.")
-
-    @property
-    def condim(self) -> int:
-        """MuJoCo ``condim``: 1 frictionless, 3 sliding, 4 sliding + torsional."""
-        if self.torsional > 0.0:
-            return 4
-        return 3 if self.friction > 0.0 else 1
-
-    def pair_attributes(self) -> str:
-        """The ``<pair>`` attributes (without the geom names)."""
-        mu = self.friction if self.friction > 0 else 1.0  # unused when condim = 1
-        out = (
-            f'condim="{self.condim}" solref="{_v(self.solref)}" solimp="{_v(self.solimp)}" '
-            f'friction="{_f(mu)} {_f(mu)} {_f(self.torsional)} 0 0" margin="0" gap="0"'
-        )
-        if self.solreffriction is not None:
-            out += f' solreffriction="{_v(self.solreffriction)}"'
-        return out
 
 
 # ---------------------------------------------------------------------------- the model
@@ -451,13 +176,13 @@ def _plane_geoms(point: FloatArray, normal: FloatArray, d: float, shape: str, si
     p = point - d * normal
     if shape == "plane":
         return (
-            f'type="plane" size="{_f(size)} {_f(size)} {_f(size / 20)}" pos="{_v(p)}" '
-            f'zaxis="{_v(normal)}"'
+            f'type="plane" size="{num(size)} {num(size)} {num(size / 20)}" pos="{vec(p)}" '
+            f'zaxis="{vec(normal)}"'
         )
     half = 0.05
     return (
-        f'type="box" size="{_f(size)} {_f(size)} {_f(half)}" pos="{_v(p - half * normal)}" '
-        f'zaxis="{_v(normal)}"'
+        f'type="box" size="{num(size)} {num(size)} {num(half)}" pos="{vec(p - half * normal)}" '
+        f'zaxis="{vec(normal)}"'
     )
 
 
@@ -513,7 +238,7 @@ def _surface_of(
                 "radius is the constraint radius minus the tool radius)."
             )
         if isinstance(c, Sphere):
-            return _Surface([f'type="sphere" size="{_f(radius - d)}" pos="{_v(c.center)}"'], [])
+            return _Surface([f'type="sphere" size="{num(radius - d)}" pos="{vec(c.center)}"'], [])
         if isinstance(c, Cylinder):
             a, p = c.axis, c.point
         else:
@@ -526,8 +251,8 @@ def _surface_of(
         # a long capsule: exact (analytic) sphere-capsule contact along the straight part
         return _Surface(
             [
-                f'type="capsule" size="{_f(radius - d)}" '
-                f'fromto="{_v(p - size * a)} {_v(p + size * a)}"'
+                f'type="capsule" size="{num(radius - d)}" '
+                f'fromto="{vec(p - size * a)} {vec(p + size * a)}"'
             ],
             [],
         )
@@ -573,10 +298,10 @@ def _heightfield_surface(c: FunctionConstraint, hf: HeightField, d: float) -> _S
     base = 0.05
     asset = (
         f'<hfield name="mf_hfield" nrow="{y.size}" ncol="{x.size}" '
-        f'size="{_f(rx)} {_f(ry)} {_f(span)} {_f(base)}" elevation="{_v(elev)}"/>'
+        f'size="{num(rx)} {num(ry)} {num(span)} {num(base)}" elevation="{vec(elev)}"/>'
     )
     centre = np.array([0.5 * (x[0] + x[-1]), 0.5 * (y[0] + y[-1]), zmin])
-    return _Surface([f'type="hfield" hfield="mf_hfield" pos="{_v(centre)}"'], [asset])
+    return _Surface([f'type="hfield" hfield="mf_hfield" pos="{vec(centre)}"'], [asset])
 
 
 def _joint_xml(robot: Robot, jid: int, limits: bool, damping: bool) -> str:
@@ -587,24 +312,24 @@ def _joint_xml(robot: Robot, jid: int, limits: bool, damping: bool) -> str:
     iq, iv = j.idx_q, j.idx_v
     extra = ""
     if model.armature[iv] != 0.0:
-        extra += f' armature="{_f(model.armature[iv])}"'
+        extra += f' armature="{num(model.armature[iv])}"'
     if damping and model.damping[iv] != 0.0:
-        extra += f' damping="{_f(model.damping[iv])}"'
+        extra += f' damping="{num(model.damping[iv])}"'
     lo, hi = float(model.lowerPositionLimit[iq]), float(model.upperPositionLimit[iq])
     rng = ""
     if limits and j.nq == 1 and math.isfinite(lo) and math.isfinite(hi) and -1e10 < lo < hi < 1e10:
-        rng = f' range="{_f(lo)} {_f(hi)}"'
+        rng = f' range="{num(lo)} {num(hi)}"'
     if kind in _HINGES:
-        return f'<joint name={name} type="hinge" axis="{_v(_HINGES[kind])}"{rng}{extra}/>'
+        return f'<joint name={name} type="hinge" axis="{vec(_HINGES[kind])}"{rng}{extra}/>'
     if kind in _SLIDES:
-        return f'<joint name={name} type="slide" axis="{_v(_SLIDES[kind])}"{rng}{extra}/>'
+        return f'<joint name={name} type="slide" axis="{vec(_SLIDES[kind])}"{rng}{extra}/>'
     if kind in _UNBOUNDED:
-        return f'<joint name={name} type="hinge" axis="{_v(_UNBOUNDED[kind])}"{extra}/>'
+        return f'<joint name={name} type="hinge" axis="{vec(_UNBOUNDED[kind])}"{extra}/>'
     if kind in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
         r = "" if "Unbounded" in kind else rng
-        return f'<joint name={name} type="hinge" axis="{_v(j.extract().axis)}"{r}{extra}/>'
+        return f'<joint name={name} type="hinge" axis="{vec(j.extract().axis)}"{r}{extra}/>'
     if kind == "JointModelPrismaticUnaligned":
-        return f'<joint name={name} type="slide" axis="{_v(j.extract().axis)}"{rng}{extra}/>'
+        return f'<joint name={name} type="slide" axis="{vec(j.extract().axis)}"{rng}{extra}/>'
     raise PlantModelError(
         f"joint {model.names[jid]!r} is a {kind}: the MuJoCo plant models revolute, "
         "continuous and prismatic joints. Lock the joint (locked_joints=...) or use the "
@@ -619,9 +344,7 @@ def _inertial_xml(inertia: pin.Inertia) -> str:
     if low < MIN_INERTIA:
         I += (MIN_INERTIA - low) * np.eye(3)  # noqa: E741
     full = (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2])
-    return (
-        f'<inertial pos="{_v(inertia.lever)}" mass="{_f(inertia.mass)}" fullinertia="{_v(full)}"/>'
-    )
+    return f'<inertial pos="{vec(inertia.lever)}" mass="{num(inertia.mass)}" fullinertia="{vec(full)}"/>'
 
 
 def _unique(name: str, used: set[str]) -> str:
@@ -693,15 +416,15 @@ def build_mjcf(
     contact = ContactSettings() if contact is None else contact
     if not isinstance(contact, ContactSettings):
         raise PlantOptionError(f"contact must be a ContactSettings, got {type(contact).__name__}.")
-    timestep = _positive(timestep, "timestep", "s", "e.g. 1e-3 or 5e-4.")
+    timestep = positive(timestep, "timestep", "s", "e.g. 1e-3 or 5e-4.")
     if integrator not in ("Euler", "implicitfast", "implicit", "RK4"):
         raise PlantOptionError(
             f"integrator must be 'Euler', 'implicitfast', 'implicit' or 'RK4', got {integrator!r}."
         )
     if surface_shape not in ("plane", "box"):
         raise PlantOptionError(f"surface_shape must be 'plane' or 'box', got {surface_shape!r}.")
-    surface_size = _positive(surface_size, "surface_size", "m", "e.g. 1.0.")
-    surface_mass = _positive(surface_mass, "surface_mass", "kg", "e.g. 1000.")
+    surface_size = positive(surface_size, "surface_size", "m", "e.g. 1.0.")
+    surface_mass = positive(surface_mass, "surface_mass", "kg", "e.g. 1000.")
     model = robot.model
     used: set[str] = {EE_SITE, TOOL_GEOM}
     children: dict[int, list[int]] = {}
@@ -714,7 +437,7 @@ def build_mjcf(
         M = frame.placement
         sname = quoteattr(_unique(str(frame.name), used))
         sites.setdefault(int(frame.parentJoint), []).append(
-            f'<site name={sname} pos="{_v(M.translation)}" quat="{_v(_quat(M.rotation))}" '
+            f'<site name={sname} pos="{vec(M.translation)}" quat="{vec(_quat(M.rotation))}" '
             'size="0.005"/>'
         )
     ee = model.frames[robot.ee_frame_id]
@@ -722,7 +445,7 @@ def build_mjcf(
     Mee = ee.placement
     tool_xml = _tool_xml(tool, Mee)
     sites.setdefault(ee_joint, []).append(
-        f'<site name="{EE_SITE}" pos="{_v(Mee.translation)}" quat="{_v(_quat(Mee.rotation))}" '
+        f'<site name="{EE_SITE}" pos="{vec(Mee.translation)}" quat="{vec(_quat(Mee.rotation))}" '
         'size="0.006"/>'
     )
     sites[ee_joint].append(tool_xml)
@@ -737,7 +460,7 @@ def build_mjcf(
         M = model.jointPlacements[jid]
         bname = quoteattr(_unique(f"{model.names[jid]}_body", used))
         lines = [
-            f'{indent}<body name={bname} pos="{_v(M.translation)}" quat="{_v(_quat(M.rotation))}">',
+            f'{indent}<body name={bname} pos="{vec(M.translation)}" quat="{vec(_quat(M.rotation))}">',
             indent + "  " + _joint_xml(robot, jid, joint_limits, joint_damping),
             indent + "  " + _inertial_xml(model.inertias[jid]),
         ]
@@ -790,8 +513,8 @@ def build_mjcf(
                     for i, a in enumerate(("1 0 0", "0 1 0", "0 0 1"))
                 ),
                 f'      <joint name="{surface_joints[3]}" type="ball"/>',
-                f'      <inertial pos="0 0 0" mass="{_f(surface_mass)}" '
-                f'diaginertia="{_f(inertia)} {_f(inertia)} {_f(inertia)}"/>',
+                f'      <inertial pos="0 0 0" mass="{num(surface_mass)}" '
+                f'diaginertia="{num(inertia)} {num(inertia)} {num(inertia)}"/>',
                 *("      " + g for g in geom_lines),
                 "    </body>",
             ]
@@ -804,8 +527,8 @@ def build_mjcf(
         [
             f"<mujoco model={quoteattr('motionforce_' + robot.name)}>",
             '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-            f'  <option timestep="{_f(timestep)}" integrator="{integrator}" '
-            f'gravity="{_v(g)}" cone="{contact.cone}"/>',
+            f'  <option timestep="{num(timestep)}" integrator="{integrator}" '
+            f'gravity="{vec(g)}" cone="{contact.cone}"/>',
             "  <asset>",
             *("    " + a for a in assets),
             "  </asset>",
@@ -835,7 +558,7 @@ def _tool_xml(tool: Tool, Mee: pin.SE3) -> str:
     common = f'name="{TOOL_GEOM}" contype="0" conaffinity="0" rgba="0.9 0.4 0.1 1"'
     if isinstance(tool, ToolSphere):
         return (
-            f'<geom {common} type="sphere" size="{_f(tool.radius)}" pos="{_v(Mee.translation)}"/>'
+            f'<geom {common} type="sphere" size="{num(tool.radius)}" pos="{vec(Mee.translation)}"/>'
         )
     a_local = tool.unit_axis
     R = np.asarray(Mee.rotation)
@@ -850,6 +573,6 @@ def _tool_xml(tool: Tool, Mee: pin.SE3) -> str:
     x_dir /= np.linalg.norm(x_dir)
     y_dir = np.cross(a, x_dir)
     return (
-        f'<geom {common} type="box" size="{_f(tool.half_width)} {_f(tool.half_length)} '
-        f'{_f(tool.half_depth)}" pos="{_v(centre)}" xyaxes="{_v(x_dir)} {_v(y_dir)}"/>'
+        f'<geom {common} type="box" size="{num(tool.half_width)} {num(tool.half_length)} '
+        f'{num(tool.half_depth)}" pos="{vec(centre)}" xyaxes="{vec(x_dir)} {vec(y_dir)}"/>'
     )

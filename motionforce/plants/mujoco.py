@@ -57,7 +57,8 @@ from ..errors import (
 )
 from ..log import SimulationLog
 from ..robot import Robot
-from .mjcf import EE_SITE, TOOL_GEOM, ContactSettings, HeightField, MjcfModel, Tool, build_mjcf
+from .contact import ContactSettings, HeightField, Tool
+from .mjcf import EE_SITE, TOOL_GEOM, MjcfModel, build_mjcf
 
 try:
     import mujoco  # type: ignore[import-untyped,import-not-found,unused-ignore]
@@ -568,7 +569,7 @@ def run_on_mujoco(
     (a ``ToolFace`` when ``plant_options`` has ``tool=``) and runs ``controller`` from
     ``(q0, v0)`` at ``t0`` to ``t_final`` with ``control_period`` (s).
     """
-    from .mjcf import ToolSphere
+    from .contact import ToolSphere
 
     tool = plant_options.pop("tool", None) or ToolSphere(tool_radius)
     plant = MujocoPlant(robot, constraint, tool, **plant_options)
