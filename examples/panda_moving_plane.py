@@ -58,18 +58,17 @@ gains = mf.Gains.from_poles([-20.0] * 3, kf=0.5)
 
 # 5. The controller. On a real cell: tau = ctrl.compute(t, q, v, wrench) once per period.
 sampled = args.mode == "sampled"
-ctrl = mf.MotionForceController(
-    robot, surface, reference, force, gains, control_period=1e-3 if sampled else None
-)
+ctrl = mf.MotionForceController.for_task(
+    reference, force, gains, control_period=1e-3 if sampled else None
+)  # the robot and the surface are the reference's
 
-# 6. Simulate from the reference's start. On a moving surface the reference ends with the
-#    path, so the run stops at the last whole 1 ms step inside it.
+# 6. Simulate from the reference's start, projected onto the surface (run()'s default). On
+#    a moving surface the reference ends with the path, so the run stops at the last whole
+#    1 ms step inside it.
 t0 = reference.t0
-start = reference.sample(t0)
-q0, v0 = ctrl.manifold.project(start.q, t0, start.v)
 span = min(reference.duration, reference.duration if args.t_final is None else args.t_final)
 t_final = t0 + 1e-3 * math.floor(span / 1e-3 + 1e-9)
-log = mf.Simulator(ctrl, mode=args.mode, dt=1e-3, control_period=1e-3).run(q0, v0, t_final, t0=t0)
+log = mf.Simulator(ctrl, mode=args.mode, dt=1e-3, control_period=1e-3).run(t_final=t_final, t0=t0)
 
 # 7. The errors after the force ramp (p_D moves with the plane), and the pressing force.
 after = t0 + 0.1

@@ -60,16 +60,14 @@ gains = mf.Gains.from_poles([-20.0] * 3, kf=0.5)
 
 # 5. The controller. On a real cell: tau = ctrl.compute(t, q, v, wrench) once per period.
 sampled = args.mode == "sampled"
-ctrl = mf.MotionForceController(
-    robot, ball, reference, force, gains, control_period=1e-3 if sampled else None
-)
+ctrl = mf.MotionForceController.for_task(
+    reference, force, gains, control_period=1e-3 if sampled else None
+)  # the robot and the surface are the reference's
 
-# 6. Simulate from the reference's start, on the surface.
+# 6. Simulate from the reference's start, projected onto the surface (run()'s default).
 t0 = reference.t0
-start = reference.sample(t0)
-q0, v0 = ctrl.manifold.project(start.q, t0, start.v)
 t_final = t0 + (reference.duration if args.t_final is None else args.t_final)
-log = mf.Simulator(ctrl, mode=args.mode, dt=1e-3, control_period=1e-3).run(q0, v0, t_final, t0=t0)
+log = mf.Simulator(ctrl, mode=args.mode, dt=1e-3, control_period=1e-3).run(t_final=t_final, t0=t0)
 
 # 7. The errors after the force ramp, and the pressing force along the ball's normal.
 after = t0 + 0.1
