@@ -16,11 +16,18 @@ later): the task-space position error RMS and max (micrometres), the orientation
 flat face only), the largest deviation of the motion error from the LTI law (rad, whole
 run) and the wall time per simulated second. Step-cost timing is in ``bench_step.py``.
 
+With ``--plant mujoco`` the runs are the ideal plant sampled at 1 kHz and the same
+controller on MuJoCo (``ScenarioOptions(plant="mujoco")``: each example's tool and contact,
+:class:`~motionforce.apps.examples.MujocoSettings`), and the table adds the mean
+penetration (micrometres, ``-h``; 0 for the rigid plant) and the MuJoCo steps without
+contact after the start (the README's MuJoCo table).
+
 Run (the full paths take a few minutes on one core)::
 
     python benchmarks/bench_examples.py                  # 2 s of each example
     python benchmarks/bench_examples.py --full           # the whole paths
     python benchmarks/bench_examples.py --examples panda_polish_table --raster
+    python benchmarks/bench_examples.py --full --plant mujoco
 """
 
 from __future__ import annotations
@@ -28,16 +35,25 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import warnings
 from dataclasses import replace
 
 from motionforce.apps import examples
 from motionforce.apps.examples import Scenario, ScenarioOptions, ScenarioResult
+from motionforce.errors import ContactWarning
 
 RUNS: tuple[tuple[str, ScenarioOptions], ...] = (
     ("continuous", ScenarioOptions(mode="continuous")),
     ("sampled", ScenarioOptions(mode="sampled")),
     ("sampled+filter", ScenarioOptions(mode="sampled", wrench_filter=True)),
 )
+#: The runs of ``--plant mujoco``: the same sampled loop on both plants.
+MUJOCO_RUNS: tuple[tuple[str, ScenarioOptions], ...] = (
+    ("ideal sampled", ScenarioOptions(mode="sampled")),
+    ("MuJoCo", ScenarioOptions(mode="sampled", plant="mujoco")),
+)
+#: The columns ``--plant mujoco`` adds.
+CONTACT_HEADER = ("penetration um", "contact losses")
 
 HEADER = (
     "example",
@@ -57,11 +73,12 @@ def _g(x: float, scale: float = 1.0, spec: str = ".3g") -> str:
     return "n/a" if math.isnan(x) else format(x * scale, spec)
 
 
-def row(label: str, run: str, result: ScenarioResult) -> list[str]:
-    """One table row of a run's figures."""
+def row(label: str, run: str, result: ScenarioResult, contact: bool = False) -> list[str]:
+    """One table row of a run's figures (``contact``: with :data:`CONTACT_HEADER`)."""
     f = result.figures
     simulated = float(result.metadata["t_final"])
     moment = _g(f.moment_rms) if result.scenario.constraint.dim > 1 else "-"
+    extra = [_g(f.penetration_mean, 1e6), str(f.contact_loss_steps)] if contact else []
     return [
         label,
         run,
@@ -73,6 +90,7 @@ def row(label: str, run: str, result: ScenarioResult) -> list[str]:
         moment,
         _g(f.lti_deviation),
         f"{result.runtime / simulated:.2f}",
+        *extra,
     ]
 
 
@@ -110,21 +128,33 @@ def main(argv: list[str] | None = None) -> int:
         metavar="RAD",
         help="initial joint error on every q1 (default 1e-3 rad)",
     )
+    parser.add_argument(
+        "--plant",
+        choices=("ideal", "mujoco"),
+        default="ideal",
+        help="mujoco: the ideal plant sampled and MuJoCo, with the contact columns",
+    )
     args = parser.parse_args(argv)
     cases: list[tuple[str, Scenario]] = [
         (name, examples.EXAMPLES[name].build()) for name in args.examples
     ]
     if args.raster:
         cases.append(("ur5_flat_face (raster)", examples.build_ur5_flat_face(path="raster")))
-    rows = [list(HEADER)]
+    contact = args.plant == "mujoco"
+    runs = MUJOCO_RUNS if contact else RUNS
+    rows = [list(HEADER) + (list(CONTACT_HEADER) if contact else [])]
     for label, scenario in cases:
         t_final = None if args.full else min(args.t_final, scenario.reference.duration)
-        for run, base in RUNS:
+        for run, base in runs:
             opts = replace(base, t_final=t_final, initial_error=args.initial_error)
-            rows.append(row(label, run, examples.run_scenario(scenario, opts)))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", ContactWarning)  # counted in the table
+                result = examples.run_scenario(scenario, opts)
+            rows.append(row(label, run, result, contact))
         print(f"done: {label}", file=sys.stderr, flush=True)
     span = "whole paths" if args.full else f"first {args.t_final:g} s"
-    print(f"task-space examples, {span}, initial error {args.initial_error:g} rad")
+    plants = ", ideal and MuJoCo plants" if contact else ""
+    print(f"task-space examples, {span}, initial error {args.initial_error:g} rad{plants}")
     print(table(rows))
     return 0
 

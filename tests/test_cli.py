@@ -8,12 +8,14 @@ installed program in a subprocess.
 from __future__ import annotations
 
 import ast
+import json
 import os
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -286,3 +288,31 @@ def test_out_in_a_read_only_folder_is_reported(
 def test_check_output_dir_writes_nothing_behind(tmp_path: Path) -> None:
     out = check_output_dir(tmp_path / "a" / "b")
     assert out.is_dir() and list(out.iterdir()) == []
+
+
+# ---------------------------------------------------------------------- example --plant
+def test_example_runs_on_mujoco_and_writes_its_files(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    pytest.importorskip("mujoco")
+    args = ["example", "panda_polish_table", "--plant", "mujoco", "--t-final", "0.2"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "MuJoCo" in text and "contact losses" in text and "sampled at 1000 Hz" in text
+    payload: dict[str, Any] = json.loads((tmp_path / "figures.json").read_text())
+    assert payload["options"]["plant"] == "mujoco" and payload["options"]["mode"] == "sampled"
+    assert payload["figures"]["contact_loss_steps"] == 0
+    assert payload["plant"].startswith("MuJoCo")
+    rows = (tmp_path / "trajectory.csv").read_text().splitlines()
+    assert rows[0].startswith("t,q1,") and len(rows) == 1 + 201
+    for png in ("tracking.png", "forces.png", "path.png"):
+        assert (tmp_path / png).stat().st_size > 1000
+
+
+def test_example_refuses_mujoco_in_continuous_mode(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    code = main(["example", "panda_polish_table", "--plant", "mujoco", "--mode", "continuous"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "--mode sampled" in err

@@ -4,6 +4,9 @@ Each notebook is executed by ``nbclient`` in a fresh kernel with a per-cell time
 call that blocks (e.g. meshcat's ``wait()`` or ``get_image()`` without a browser) fails the
 test instead of hanging it. A last cell, added here and not stored, checks that the notebook
 closed every meshcat server it started.
+
+A notebook with its own test file (:data:`RUN_ELSEWHERE`) is executed there only, once,
+with its figure checks appended to the same last cell.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ pytest.importorskip("ipykernel", reason="pip install ipykernel")
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "examples" / "notebooks").glob("*.ipynb"))
 CELL_TIMEOUT = 60  # s; each notebook runs in ~10 s
+#: Notebooks executed by their own test file (with their figure checks), not here.
+RUN_ELSEWHERE = {"05_mujoco_vs_ideal": "test_plants_mujoco_notebook.py"}
 
 _CHECK_SERVERS = """
 import os
@@ -57,7 +62,9 @@ def test_notebook_is_stored_without_outputs(path: Path) -> None:
     assert "(eqn" in "\n".join(c.source for c in book.cells if c.cell_type == "markdown")
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "path", [p for p in NOTEBOOKS if p.stem not in RUN_ELSEWHERE], ids=lambda p: p.stem
+)
 def test_notebook_runs_headless(path: Path, tmp_path: Path) -> None:
     book = nbformat.read(path, as_version=4)
     book.cells.append(nbformat.v4.new_code_cell(_CHECK_SERVERS))

@@ -1,9 +1,10 @@
-"""The MuJoCo notebook is stored clean and runs headless (the mechanism of test_notebooks.py).
+"""The MuJoCo notebook runs headless and shows the issue-12 figures (one execution).
 
-``examples/notebooks/05_mujoco_vs_ideal.ipynb`` is executed by ``nbclient`` in a fresh
-kernel with a per-cell timeout; a last cell, added here, checks that it closed every
-meshcat server it started. (``test_notebooks.py`` globs the folder, so it runs this
-notebook too once merged; this file keeps it tested on its own meanwhile.)
+``examples/notebooks/05_mujoco_vs_ideal.ipynb`` is executed here only
+(``test_notebooks.RUN_ELSEWHERE`` leaves it out of that file's runs; its stored-clean check
+stays there), by ``nbclient`` in a fresh kernel with a per-cell timeout. A last cell, added
+here, checks that it closed every meshcat server it started, then the notebook's own
+figures against the must-show bounds.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ nbclient = pytest.importorskip("nbclient", reason="pip install nbclient ipykerne
 pytest.importorskip("ipykernel", reason="pip install ipykernel")
 pytest.importorskip("mujoco")
 
-from test_notebooks import _CHECK_SERVERS  # noqa: E402 - the same mechanism, one copy
+from test_notebooks import _CHECK_SERVERS, RUN_ELSEWHERE  # noqa: E402 - one copy
 
 NOTEBOOK = (
     Path(__file__).resolve().parents[1] / "examples" / "notebooks" / "05_mujoco_vs_ideal.ipynb"
@@ -36,16 +37,8 @@ assert np.sqrt(np.mean((mj.wrench_desired - mj.wrench)[window, 2] ** 2)) <= 10e-
 )
 
 
-def test_the_notebook_is_stored_without_outputs() -> None:
-    book = nbformat.read(NOTEBOOK, as_version=nbformat.NO_CONVERT)
-    assert book.nbformat == 4
-    nbformat.validate(book)
-    for cell in book.cells:
-        if cell.cell_type == "code":
-            assert cell.outputs == [] and cell.execution_count is None
-    sources = "\n".join(c.source for c in book.cells if c.cell_type == "code")
-    assert ".close()" in sources
-    assert "(eqn" in "\n".join(c.source for c in book.cells if c.cell_type == "markdown")
+def test_this_file_is_where_the_notebook_runs() -> None:
+    assert RUN_ELSEWHERE[NOTEBOOK.stem] == Path(__file__).name
 
 
 def test_the_notebook_runs_headless(tmp_path: Path) -> None:

@@ -204,3 +204,71 @@ def test_cli_example_rejects_an_unknown_name() -> None:
         mp.setattr("sys.stderr", err)
         assert cli.main(["example", "nope"]) == 2
     assert "invalid choice" in err.getvalue()
+
+
+# ---------------------------------------------------------------------- on MuJoCo
+T_MUJOCO = 0.3  # s: the window starts after the 0.1 s force ramp
+
+
+@functools.cache
+def _on_mujoco(name: str) -> ScenarioResult:
+    pytest.importorskip("mujoco")
+    opts = ScenarioOptions(mode="sampled", plant="mujoco", t_final=T_MUJOCO, initial_error=0.0)
+    return scenarios.run_scenario(_scenario(name), opts)
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def on_mujoco(request: pytest.FixtureRequest) -> ScenarioResult:
+    return _on_mujoco(request.param)
+
+
+#: Bounds about 5 times above the figures measured over 0.3 s from rest on the reference
+#: (position RMS m, force RMS N): 0.11 um, 7 uN (table); 0.61 um, 0.2 mN (ball); 0.64 um,
+#: 31 mN (moving plane: a steady 31 mN excess); 0.05 um, 2 uN (flat face); 4.2 um, 11 mN
+#: (sine floor: a height field of 0.5 mm triangles).
+MUJOCO_BOUNDS = {
+    "panda_polish_table": (5e-7, 5e-5),
+    "ur5_sphere_latitude": (3e-6, 1e-3),
+    "panda_moving_plane": (3e-6, 0.1),
+    "ur5_flat_face": (3e-7, 1e-5),
+    "custom_surface": (2e-5, 0.05),
+}
+
+
+def test_every_example_tracks_on_mujoco_without_losing_contact(on_mujoco: ScenarioResult) -> None:
+    from motionforce.plants.mujoco import MujocoLog
+
+    f, log = on_mujoco.figures, on_mujoco.log
+    assert isinstance(log, MujocoLog) and log.t[-1] == pytest.approx(log.t[0] + T_MUJOCO)
+    assert f.transient_end == pytest.approx(log.t[0] + 0.1, abs=1e-9)
+    assert f.samples >= 200
+    pos, frc = MUJOCO_BOUNDS[on_mujoco.name]
+    assert f.position_rms <= pos, f.position_rms
+    assert f.force_rms <= frc, f.force_rms
+    assert f.contact_loss_steps == 0
+    assert f.normal_force_mean == pytest.approx(on_mujoco.scenario.normal_force, abs=0.05)
+    # a compliant contact: the tool sinks into the geom, by micrometres
+    assert 0.0 < f.penetration_mean < 2e-5, f.penetration_mean
+
+
+def test_mujoco_needs_the_sampled_mode() -> None:
+    with pytest.raises(ScenarioError, match="mode='sampled'"):
+        ScenarioOptions(plant="mujoco")
+    with pytest.raises(ScenarioError, match="plant must be"):
+        ScenarioOptions(plant="bullet")  # type: ignore[arg-type]
+
+
+def test_sine_floor_height_field_is_the_constraints_surface() -> None:
+    scenario = _scenario("custom_surface")
+    hf = scenario.mujoco.heightfield
+    assert hf is not None
+    x, y = hf.grid()
+    X, Y = np.meshgrid(x[::40], y[::40])
+    for xi, yi, zi in zip(X.ravel(), Y.ravel(), hf.sample(x[::40], y[::40]).ravel(), strict=True):
+        on = pin.SE3(np.eye(3), np.array([xi, yi, zi]))
+        assert abs(float(scenario.constraint.value(on)[0])) <= 1e-12
+    # the circle lies inside the sampled area
+    p = scenario.reference.desired_position
+    path = np.array([p(float(t)) for t in np.linspace(0.0, scenario.reference.duration, 50)])
+    assert hf.x_range[0] < path[:, 0].min() and path[:, 0].max() < hf.x_range[1]
+    assert hf.y_range[0] < path[:, 1].min() and path[:, 1].max() < hf.y_range[1]

@@ -48,14 +48,25 @@ In continuous mode (RK4, force loop solved exactly) the motion error follows eqn
 (:attr:`TrackingFigures.lti_deviation`) and the force error vanishes; in sampled mode
 (controller at ``control_period``, wrench measured at the sample instant, i.e. one period
 late, zero-order hold) both are small but non-zero.
+
+``ScenarioOptions(plant="mujoco", mode="sampled")`` (``motionforce example NAME --plant
+mujoco``) runs the same controller, from the same initial state, against MuJoCo
+(:func:`motionforce.plants.mujoco.run_on_mujoco`: compliant contact, RK4 at 1 ms), with
+each example's :class:`MujocoSettings`: a 15 mm tool sphere and the stiff frictionless
+contact by default; solimp ``dmin`` 0.95 on the ball and the moving plane; a 40 x 40 mm
+:class:`~motionforce.plants.mjcf.ToolFace` for the flat face; a height field of the sine
+floor (0.5 mm grid, :func:`sine_floor_height`) for the custom surface. The log is measured
+the same way, with the penetration and the contact losses added.
 """
 
 from __future__ import annotations
 
 from .build import (
+    MUJOCO_TOOL_RADIUS,
     PANDA_LOCKED_JOINTS,
     SPATIAL_ARM_POSTURE,
     UR5_POSTURE,
+    MujocoSettings,
     Scenario,
     build_custom_surface,
     build_panda_moving_plane,
@@ -64,6 +75,7 @@ from .build import (
     build_ur5_sphere_latitude,
     figure_eight_on_plane,
     sine_floor,
+    sine_floor_height,
     spatial_arm_urdf,
     trapezoidal_for_speed,
 )
@@ -71,6 +83,7 @@ from .cli import add_arguments, options_from_args
 from .measure import (
     EXAMPLES,
     MODES,
+    PLANTS,
     Example,
     ScenarioOptions,
     ScenarioResult,
@@ -89,6 +102,7 @@ from .report import (
     FIGURES_NAME,
     figures,
     format_figures,
+    plant_description,
     run_and_report,
     show,
     write_outputs,
@@ -99,10 +113,13 @@ __all__ = [
     "EXAMPLES",
     "FIGURES_NAME",
     "MODES",
+    "MUJOCO_TOOL_RADIUS",
     "PANDA_LOCKED_JOINTS",
+    "PLANTS",
     "SPATIAL_ARM_POSTURE",
     "UR5_POSTURE",
     "Example",
+    "MujocoSettings",
     "Scenario",
     "ScenarioOptions",
     "ScenarioResult",
@@ -119,6 +136,7 @@ __all__ = [
     "format_figures",
     "measure",
     "options_from_args",
+    "plant_description",
     "panda_moving_plane",
     "panda_polish_table",
     "run_and_report",
@@ -126,6 +144,7 @@ __all__ = [
     "run_scenario",
     "show",
     "sine_floor",
+    "sine_floor_height",
     "spatial_arm_urdf",
     "trapezoidal_for_speed",
     "ur5_flat_face",

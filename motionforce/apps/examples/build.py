@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from importlib.resources import files
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -24,15 +24,18 @@ from ...constraints.base import Constraint
 from ...errors import ScenarioError
 from ...gains import Gains
 from ...paths import Path, circle_on_plane, latitude_circle, raster_on_plane
+from ...plants.mjcf import ContactSettings, HeightField, ToolFace, ToolSphere
 from ...references import ConstraintForce
 from ...robot import Robot
 from ...task_space import TaskReference
 from ...timing import QuinticScaling, TimeScaling, TrapezoidalScaling
 
 __all__ = [
+    "MUJOCO_TOOL_RADIUS",
     "PANDA_LOCKED_JOINTS",
     "SPATIAL_ARM_POSTURE",
     "UR5_POSTURE",
+    "MujocoSettings",
     "Scenario",
     "build_custom_surface",
     "build_panda_moving_plane",
@@ -41,6 +44,7 @@ __all__ = [
     "build_ur5_sphere_latitude",
     "figure_eight_on_plane",
     "sine_floor",
+    "sine_floor_height",
     "spatial_arm_urdf",
     "trapezoidal_for_speed",
 ]
@@ -70,6 +74,61 @@ UR5_POSTURE = (0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0)
 SPATIAL_ARM_POSTURE = (0.0, 0.3, 1.6, 0.0, math.pi - 1.9, 0.0)
 
 
+#: Radius of the default MuJoCo tool sphere, m (:class:`MujocoSettings`).
+MUJOCO_TOOL_RADIUS = 0.015
+
+#: The contact of curved and moving surfaces on MuJoCo: solimp's ``dmin`` 0.95 instead of
+#: 0.99 (``/work/shared/notes/mujoco-contact.md``: a stiffer contact loses the tool for one
+#: step at a time there).
+_SOFTER_CONTACT = ContactSettings(solimp=(0.95, 0.99, 0.001, 0.5, 2.0))
+
+
+@dataclass(frozen=True)
+class MujocoSettings:
+    """How an example's tool and surface are modelled on MuJoCo (``--plant mujoco``).
+
+    The arguments of :func:`motionforce.plants.mujoco.run_on_mujoco` that depend on the
+    example; the control period comes from :class:`~.measure.ScenarioOptions`.
+
+    Attributes:
+        tool: the tool geometry at the end-effector frame: a sphere of
+            :data:`MUJOCO_TOOL_RADIUS` (default) or a flat face (the flat-face example).
+        contact: the MuJoCo contact (default :class:`ContactSettings()
+            <motionforce.plants.mjcf.ContactSettings>`, the stiffest clean setting).
+        heightfield: the height field of a ``FunctionConstraint`` surface (the sine floor).
+    """
+
+    tool: ToolSphere | ToolFace = field(default_factory=lambda: ToolSphere(MUJOCO_TOOL_RADIUS))
+    contact: ContactSettings = field(default_factory=ContactSettings)
+    heightfield: HeightField | None = None
+
+    def plant_options(self) -> dict[str, Any]:
+        """The keyword arguments of :func:`~motionforce.plants.mujoco.run_on_mujoco`."""
+        options: dict[str, Any] = {"tool": self.tool, "contact": self.contact}
+        if self.heightfield is not None:
+            options["heightfield"] = self.heightfield
+        return options
+
+    def describe(self) -> str:
+        """One line for the run's table: the tool, the contact and the surface model."""
+        t = self.tool
+        if isinstance(t, ToolSphere):
+            tool = f"tool sphere r = {t.radius * 1e3:g} mm"
+        else:
+            tool = (
+                f"tool face {2e3 * t.half_width:g} x {2e3 * t.half_length:g} mm"
+                f" (depth {2e3 * t.half_depth:g} mm)"
+            )
+        c = self.contact
+        text = (
+            f"{tool}, solref {' '.join(f'{x:g}' for x in c.solref)}, "
+            f"solimp {' '.join(f'{x:g}' for x in c.solimp[:3])}, friction {c.friction:g}"
+        )
+        if self.heightfield is not None:
+            text += f", height field at {self.heightfield.spacing * 1e3:g} mm"
+        return text
+
+
 @dataclass
 class Scenario:
     """Everything an example sets up before simulating.
@@ -87,6 +146,7 @@ class Scenario:
         ramp_time: duration of the force ramp from 0 (``ConstraintForce(ramp_time=...)``),
             s; the figures are measured after it.
         plot_plane: the two world axes of :func:`figures`' path plot.
+        mujoco: how the tool and the surface are modelled on MuJoCo.
     """
 
     name: str
@@ -100,6 +160,7 @@ class Scenario:
     build_time: float
     ramp_time: float
     plot_plane: tuple[str, str] = ("x", "y")
+    mujoco: MujocoSettings = field(default_factory=MujocoSettings)
 
 
 # ---------------------------------------------------------------------- building blocks
@@ -116,6 +177,23 @@ def trapezoidal_for_speed(length: float, speed: float, accel_fraction: float = 0
             "path's arc length and a cruise speed such as 0.2 m/s."
         )
     return TrapezoidalScaling(length / (speed * (1.0 - accel_fraction)), accel_fraction)
+
+
+def sine_floor_height(
+    z0: float, amplitude: float, wavenumber: float
+) -> Callable[[FloatArray, FloatArray], FloatArray]:
+    """The height ``z = z0 + a sin(k x)`` (m) of :func:`sine_floor` as ``height(x, y)``.
+
+    It broadcasts over numpy arrays (the form a
+    :class:`~motionforce.plants.mjcf.HeightField` samples) and takes floats (the form
+    :func:`sine_floor`'s ``h`` evaluates): the one definition of the floor.
+    """
+    a, k, zc = float(amplitude), float(wavenumber), float(z0)
+
+    def height(x: FloatArray, y: FloatArray) -> FloatArray:
+        return zc + a * np.sin(k * np.asarray(x)) + 0.0 * np.asarray(y)
+
+    return height
 
 
 def sine_floor(
@@ -138,11 +216,12 @@ def sine_floor(
         numerical: leave ``G`` and the drift to FunctionConstraint's finite differences
             (5-point stencils, accurate to ~1e-12 and ~1e-8 here) instead.
     """
-    a, k, zc = float(amplitude), float(wavenumber), float(z0)
+    a, k = float(amplitude), float(wavenumber)
+    height = sine_floor_height(z0, a, k)
 
     def h(placement: pin.SE3, t: float) -> FloatArray:
         p = placement.translation
-        return np.array([p[2] - zc - a * math.sin(k * p[0])])
+        return np.array([p[2] - float(height(p[0], p[1]))])
 
     def jacobian(placement: pin.SE3, t: float) -> FloatArray:
         G = np.zeros((1, 6))
@@ -276,6 +355,7 @@ def build_ur5_sphere_latitude(
         normal_force=force,
         build_time=build,
         ramp_time=ramp_time,
+        mujoco=MujocoSettings(contact=_SOFTER_CONTACT),
     )
 
 
@@ -322,6 +402,7 @@ def build_panda_moving_plane(
         build_time=build,
         ramp_time=ramp_time,
         plot_plane=("x", "z"),
+        mujoco=MujocoSettings(contact=_SOFTER_CONTACT),
     )
 
 
@@ -413,6 +494,7 @@ def build_ur5_flat_face(
         normal_force=force,
         build_time=build,
         ramp_time=ramp_time,
+        mujoco=MujocoSettings(tool=ToolFace(0.02, 0.02, 0.005)),
     )
 
 
@@ -436,7 +518,8 @@ def build_custom_surface(
     ``x-y`` lifted onto the floor, ``p(s) = (cx + r cos 2 pi s, cy + r sin 2 pi s,
     z0 + a sin(k x))``, starting at the tool point, in ``duration`` s (quintic scaling),
     tool axis along the floor's inward normal (it tilts with the slope, up to
-    ``atan(a k)`` = 17 deg by default).
+    ``atan(a k)`` = 17 deg by default). On MuJoCo the floor is a height field of
+    :func:`sine_floor_height` (the same function as the constraint's) on a 0.5 mm grid.
 
     Gains: :meth:`Gains.from_poles` with a triple pole at ``poles`` (1/s) for the error
     law of eqn 4.20 and force gain ``kf`` (eqn 4.22).
@@ -446,7 +529,14 @@ def build_custom_surface(
     a, k = float(amplitude), float(wavenumber)
     z0 = float(p[2] - a * math.sin(k * p[0]))
     floor = sine_floor(z0, a, k, numerical=numerical_derivatives)
+    height = sine_floor_height(z0, a, k)
     cx, cy = float(p[0] - radius), float(p[1])
+    # MuJoCo: a height field of the same floor over the circle's square and a margin, on a
+    # 0.5 mm grid (a 1 mm grid of triangles loses the tool for 2 steps early in the ramp
+    # and doubles the position error)
+    margin = radius / 2.0
+    x_range = (cx - radius - margin, cx + radius + margin)
+    y_range = (cy - radius - margin, cy + radius + margin)
 
     def lifted_circle(s: float) -> FloatArray:
         x = cx + radius * math.cos(2.0 * math.pi * s)
@@ -473,4 +563,5 @@ def build_custom_surface(
         build_time=build,
         ramp_time=ramp_time,
         plot_plane=("x", "y"),
+        mujoco=MujocoSettings(heightfield=HeightField(height, x_range, y_range, 5e-4)),
     )

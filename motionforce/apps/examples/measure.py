@@ -35,8 +35,10 @@ from .build import (
 __all__ = [
     "EXAMPLES",
     "MODES",
+    "PLANTS",
     "Example",
     "Mode",
+    "Plant",
     "ScenarioOptions",
     "ScenarioResult",
     "TrackingFigures",
@@ -52,6 +54,8 @@ __all__ = [
 
 Mode = Literal["continuous", "sampled"]
 MODES: tuple[Mode, ...] = ("continuous", "sampled")
+Plant = Literal["ideal", "mujoco"]
+PLANTS: tuple[Plant, ...] = ("ideal", "mujoco")
 
 
 # ---------------------------------------------------------------------- data classes
@@ -75,6 +79,13 @@ class ScenarioOptions:
             coordinate, rad (0: start exactly on the reference).
         settle_tolerance: the transient ends when the LTI law predicts ``max |e| <=`` this
             (rad) for the rest of the run (and not before the force ramp has ended).
+        plant: ``"ideal"`` (the package's :class:`~motionforce.Simulator`: the rigid,
+            frictionless contact of the controller's own model) or ``"mujoco"``
+            (:func:`motionforce.plants.mujoco.run_on_mujoco`: MuJoCo's compliant contact,
+            the tool and surface of :attr:`Scenario.mujoco <.build.Scenario.mujoco>`, RK4 at
+            1 ms; install ``motionforce[mujoco]``). MuJoCo runs the sampled loop only:
+            ``plant="mujoco"`` needs ``mode="sampled"`` (``substeps`` and ``dt`` are not
+            used there; ``control_period`` must be a whole number of milliseconds).
     """
 
     mode: Mode = "continuous"
@@ -85,11 +96,21 @@ class ScenarioOptions:
     wrench_filter: bool = False
     initial_error: float = 1e-3
     settle_tolerance: float = 1e-7
+    plant: Plant = "ideal"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ScenarioError(
                 f"mode must be 'continuous' or 'sampled', got {self.mode!r}; pass one of those."
+            )
+        if self.plant not in PLANTS:
+            raise ScenarioError(
+                f"plant must be 'ideal' or 'mujoco', got {self.plant!r}; pass one of those."
+            )
+        if self.plant == "mujoco" and self.mode != "sampled":
+            raise ScenarioError(
+                f"the MuJoCo plant runs the sampled loop only, got mode={self.mode!r}; pass "
+                "mode='sampled' (on the command line: --mode sampled, or leave --mode out)."
             )
         if self.t_final is not None and not (math.isfinite(self.t_final) and self.t_final > 0.0):
             raise ScenarioError(
@@ -131,6 +152,12 @@ class TrackingFigures:
             how far the motion error is from the LTI law of eqn 4.20.
         lti_window: the time span that deviation covers, s.
         saturation_count: logged instants with a saturated joint torque (whole run).
+        contact_loss_steps: MuJoCo steps after the start without an acting tool contact
+            while pressing (:attr:`MujocoLog.contact_loss_steps
+            <motionforce.plants.mujoco.MujocoLog.contact_loss_steps>`); 0 on the ideal
+            plant, whose contact cannot open (the run stops with an error instead).
+        penetration_mean: mean depth of the tool in the MuJoCo surface in the window
+            (``-h``), m; 0 on the ideal plant (rigid contact).
     """
 
     transient_end: float
@@ -147,6 +174,8 @@ class TrackingFigures:
     lti_deviation: float
     lti_window: float
     saturation_count: int
+    contact_loss_steps: int = 0
+    penetration_mean: float = 0.0
 
 
 @dataclass
@@ -208,6 +237,15 @@ def _initial_state(
     q = man.solve(q, t0)
     q, v = man.project(q, t0, start.v)
     return q, v
+
+
+def _penetration(log: SimulationLog, window: np.ndarray, row: int) -> float:
+    """Mean ``-h`` of the surface row in the window on MuJoCo (m); 0 on the rigid plant."""
+    if not np.any(window):
+        return math.nan
+    if getattr(log, "penetration", None) is None:  # not a MujocoLog: the rigid contact
+        return 0.0
+    return float(np.mean(-log.h[window, row]))
 
 
 def measure(
@@ -283,6 +321,8 @@ def measure(
         lti_deviation=lti.deviation,
         lti_window=lti.window,
         saturation_count=log.saturation_count,
+        contact_loss_steps=int(getattr(log, "contact_loss_steps", 0)),
+        penetration_mean=_penetration(log, window, surface_row),
     )
     series = {
         "position_error": pos_err,
@@ -299,9 +339,15 @@ def measure(
 def run_scenario(scenario: Scenario, options: ScenarioOptions | None = None) -> ScenarioResult:
     """Simulate an example with the given options and measure it.
 
+    With ``options.plant == "mujoco"`` the example runs on MuJoCo
+    (:func:`motionforce.plants.mujoco.run_on_mujoco` with :attr:`Scenario.mujoco
+    <.build.Scenario.mujoco>`) from the same initial state; its log is measured the same way.
+
     Raises:
         InvalidReferenceError: ``t_final`` past the end of the path on a moving surface.
         ContactLostError, SimulationError: from the simulation.
+        MissingDependencyError: ``plant="mujoco"`` without MuJoCo installed.
+        PlantModelError, PlantOptionError: from the MuJoCo plant.
     """
     opts = options or ScenarioOptions()
     ref = scenario.reference
@@ -331,15 +377,31 @@ def run_scenario(scenario: Scenario, options: ScenarioOptions | None = None) -> 
         control_period=opts.control_period if sampled else None,
     )
     q0, v0 = _initial_state(scenario, controller, opts.initial_error)
-    sim = Simulator(
-        controller,
-        mode=opts.mode,
-        dt=opts.dt,
-        control_period=opts.control_period,
-        substeps=opts.substeps,
-    )
     start = time.perf_counter()
-    log = sim.run(q0, v0, t_final, t0=t0)
+    log: SimulationLog
+    if opts.plant == "mujoco":
+        from ...plants.mujoco import run_on_mujoco  # the optional extra, on first use
+
+        log = run_on_mujoco(
+            scenario.robot,
+            scenario.constraint,
+            controller,
+            t_final,
+            control_period=opts.control_period,
+            q0=q0,
+            v0=v0,
+            t0=t0,
+            **scenario.mujoco.plant_options(),
+        )
+    else:
+        sim = Simulator(
+            controller,
+            mode=opts.mode,
+            dt=opts.dt,
+            control_period=opts.control_period,
+            substeps=opts.substeps,
+        )
+        log = sim.run(q0, v0, t_final, t0=t0)
     runtime = time.perf_counter() - start
     figs, series = measure(scenario, log, opts)
     return ScenarioResult(

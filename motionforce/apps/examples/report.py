@@ -26,6 +26,7 @@ __all__ = [
     "FIGURES_NAME",
     "figures",
     "format_figures",
+    "plant_description",
     "run_and_report",
     "show",
     "write_outputs",
@@ -57,6 +58,7 @@ def format_figures(result: ScenarioResult) -> str:
         ["example", s.name],
         ["task", s.title],
         ["robot", f"{s.robot.name} (nv = {s.robot.nv}, m = {s.constraint.dim})"],
+        ["plant", plant_description(result)],
         ["mode", mode],
         ["simulated", f"{result.metadata.get('t_final', math.nan):g} s in {result.runtime:.2f} s"],
         ["reference built in", f"{s.build_time:.2f} s"],
@@ -81,8 +83,21 @@ def format_figures(result: ScenarioResult) -> str:
         ["|e - e_LTI| (eqn 4.20)", f"max {_fmt(f.lti_deviation, 'rad')} over {f.lti_window:.3g} s"],
         ["torque saturation", f"{f.saturation_count} instants"],
     ]
+    if o.plant == "mujoco":
+        rows += [
+            ["penetration", f"mean {_fmt(f.penetration_mean, 'm')} (-h after the transient)"],
+            ["contact losses", f"{f.contact_loss_steps} MuJoCo steps after the start"],
+        ]
     width = max(len(r[0]) for r in rows)
     return "\n".join(f"  {k.ljust(width)}  {v}" for k, v in rows)
+
+
+def plant_description(result: ScenarioResult) -> str:
+    """Which plant ran: the ideal rigid contact, or MuJoCo with its tool and contact."""
+    if result.options.plant != "mujoco":
+        return "ideal (motionforce Simulator: rigid, frictionless contact)"
+    step = getattr(result.log, "timestep", math.nan)
+    return f"MuJoCo (RK4 at {step:g} s; {result.scenario.mujoco.describe()})"
 
 
 def figures(
@@ -125,7 +140,8 @@ def figures(
         ax.axvline(result.figures.transient_end, color="k", ls=":", label="end of transient")
         ax.legend(loc="best")
         ax.grid(True, which="both", alpha=0.3)
-    tracking.suptitle(f"{result.name}: task-space tracking ({result.options.mode})")
+    where = "MuJoCo" if result.options.plant == "mujoco" else result.options.mode
+    tracking.suptitle(f"{result.name}: task-space tracking ({where})")
     plane = result.scenario.plot_plane
     axes = "xyz"
     desired = result.desired_position[:, [axes.index(plane[0]), axes.index(plane[1])]]
@@ -162,6 +178,7 @@ def write_outputs(
     payload = {
         "example": result.name,
         "title": result.scenario.title,
+        "plant": plant_description(result),
         "options": dataclasses.asdict(result.options),
         "figures": dataclasses.asdict(result.figures),
         "runtime_s": result.runtime,
