@@ -9,7 +9,11 @@ horizons, against their claimed figures.
 * Sampled mode at 1 kHz (wrench measured one period late, zero-order hold, 4 plant
   substeps): position RMS <= 50 micrometres and normal-force RMS <= 0.05 N at 10-15 N,
   with and without the dead-beat measurement filter.
-* The command line runs the same code (the scripts: ``tests/test_examples.py``).
+* On MuJoCo (``plant="mujoco"``, sampled at 1 kHz, 0.3 s from rest on the reference):
+  every example within bounds a few times above its measured position and force RMS, the
+  tool never losing contact after the start, a micrometre-scale penetration.
+* The command line runs the same code (the scripts: ``tests/test_examples.py``; the
+  ``--plant`` option: ``tests/test_cli.py``).
 
 Each example is built once (the reference's inverse kinematics) and run once per mode.
 """
@@ -222,16 +226,16 @@ def on_mujoco(request: pytest.FixtureRequest) -> ScenarioResult:
     return _on_mujoco(request.param)
 
 
-#: Bounds about 5 times above the figures measured over 0.3 s from rest on the reference
-#: (position RMS m, force RMS N): 0.11 um, 7 uN (table); 0.61 um, 0.2 mN (ball); 0.64 um,
-#: 31 mN (moving plane: a steady 31 mN excess); 0.05 um, 2 uN (flat face); 4.2 um, 11 mN
+#: Bounds about 4-5 times above the figures measured over 0.3 s from rest on the reference
+#: (position RMS m, force RMS N): 0.11 um, 7 uN (table); 1.2 um, 0.2 mN (ball); 0.64 um,
+#: 31 mN (moving plane: a steady 31 mN excess); 0.05 um, 2 uN (flat face); 11 um, 20 mN
 #: (sine floor: a height field of 0.5 mm triangles).
 MUJOCO_BOUNDS = {
     "panda_polish_table": (5e-7, 5e-5),
-    "ur5_sphere_latitude": (3e-6, 1e-3),
+    "ur5_sphere_latitude": (5e-6, 1e-3),
     "panda_moving_plane": (3e-6, 0.1),
     "ur5_flat_face": (3e-7, 1e-5),
-    "custom_surface": (2e-5, 0.05),
+    "custom_surface": (5e-5, 0.1),
 }
 
 

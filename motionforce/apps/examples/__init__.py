@@ -53,7 +53,8 @@ late, zero-order hold) both are small but non-zero.
 mujoco``) runs the same controller, from the same initial state, against MuJoCo
 (:func:`motionforce.plants.mujoco.run_on_mujoco`: compliant contact, RK4 at 1 ms), with
 each example's :class:`MujocoSettings`: a 15 mm tool sphere and the stiff frictionless
-contact by default; solimp ``dmin`` 0.95 on the ball and the moving plane; a 40 x 40 mm
+contact by default; solimp ``0.95 0.99`` on the moving plane and ``0.9 0.95`` on the
+curved surfaces (the ball, the sine floor); a 40 x 40 mm
 :class:`~motionforce.plants.mjcf.ToolFace` for the flat face; a height field of the sine
 floor (0.5 mm grid, :func:`sine_floor_height`) for the custom surface. The log is measured
 the same way, with the penetration and the contact losses added.

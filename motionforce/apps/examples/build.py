@@ -77,10 +77,14 @@ SPATIAL_ARM_POSTURE = (0.0, 0.3, 1.6, 0.0, math.pi - 1.9, 0.0)
 #: Radius of the default MuJoCo tool sphere, m (:class:`MujocoSettings`).
 MUJOCO_TOOL_RADIUS = 0.015
 
-#: The contact of curved and moving surfaces on MuJoCo: solimp's ``dmin`` 0.95 instead of
-#: 0.99 (``/work/shared/notes/mujoco-contact.md``: a stiffer contact loses the tool for one
-#: step at a time there).
+#: The contact of the moving plane on MuJoCo: solimp's ``dmin`` 0.95 instead of 0.99
+#: (``/work/shared/notes/mujoco-contact.md``: a stiffer contact loses the tool for one step
+#: at a time there).
 _SOFTER_CONTACT = ContactSettings(solimp=(0.95, 0.99, 0.001, 0.5, 2.0))
+#: The contact of the curved surfaces (the ball, the sine floor): ``dmin`` 0.9, ``dmax``
+#: 0.95. Measured over the whole latitude circle: 215 steps without contact with the
+#: default, 52 with ``0.95 0.99``, none with this one.
+_CURVED_CONTACT = ContactSettings(solimp=(0.9, 0.95, 0.001, 0.5, 2.0))
 
 
 @dataclass(frozen=True)
@@ -355,7 +359,7 @@ def build_ur5_sphere_latitude(
         normal_force=force,
         build_time=build,
         ramp_time=ramp_time,
-        mujoco=MujocoSettings(contact=_SOFTER_CONTACT),
+        mujoco=MujocoSettings(contact=_CURVED_CONTACT),
     )
 
 
@@ -563,5 +567,7 @@ def build_custom_surface(
         build_time=build,
         ramp_time=ramp_time,
         plot_plane=("x", "y"),
-        mujoco=MujocoSettings(heightfield=HeightField(height, x_range, y_range, 5e-4)),
+        mujoco=MujocoSettings(
+            contact=_CURVED_CONTACT, heightfield=HeightField(height, x_range, y_range, 5e-4)
+        ),
     )
