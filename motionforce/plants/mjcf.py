@@ -344,7 +344,10 @@ def _inertial_xml(inertia: pin.Inertia) -> str:
     if low < MIN_INERTIA:
         I += (MIN_INERTIA - low) * np.eye(3)  # noqa: E741
     full = (I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2])
-    return f'<inertial pos="{vec(inertia.lever)}" mass="{num(inertia.mass)}" fullinertia="{vec(full)}"/>'
+    return (
+        f'<inertial pos="{vec(inertia.lever)}" mass="{num(inertia.mass)}" '
+        f'fullinertia="{vec(full)}"/>'
+    )
 
 
 def _unique(name: str, used: set[str]) -> str:

@@ -134,13 +134,13 @@ class MujocoPlant:
         robot: the plant's arm (it may differ from the controller's robot, e.g. a mass
             error; it must have the same joints and workspace).
         constraint: the real surface; None for free motion.
-        tool: :class:`~motionforce.plants.mjcf.ToolSphere` (default, 15 mm) or
-            :class:`~motionforce.plants.mjcf.ToolFace`.
-        contact: :class:`~motionforce.plants.mjcf.ContactSettings` (solref, solimp,
+        tool: :class:`~motionforce.plants.contact.ToolSphere` (default, 15 mm) or
+            :class:`~motionforce.plants.contact.ToolFace`.
+        contact: :class:`~motionforce.plants.contact.ContactSettings` (solref, solimp,
             sliding and torsional friction).
         timestep: MuJoCo step, s (default 1 ms). integrator: ``"RK4"`` (default),
             ``"Euler"``, ``"implicitfast"`` or ``"implicit"``.
-        heightfield: the :class:`~motionforce.plants.mjcf.HeightField` of a
+        heightfield: the :class:`~motionforce.plants.contact.HeightField` of a
             ``FunctionConstraint`` height function.
         wrench_noise: standard deviation of the white Gaussian noise added to the measured
             wrench (one number, or one per workspace axis), N and N m.
