@@ -35,7 +35,10 @@ from motionforce.apps.paper import (
     compute_metrics,
     mismatch_study,
     moving_surface_study,
+    paper_builder,
+    paper_metric,
     run_paper,
+    sampled_kf_study,
     simulate,
     write_outputs,
 )
@@ -53,7 +56,7 @@ ALPHA, KP, KD, KI, KF = 5.0, 75.0, 15.0, 125.0, 0.5
 @pytest.fixture(scope="module")
 def default_run() -> PaperResult:
     """The default 10 s run with the decoupling study (the other studies are tested apart)."""
-    return run_paper(PaperConfig(mismatch=False, moving_study=False))
+    return run_paper(PaperConfig(mismatch=False, moving_study=False, sampled_kf_study=False))
 
 
 # ---------------------------------------------------------------------- closed forms
@@ -241,26 +244,57 @@ def test_moving_main_run_without_16prime_is_reported(tmp_path: Path) -> None:
         decoupling=False,
         mismatch=False,
         moving_study=False,
+        sampled_kf_study=False,
     )
     result = run_paper(cfg)
     assert result.metrics["max_abs_error_vs_lti"] > 1e-6
     assert result.metrics["decoupling_max_diff"] is None
     assert result.metrics["mismatch_study"] is None
     assert result.metrics["moving_surface"] is None
+    assert result.metrics["sampled_kf_study"] is None
 
 
 def test_sampled_mode_with_unstable_kf_records_the_failure() -> None:
     cfg = PaperConfig(mode="sampled", control_period=1e-3, t_final=0.3, steady_start=0.15)
-    with pytest.warns(UserWarning, match="sampled force loop"):
-        rows = mismatch_study(cfg, kf_values=(0.0, 2.0))
+    rows = mismatch_study(cfg, kf_values=(0.0, 2.0))
     assert rows[0]["steady_force_error"] is not None and "error" not in rows[0]
     assert rows[1]["steady_force_error"] is None and rows[1]["ratio_to_kf0"] is None
     assert "contact" in rows[1]["error"]
+    # the run is a sweep row: the controller's warning is recorded with it
+    assert "SampledForceLoopWarning" in rows[1]["warnings"]
+
+
+def test_sampled_kf_study_keeps_contact_exactly_below_one() -> None:
+    # the sampled force loop multiplies the force error by -K_F each period on a stiff
+    # contact (docs/sampled-time.md): K_F < 1 keeps the contact, K_F >= 1 loses it
+    cfg = PaperConfig(sampled_kf=(0.5, 0.9, 1.1), sampled_t_final=0.3, steady_start=0.15)
+    rows = sampled_kf_study(cfg)
+    assert [r["kf"] for r in rows] == [0.5, 0.9, 1.1]
+    assert [r["stable"] for r in rows] == [True, True, False]
+    assert [r["predicted_stable"] for r in rows] == [True, True, False]
+    assert "ContactLostError" in rows[2]["error"]
+    assert all(r["m2_scale"] == 1.2 and r["max_force_error"] > 0.1 for r in rows[:2])
+
+
+def test_paper_builder_is_simulate_and_refuses_bad_values_before_any_run() -> None:
+    from motionforce.errors import StudyError
+    from motionforce.sweep import ParameterSpace, Study, run_study
+
+    cfg = PaperConfig(t_final=0.2)
+    builder = paper_builder(cfg)
+    log = builder({"kf": 2.0}, 0).simulate()
+    ref = simulate(cfg.replace(kf=2.0))
+    np.testing.assert_array_equal(log.q, ref.q)
+    with pytest.raises(StudyError, match="y_amplitude"):
+        Study("bad", builder, ParameterSpace(grid={"y_amplitude": [0.5, 1.5]}), [paper_metric()])
+    one = Study("one", builder, ParameterSpace(fixed={"kf": 0.0}), [paper_metric()])
+    row = run_study(one).table.rows[0]
+    assert row["max_abs_error_vs_lti"] == compute_metrics(ref, cfg)["max_abs_error_vs_lti"]
 
 
 def test_sampled_mode_main_run_tracks_approximately() -> None:
     cfg = PaperConfig(mode="sampled", t_final=1.0, decoupling=False, mismatch=False)
-    cfg = cfg.replace(moving_study=False)
+    cfg = cfg.replace(moving_study=False, sampled_kf_study=False)
     m = run_paper(cfg).metrics
     # not the continuous law any more, but close: Euler integral, zero-order hold
     assert 1e-9 < m["max_abs_error_vs_lti"] < 1e-3
@@ -328,6 +362,7 @@ def test_csv_header_and_metrics_file(default_run: PaperResult, tmp_path: Path) -
         "decoupling_max_diff",
         "mismatch_study",
         "moving_surface",
+        "sampled_kf_study",
         "wall_time_s",
         "config",
     ):
@@ -356,6 +391,9 @@ def test_cli_paper_writes_everything(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert mov["max_abs_error_vs_lti_with_16prime"] <= 1e-9
     assert mov["max_abs_error_vs_lti_without_16prime"] > 1e-6
     assert "max |e - e_LTI|" in captured.out and "ratio to K_F = 0" in captured.out
+    sampled = metrics["sampled_kf_study"]
+    assert [r["stable"] for r in sampled] == [r["kf"] < 1.0 for r in sampled]
+    assert "sampled-time K_F" in captured.out
     with open(out / CSV_NAME) as fh:
         assert fh.readline().strip().split(",")[:14] == LEADING_COLUMNS
 

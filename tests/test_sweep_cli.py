@@ -134,7 +134,7 @@ def test_the_motionforce_command_runs_a_sweep(tmp_path, capsys):
     study = _study_file(tmp_path, "cli_top", "[0.0]", 0.2)
     out = tmp_path / "out"
     code = motionforce_main(
-        ["sweep", str(study), "--workers", "0", "--out", str(out)] + ["--no-progress", "--no-plots"]
+        ["sweep", str(study), "--workers", "0", "--out", str(out), "--no-progress", "--no-plots"]
     )
     assert code == 0
     assert _counts(capsys.readouterr().out) == (2, 0, 0)

@@ -472,6 +472,67 @@ def _panda_reference(radius: float, duration: float) -> tuple[Plane, TaskReferen
     return plane, TaskReference(robot, plane, path, duration, orientation="normal")
 
 
+#: Parameters only the MuJoCo plant models, with the value that means "not modelled".
+_MUJOCO_ONLY = {
+    "friction": 0.0,
+    "contact_timeconst": 0.002,
+    "contact_dampratio": 1.0,
+    "contact_dmin": 0.99,
+}
+
+
+def _check_panda(p: Mapping[str, Value]) -> None:
+    _check_sensor(p)
+    if p["plant"] == "simulator":
+        changed = [k for k, off in _MUJOCO_ONLY.items() if p[k] != off]
+        if changed:
+            raise StudyError(
+                f"{changed[0]} = {p[changed[0]]} is a property of the MuJoCo contact; the "
+                'constrained-dynamics Simulator (plant = "simulator") has a rigid, frictionless '
+                'contact. Set plant = "mujoco" (and mode = "sampled"), or remove '
+                f"{changed[0]!r}."
+            )
+        return
+    if p["mode"] != "sampled":
+        raise StudyError(
+            'plant = "mujoco" runs a sampled loop (the controller at control_period against '
+            'MuJoCo steps): set mode = "sampled".'
+        )
+    import importlib.util
+
+    if importlib.util.find_spec("mujoco") is None:
+        raise StudyError(
+            'plant = "mujoco" needs MuJoCo, which is not installed: pip install '
+            "'motionforce[mujoco]' (or pip install mujoco), or use plant = \"simulator\"."
+        )
+
+
+def _run_mujoco(
+    plant: Robot,
+    surface: Plane,
+    ctrl: MotionForceController,
+    p: Mapping[str, Value],
+    q0: FloatArray,
+    v0: FloatArray,
+    t_final: float,
+    t0: float,
+) -> SimulationLog:
+    from ..plants import ContactSettings, ToolSphere
+    from ..plants.mujoco import MujocoPlant
+
+    mu = float(p["friction"])
+    contact = ContactSettings(
+        solref=(float(p["contact_timeconst"]), float(p["contact_dampratio"])),
+        solimp=(float(p["contact_dmin"]), 0.999, 0.001, 0.5, 2.0),
+        friction=mu,
+        solreffriction=(0.1, 1.0) if mu > 0 else None,
+    )
+    mj = MujocoPlant(
+        plant, surface, ToolSphere(0.015), contact=contact, timestep=float(p["mujoco_timestep"])
+    )
+    return mj.run(ctrl, t_final, control_period=float(p["control_period"]), q0=q0, v0=v0, t0=t0)
+
+
 def _build_panda_plane(p: Mapping[str, Value], seed: int) -> Trial:
     model = _panda()
     plant = _panda_scaled(float(p["plant_mass_scale"]))
@@ -494,13 +555,15 @@ def _build_panda_plane(p: Mapping[str, Value], seed: int) -> Trial:
     q = np.asarray(pin.integrate(model.model, start.q, np.full(model.nv, -e0)), dtype=float)
     from ..manifold import ConstraintManifold
 
+    t_final = min(float(p["t_final"]), ref.t0 + ref.duration)
+    info = {"t_final": t_final, "normal_force": force}
+    if p["plant"] == "mujoco":
+        run = functools.partial(_run_mujoco, plant, surface, ctrl, p, q, start.v, t_final, ref.t0)
+        return Trial(simulate=run, gains=gains, info=info)
     q0, v0 = ConstraintManifold(plant, surface).project(q, ref.t0, start.v)
     sim = _simulator(ctrl, p, plant=plant, constraint=surface)
-    t_final = min(float(p["t_final"]), ref.t0 + ref.duration)
     return Trial(
-        simulate=functools.partial(sim.run, q0, v0, t_final, t0=ref.t0),
-        gains=gains,
-        info={"t_final": t_final, "normal_force": force},
+        simulate=functools.partial(sim.run, q0, v0, t_final, t0=ref.t0), gains=gains, info=info
     )
 
 
@@ -523,8 +586,37 @@ register(
                 0.0, "real plane height minus the controller's", "m", low=-0.02, high=0.02
             ),
             **_sim_params(0.3, 1e-3),
+            "plant": Param(
+                "simulator",
+                "the plant: the constrained-dynamics Simulator or MuJoCo (sampled mode)",
+                choices=("simulator", "mujoco"),
+            ),
+            "friction": Param(
+                0.0,
+                "MuJoCo only: sliding friction coefficient mu of the tool",
+                "",
+                low=0.0,
+                high=2.0,
+            ),
+            "contact_timeconst": Param(
+                0.002,
+                "MuJoCo only: solref time constant of the contact (stiffness)",
+                "s",
+                low=2e-4,
+                high=0.1,
+            ),
+            "contact_dampratio": Param(
+                1.0, "MuJoCo only: solref damping ratio of the contact", "", low=0.05, high=10.0
+            ),
+            "contact_dmin": Param(
+                0.99, "MuJoCo only: solimp dmin of the contact", "", low=0.5, high=0.99
+            ),
+            "mujoco_timestep": Param(
+                1e-3, "MuJoCo step (plant = mujoco)", "s", low=1e-5, high=1e-2
+            ),
         },
-        "Panda pressing on a plane along a circle (plant mass scale, gains, plane offset)",
-        check=_check_sensor,
+        "Panda pressing on a plane along a circle (plant mass scale, gains, plane offset; "
+        "plant = simulator or mujoco with friction and contact stiffness)",
+        check=_check_panda,
     )
 )

@@ -5,6 +5,7 @@ The code path of ``motionforce paper``, split by role:
 * :mod:`.build`: :class:`PaperConfig` (every parameter), the arm, the circle, the
   references, the controller, the initial state, :func:`simulate`;
 * :mod:`.measure`: the metrics (:mod:`motionforce.analysis`), the studies, :func:`run_paper`;
+* :mod:`.studies`: the studies as sweeps (:mod:`motionforce.sweep`), the ``paper`` builder;
 * :mod:`.report`: plots, ``trajectory.csv``, ``metrics.json``, ``replay.html``, the summary
   table, :func:`run_and_report`;
 * :mod:`.cli`: the command-line options (one per :class:`PaperConfig` field).
@@ -47,7 +48,11 @@ Studies run next to the main simulation (each varies only the parameters it name
   circle ``omega_cD`` is the same formula in coordinates relative to the centre (radial), and
   the same joint reference ``q1D(t)`` is tracked (``q2`` follows the surface).
 
-In sampled mode (Remark 4.3, and the sampled-time caution of ``docs/method.md``)
+* sampled-time ``K_F``: sampled mode at 1 kHz with the mismatch's mass error, several ``K_F``;
+  ``K_F >= 1`` loses contact (Remark 4.3, ``docs/sampled-time.md``).
+
+The studies run as sweeps of :mod:`motionforce.sweep` (:mod:`.studies`), on one executor
+(``--jobs``). In sampled mode (Remark 4.3, and the sampled-time caution of ``docs/method.md``)
 ``K_F >= 1`` diverges; a study run that loses contact is recorded with its error message
 instead of stopping the others.
 """
@@ -73,9 +78,10 @@ from .measure import (
     lti_solution,
     mismatch_study,
     moving_surface_study,
-    run_many,
     run_paper,
-    study_configs,
+    run_sweeps,
+    sampled_kf_study,
+    study_executor,
 )
 from .report import (
     CSV_NAME,
@@ -89,12 +95,22 @@ from .report import (
     run_and_report,
     write_outputs,
 )
+from .studies import (
+    PAPER,
+    decoupling_sweep,
+    mismatch_sweep,
+    moving_sweep,
+    paper_builder,
+    paper_metric,
+    sampled_kf_sweep,
+)
 
 __all__ = [
     "CSV_NAME",
     "METRICS_NAME",
     "MODES",
     "PACKAGED_URDF",
+    "PAPER",
     "PLOT_NAMES",
     "REPLAY_NAME",
     "PaperConfig",
@@ -106,6 +122,7 @@ __all__ = [
     "compute_metrics",
     "config_from_args",
     "decoupling_study",
+    "decoupling_sweep",
     "desired_wrench",
     "figures",
     "format_summary",
@@ -114,13 +131,19 @@ __all__ = [
     "lti_solution",
     "make_constraint",
     "make_controller",
+    "paper_builder",
+    "paper_metric",
     "mismatch_study",
+    "mismatch_sweep",
     "moving_surface_study",
+    "moving_sweep",
     "run_and_report",
-    "run_many",
     "run_paper",
+    "run_sweeps",
+    "sampled_kf_study",
+    "sampled_kf_sweep",
     "simulate",
-    "study_configs",
+    "study_executor",
     "surface_centre",
     "write_outputs",
 ]

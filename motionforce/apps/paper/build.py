@@ -100,10 +100,14 @@ class PaperConfig:
     * ``decoupling, decoupling_alpha, decoupling_kf``: rerun with these ``alpha``, ``K_F``.
     * ``mismatch, mismatch_kf, mismatch_m2_scale``: the model-error study.
     * ``moving_study``: run the moving surface with and without the 16' terms.
+    * ``sampled_kf_study, sampled_kf, sampled_t_final``: the sampled-time ``K_F`` study
+      (sampled mode at ``control_period``, the mismatch's mass error, these ``K_F`` over
+      ``sampled_t_final`` s; ``K_F >= 1`` loses contact).
     * ``steady_start``: start (s) of the window of the "steady" force error; clipped to
       ``t_final / 2`` for short runs.
-    * ``jobs``: processes for the studies' simulations (0: one per CPU core, 1: in this
-      process). The main run always runs alone first, so its wall time is honest.
+    * ``jobs``: processes for the studies' simulations, which run as sweeps
+      (:mod:`motionforce.sweep`; 0: one per CPU core, 1: in this process). The main run
+      always runs alone first, so its wall time is honest.
     """
 
     urdf: str = str(PACKAGED_URDF)
@@ -139,12 +143,16 @@ class PaperConfig:
     mismatch_kf: tuple[float, ...] = (0.0, 0.5, 2.0)
     mismatch_m2_scale: float = 1.2
     moving_study: bool = True
+    sampled_kf_study: bool = True
+    sampled_kf: tuple[float, ...] = (0.0, 0.5, 0.9, 1.1, 2.0)
+    sampled_t_final: float = 0.5
     steady_start: float = 5.0
     jobs: int = 0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "poles", tuple(float(p) for p in self.poles))
         object.__setattr__(self, "mismatch_kf", tuple(float(k) for k in self.mismatch_kf))
+        object.__setattr__(self, "sampled_kf", tuple(float(k) for k in self.sampled_kf))
         positive = {
             "length": self.length,
             "m1": self.m1,
@@ -154,6 +162,7 @@ class PaperConfig:
             "control_period": self.control_period,
             "controller_m2_scale": self.controller_m2_scale,
             "mismatch_m2_scale": self.mismatch_m2_scale,
+            "sampled_t_final": self.sampled_t_final,
         }
         for name, value in positive.items():
             if not (math.isfinite(value) and value > 0):
@@ -187,6 +196,11 @@ class PaperConfig:
             raise PaperConfigError(
                 f"mismatch_kf must be finite gains >= 0, got {list(self.mismatch_kf)}; pass e.g. "
                 "0 0.5 2 (the default)."
+            )
+        if any(not (math.isfinite(k) and k >= 0) for k in self.sampled_kf):
+            raise PaperConfigError(
+                f"sampled_kf must be finite gains >= 0, got {list(self.sampled_kf)}; pass e.g. "
+                "0 0.5 0.9 1.1 2 (the default)."
             )
         if not 0.0 <= abs(self.y_amplitude) < 1.0:
             raise PaperConfigError(

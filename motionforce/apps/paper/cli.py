@@ -22,6 +22,7 @@ _OPTION_NAMES = {
     "decoupling": "--no-decoupling",
     "mismatch": "--no-mismatch",
     "moving_study": "--no-moving-study",
+    "sampled_kf_study": "--no-sampled-kf-study",
     "ee_frame": "--ee",
 }
 
@@ -59,8 +60,11 @@ _HELP = {
     "mismatch_kf": "mismatch study: K_F values",
     "mismatch_m2_scale": "mismatch study: controller m2 scale",
     "moving_study": "skip the moving-surface study (with/without eqn 16')",
+    "sampled_kf_study": "skip the sampled-time K_F study",
+    "sampled_kf": "sampled-time K_F study: K_F values",
+    "sampled_t_final": "sampled-time K_F study: simulated time (s)",
     "steady_start": "start of the steady force-error window (s), clipped to t_final / 2",
-    "jobs": "processes for the studies (0: one per CPU core, 1: no subprocesses)",
+    "jobs": "processes for the studies' sweeps (0: one per CPU core, 1: no subprocesses)",
 }
 
 
@@ -131,6 +135,6 @@ def config_from_args(args: argparse.Namespace) -> PaperConfig:
         PaperConfigError: an out-of-range value.
     """
     values = {f.name: getattr(args, f.name) for f in dataclasses.fields(PaperConfig)}
-    for name in ("poles", "mismatch_kf"):
+    for name in ("poles", "mismatch_kf", "sampled_kf"):
         values[name] = tuple(values[name])
     return PaperConfig(**values)

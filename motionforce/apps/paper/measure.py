@@ -7,33 +7,35 @@ The measurements themselves are :mod:`motionforce.analysis`'s.
 
 from __future__ import annotations
 
+import concurrent.futures as cf
+import contextlib
 import os
 import time
-from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from ... import analysis
-from ...errors import MotionForceError
 from ...lti import LTIErrorSolution
 from ...simulation import SimulationLog
+from ...sweep.run import SweepResult, run_study
+from ...sweep.study import Study
 from .build import PaperConfig, desired_wrench, simulate
+from .studies import decoupling_sweep, mismatch_sweep, moving_sweep, sampled_kf_sweep
 
 __all__ = [
     "PaperResult",
-    "RunResult",
-    "Runner",
     "compute_metrics",
     "decoupling_study",
     "lti_solution",
     "mismatch_study",
     "moving_surface_study",
-    "run_many",
     "run_paper",
-    "study_configs",
+    "run_sweeps",
+    "sampled_kf_study",
+    "study_executor",
 ]
 
 
@@ -84,69 +86,73 @@ def compute_metrics(log: SimulationLog, config: PaperConfig) -> dict[str, float]
     }
 
 
-RunResult = tuple[SimulationLog | None, str | None]
-Runner = Callable[[PaperConfig], RunResult]
-
-
-def _try_simulate(config: PaperConfig) -> RunResult:
-    try:
-        return simulate(config), None
-    except MotionForceError as exc:
-        return None, " ".join(str(exc).split())
-
-
-def study_configs(config: PaperConfig) -> list[PaperConfig]:
-    """The configurations the enabled studies simulate (in the order they report them)."""
-    out: list[PaperConfig] = []
-    if config.decoupling:
-        out.append(config.replace(alpha=config.decoupling_alpha, kf=config.decoupling_kf))
-    if config.mismatch:
-        out += [
-            config.replace(kf=float(kf), controller_m2_scale=config.mismatch_m2_scale)
-            for kf in config.mismatch_kf
-        ]
-    if config.moving_study:
-        out += [config.replace(moving=True, surface_motion_terms=terms) for terms in (True, False)]
-    return out
-
-
-def run_many(configs: Sequence[PaperConfig], jobs: int = 0) -> dict[PaperConfig, RunResult]:
-    """Simulate independent configurations, in ``jobs`` processes (0: one per core).
-
-    Each result is ``(log, None)`` or ``(None, message)`` for a run that raised a
-    :class:`~motionforce.MotionForceError` (e.g. contact lost).
-    """
-    unique = list(dict.fromkeys(configs))
+def _executor_workers(jobs: int, runs: int) -> int:
     workers = (os.cpu_count() or 1) if jobs == 0 else int(jobs)
-    workers = max(1, min(workers, len(unique)))
+    return max(1, min(workers, runs))
+
+
+@contextlib.contextmanager
+def study_executor(jobs: int, runs: int) -> Iterator[cf.Executor | None]:
+    """The sweep executor of ``jobs`` (0: one per core) for ``runs`` runs: None (serial, in
+    this process) for one worker, else a ``ProcessPoolExecutor`` (measured faster than a
+    Dask ``LocalCluster`` for the paper's few runs on 2 cores, and no extra needed)."""
+    workers = _executor_workers(jobs, runs)
     if workers == 1:
-        return {c: _try_simulate(c) for c in unique}
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        return dict(zip(unique, pool.map(_try_simulate, unique), strict=True))
+        yield None
+        return
+    with cf.ProcessPoolExecutor(max_workers=workers) as pool:
+        yield pool
+
+
+def run_sweeps(studies: Sequence[Study], executor: Any | None = None) -> list[SweepResult]:
+    """Run several studies on one executor, their runs interleaved (serially if None)."""
+    if executor is None or len(studies) <= 1:
+        return [run_study(s, executor) for s in studies]
+    with cf.ThreadPoolExecutor(max_workers=len(studies)) as feeders:
+        return list(feeders.map(lambda s: run_study(s, executor), studies))
+
+
+def _rows(result: SweepResult, columns: Sequence[str]) -> list[dict[str, Any]]:
+    """Each run's ``{column: value}`` (None for a failed run, then ``error``, the reason)."""
+    out = []
+    for row in result.table.rows:
+        if row["status"] == "ok":
+            rec: dict[str, Any] = {c: row[c] for c in columns}
+        else:
+            rec = {c: None for c in columns}
+            rec["error"] = row["error"]
+        if row["warnings"]:
+            rec["warnings"] = row["warnings"]
+        out.append(rec)
+    return out
 
 
 # ---------------------------------------------------------------------- studies
 def decoupling_study(
-    config: PaperConfig, log: SimulationLog | None = None, runner: Runner = _try_simulate
+    config: PaperConfig, log: SimulationLog | None = None, executor: Any | None = None
 ) -> dict[str, Any]:
-    """Rerun with ``alpha = decoupling_alpha`` and ``K_F = decoupling_kf``; compare ``e(t)``.
+    """Rerun with ``alpha = decoupling_alpha`` and ``K_F = decoupling_kf``; compare ``e(t)``
+    (:func:`~.studies.decoupling_sweep`).
 
     Args:
         config: the base configuration.
         log: its simulation, if already run.
-        runner: how to simulate a configuration (default: now, in this process).
+        executor: a sweep executor (:func:`~motionforce.sweep.run_study`; None: serially).
 
     Returns:
         ``{"alpha", "kf", "max_diff"}`` (``max_diff`` in rad, None if a run failed, then
         ``"error"`` says why).
     """
     base = simulate(config) if log is None else log
-    other, err = runner(config.replace(alpha=config.decoupling_alpha, kf=config.decoupling_kf))
+    return _decoupling(config, run_study(decoupling_sweep(config, base), executor))
+
+
+def _decoupling(config: PaperConfig, result: SweepResult) -> dict[str, Any]:
     out: dict[str, Any] = {"alpha": config.decoupling_alpha, "kf": config.decoupling_kf}
-    if other is None:
-        out.update(max_diff=None, error=err)
-    else:
-        out["max_diff"] = float(np.max(np.abs(other.e[:, 0] - base.e[:, 0])))
+    row = _rows(result, ("max_diff",))[0]
+    out["max_diff"] = row["max_diff"]
+    if "error" in row:
+        out["error"] = row["error"]
     return out
 
 
@@ -154,36 +160,36 @@ def mismatch_study(
     config: PaperConfig,
     kf_values: Sequence[float] | None = None,
     m2_scale: float | None = None,
-    runner: Runner = _try_simulate,
+    executor: Any | None = None,
 ) -> list[dict[str, Any]]:
-    """The controller's ``m2`` scaled (plant exact), one run per ``K_F``.
+    """The controller's ``m2`` scaled (plant exact), one run per ``K_F``
+    (:func:`~.studies.mismatch_sweep`).
 
     Args:
         config: the base configuration.
         kf_values: default ``config.mismatch_kf`` (e.g. 0, 0.5, 2).
         m2_scale: default ``config.mismatch_m2_scale`` (1.2: 20% too heavy).
-        runner: how to simulate a configuration (default: now, in this process).
+        executor: a sweep executor (None: serially, in this process).
 
     Returns:
         One dict per ``K_F``: ``kf``, ``m2_scale``, ``steady_force_error`` (N, ``max
         |omega_c - omega_cD|`` over ``t >= steady_window_start``), ``max_force_error`` (N),
         ``ratio_to_kf0`` (None without a ``K_F = 0`` run), ``predicted_ratio`` (``1 / (1 +
-        K_F)``), and ``error`` when a run failed.
+        K_F)``), and ``error`` when a run failed (``warnings``: the warnings it issued).
     """
-    kfs = list(config.mismatch_kf if kf_values is None else kf_values)
-    scale = config.mismatch_m2_scale if m2_scale is None else float(m2_scale)
+    study = mismatch_sweep(config, None if kf_values is None else tuple(kf_values), m2_scale)
+    return _kf_rows(study, run_study(study, executor))
+
+
+def _kf_rows(study: Study, result: SweepResult) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
-    for kf in kfs:
-        cfg = config.replace(kf=float(kf), controller_m2_scale=scale)
-        log, err = runner(cfg)
-        row: dict[str, Any] = {"kf": float(kf), "m2_scale": scale}
-        if log is None:
-            row.update(steady_force_error=None, max_force_error=None, error=err)
-        else:
-            m = compute_metrics(log, cfg)
-            row.update(
-                steady_force_error=m["steady_force_error"], max_force_error=m["max_force_error"]
-            )
+    cols = ("steady_force_error", "max_force_error")
+    for task, rec in zip(study.tasks(), _rows(result, cols), strict=True):
+        row: dict[str, Any] = {
+            "kf": float(task.resolved["kf"]),
+            "m2_scale": float(task.resolved["controller_m2_scale"]),
+        }
+        row.update(rec)
         rows.append(row)
     base = next(
         (r["steady_force_error"] for r in rows if r["kf"] == 0.0 and r["steady_force_error"]),
@@ -196,31 +202,45 @@ def mismatch_study(
     return rows
 
 
-def moving_surface_study(config: PaperConfig, runner: Runner = _try_simulate) -> dict[str, Any]:
-    """The circle's centre moving as ``(a sin(w t), 0)``, with and without eqn 16'.
+def sampled_kf_study(config: PaperConfig, executor: Any | None = None) -> list[dict[str, Any]]:
+    """The sampled-time ``K_F`` study (:func:`~.studies.sampled_kf_sweep`): one row per
+    ``K_F`` as in :func:`mismatch_study`, plus ``stable`` (the run kept the contact) and
+    ``predicted_stable`` (``K_F < 1``: the sampled force loop multiplies the force error by
+    ``-K_F`` each period on a stiff contact)."""
+    study = sampled_kf_sweep(config)
+    rows = _kf_rows(study, run_study(study, executor))
+    return [_sampled(r) for r in rows]
+
+
+def _sampled(row: dict[str, Any]) -> dict[str, Any]:
+    row["stable"] = "error" not in row
+    row["predicted_stable"] = row["kf"] < 1.0
+    return row
+
+
+def moving_surface_study(config: PaperConfig, executor: Any | None = None) -> dict[str, Any]:
+    """The circle's centre moving as ``(a sin(w t), 0)``, with and without eqn 16'
+    (:func:`~.studies.moving_sweep`).
 
     Returns:
         ``amplitude`` (m), ``angular_frequency`` (rad/s) and, for ``with_16prime`` and
         ``without_16prime``: ``max_abs_error_vs_lti_*`` (rad), ``max_force_error_*`` (N),
         ``max_constraint_residual_*`` (m^2); ``error_*`` when a run failed.
     """
+    return _moving(config, run_study(moving_sweep(config), executor))
+
+
+def _moving(config: PaperConfig, result: SweepResult) -> dict[str, Any]:
     out: dict[str, Any] = {
         "amplitude": config.moving_amplitude,
         "angular_frequency": config.moving_frequency,
     }
-    for terms, sfx in ((True, "with_16prime"), (False, "without_16prime")):
-        cfg = config.replace(moving=True, surface_motion_terms=terms)
-        log, err = runner(cfg)
-        if log is None:
-            out[f"max_abs_error_vs_lti_{sfx}"] = None
-            out[f"max_force_error_{sfx}"] = None
-            out[f"max_constraint_residual_{sfx}"] = None
-            out[f"error_{sfx}"] = err
-            continue
-        m = compute_metrics(log, cfg)
-        out[f"max_abs_error_vs_lti_{sfx}"] = m["max_abs_error_vs_lti"]
-        out[f"max_force_error_{sfx}"] = m["max_force_error"]
-        out[f"max_constraint_residual_{sfx}"] = m["max_constraint_residual"]
+    cols = ("max_abs_error_vs_lti", "max_force_error", "max_constraint_residual")
+    for rec, sfx in zip(_rows(result, cols), ("with_16prime", "without_16prime"), strict=True):
+        for c in cols:
+            out[f"{c}_{sfx}"] = rec[c]
+        if "error" in rec:
+            out[f"error_{sfx}"] = rec["error"]
     return out
 
 
@@ -254,18 +274,30 @@ def run_paper(config: PaperConfig | None = None) -> PaperResult:
     metrics["wall_time_s"] = wall
     metrics["decoupling_max_diff"] = None
     metrics["decoupling"] = None
-    done = run_many(study_configs(config), config.jobs)
-
-    def runner(cfg: PaperConfig) -> RunResult:
-        return done[cfg] if cfg in done else _try_simulate(cfg)
-
+    studies: dict[str, Study] = {}
     if config.decoupling:
-        dec = decoupling_study(config, log, runner)
+        studies["decoupling"] = decoupling_sweep(config, log)
+    if config.mismatch:
+        studies["mismatch"] = mismatch_sweep(config)
+    if config.sampled_kf_study:
+        studies["sampled_kf"] = sampled_kf_sweep(config)
+    if config.moving_study:
+        studies["moving"] = moving_sweep(config)
+    runs = sum(len(s) for s in studies.values())
+    with study_executor(config.jobs, runs) as executor:
+        results = dict(zip(studies, run_sweeps(list(studies.values()), executor), strict=True))
+    if "decoupling" in results:
+        dec = _decoupling(config, results["decoupling"])
         metrics["decoupling_max_diff"] = dec["max_diff"]
         metrics["decoupling"] = dec
-    metrics["mismatch_study"] = mismatch_study(config, runner=runner) if config.mismatch else None
-    metrics["moving_surface"] = (
-        moving_surface_study(config, runner) if config.moving_study else None
+    metrics["mismatch_study"] = (
+        _kf_rows(studies["mismatch"], results["mismatch"]) if "mismatch" in results else None
+    )
+    metrics["moving_surface"] = _moving(config, results["moving"]) if "moving" in results else None
+    metrics["sampled_kf_study"] = (
+        [_sampled(r) for r in _kf_rows(studies["sampled_kf"], results["sampled_kf"])]
+        if "sampled_kf" in results
+        else None
     )
     metrics["total_wall_time_s"] = time.perf_counter() - start
     metrics["config"] = config.to_dict()

@@ -231,6 +231,25 @@ def format_summary(metrics: dict[str, Any]) -> str:
                 ]
             )
         lines += table(srows)
+    sampled = metrics.get("sampled_kf_study")
+    if sampled:
+        lines += [
+            "",
+            f"sampled-time K_F: sampled at {cfg['control_period']:g} s, controller m2 x "
+            f"{sampled[0]['m2_scale']:g}, {cfg['sampled_t_final']:g} s; the sampled force loop "
+            "is stable for K_F < 1",
+        ]
+        krows = [["K_F", "max force error (N)", "kept contact", "predicted stable"]]
+        for r in sampled:
+            krows.append(
+                [
+                    f"{r['kf']:g}",
+                    _fmt(r["max_force_error"], ".6g") if r["stable"] else "lost contact",
+                    "yes" if r["stable"] else "no",
+                    "yes" if r["predicted_stable"] else "no",
+                ]
+            )
+        lines += table(krows)
     errors = [
         f"{name}: {msg}"
         for name, msg in (
