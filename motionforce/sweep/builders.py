@@ -10,7 +10,7 @@ parameters that engine can model (friction, contact stiffness, sensor noise, del
 others reject them.
 
 Two builders are registered here, on the public core API, both cheap (a run is well under a
-second) and both on the package's constrained-dynamics :class:`~motionforce.Simulator`
+second) and by default on the package's constrained-dynamics :class:`~motionforce.Simulator`
 (which models masses, the surface's position and the gains, not friction or a contact
 stiffness). Both take the simulation mode, and in sampled mode a force-sensor model
 (:class:`SensedController`): ``wrench_noise`` (seeded Gaussian, N) and ``delay`` (periods):
@@ -23,7 +23,16 @@ stiffness). Both take the simulation mode, and in sampled mode a force-sensor mo
 * ``panda_plane``: the Panda pressing on a horizontal plane through its reference pose while
   its hand follows a circle (task-space reference); the plant's link masses and inertias are
   scaled by ``plant_mass_scale`` (the controller keeps the nominal model) and the real plane
-  is raised by ``surface_offset``.
+  is raised by ``surface_offset``. ``plant = "mujoco"`` runs it on
+  :class:`~motionforce.plants.mujoco.MujocoPlant` (a 15 mm tool sphere; MuJoCo installed,
+  ``mode = "sampled"``) with the MuJoCo-only contact parameters ``friction`` (mu, with
+  ``solreffriction = (0.1, 1)``), ``contact_timeconst`` / ``contact_dampratio`` (solref:
+  stiffness and damping), ``contact_dmin`` (solimp) and ``mujoco_timestep``; with
+  ``plant = "simulator"`` (rigid, frictionless) a value other than theirs of "not modelled"
+  is a :class:`StudyError` before any run.
+
+The paper's own task is the ``paper`` builder of :mod:`motionforce.apps.paper.studies`
+(registered when that module is imported).
 
 Users register their own with :func:`register` or point a study file at
 ``"package.module:attribute"`` (:func:`get_builder`).
