@@ -2,8 +2,9 @@
 
 Prints a table: the default 10 s run (continuous RK4, dt = 1 ms, 40 000 controller
 evaluations), its cost per simulated second and per RK4 stage, and the time of the whole
-``motionforce paper`` job with its studies (decoupling, model mismatch, moving surface), run
-with one process and with one per core.
+``motionforce paper`` job with its studies (decoupling, model mismatch, sampled-time K_F,
+moving surface: sweeps of :mod:`motionforce.apps.paper.studies`), run serially and on a
+process pool of one worker per core.
 
 Run: ``python benchmarks/bench_paper.py [--skip-full]``.
 """
