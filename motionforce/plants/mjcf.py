@@ -463,7 +463,8 @@ def build_mjcf(
         M = model.jointPlacements[jid]
         bname = quoteattr(_unique(f"{model.names[jid]}_body", used))
         lines = [
-            f'{indent}<body name={bname} pos="{vec(M.translation)}" quat="{vec(_quat(M.rotation))}">',
+            f'{indent}<body name={bname} pos="{vec(M.translation)}" '
+            f'quat="{vec(_quat(M.rotation))}">',
             indent + "  " + _joint_xml(robot, jid, joint_limits, joint_damping),
             indent + "  " + _inertial_xml(model.inertias[jid]),
         ]

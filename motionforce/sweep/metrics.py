@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import StudyError
-from ..simulation import SimulationLog
+from ..log import SimulationLog
 from .builders import Trial
 
 __all__ = ["Metric", "metric_by_name", "metric_names"]
