@@ -42,9 +42,8 @@ class Circle(RoundSurface):
             above stand for its two coordinates in that order.
 
     Terms (``h`` in m^2), with ``d = (x - cx, y - cy)``, ``sigma = +1`` inside / ``-1``
-    outside:
-        ``G = -2 sigma [d_x, d_y]`` in the two in-plane columns, zero elsewhere;
-        ``h_t = 0``; drift ``= -2 sigma (xdot^2 + ydot^2)``.
+    outside: ``G = -2 sigma [d_x, d_y]`` in the two in-plane columns, zero elsewhere;
+    ``h_t = 0``; drift ``= -2 sigma (xdot^2 + ydot^2)``.
 
     The squared form has a gradient of norm ``2 r`` on the circle, so a row force
     ``lambda`` corresponds to a normal force ``2 r |lambda|`` (N).

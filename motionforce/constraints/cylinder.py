@@ -33,9 +33,8 @@ class Cylinder(RoundSurface):
             distance of the end-effector origin to the axis line. ``h > 0`` in free space.
 
     Terms, with ``P = I - a a'``, ``e = P (p - point)``, ``rho = |e|``, ``u = e / rho`` and
-    ``sigma = +1`` outside / ``-1`` inside:
-        ``h = sigma (rho - r)`` (m); ``G = sigma [u', 0 0 0]``; ``h_t = 0``;
-        drift ``= sigma (|P pdot|^2 - (u . pdot)^2) / rho``.
+    ``sigma = +1`` outside / ``-1`` inside: ``h = sigma (rho - r)`` (m);
+    ``G = sigma [u', 0 0 0]``; ``h_t = 0``; drift ``= sigma (|P pdot|^2 - (u . pdot)^2) / rho``.
 
     Raises:
         ConstraintError: zero ``axis``, bad ``radius`` or ``side``; and from

@@ -77,7 +77,7 @@ __all__ = ["MujocoLog", "MujocoPlant", "run_on_mujoco"]
 class MujocoLog(SimulationLog):
     """A :class:`~motionforce.SimulationLog` of a MuJoCo run, with the contact's figures.
 
-    Extra attributes:
+    Attributes:
         in_contact: (N,) True where the tool had an acting contact at the logged instant.
         penetration: (N,) deepest penetration of the tool into the surface geom, m
             (negative: apart; ``-inf``: nothing within the detection margin).

@@ -34,13 +34,14 @@ __all__ = ["ContactReading", "contact_wrench"]
 class ContactReading(NamedTuple):
     """The tool's contacts at one instant.
 
-    Attributes:
-        wrench: ``omega_c`` (6,), ``[force (N); torque (N m)]`` the end-effector exerts
-            on the surface, at its frame origin, world axes.
-        active: number of acting contacts (penetration ``> 0``).
-        penetration: deepest penetration of the tool into the surface, m (``-dist``;
-            ``-inf`` when there is no contact: MuJoCo detects contacts only when the geoms
-            touch, the pair having no margin).
+    Fields:
+
+    - ``wrench``: ``omega_c`` (6,), ``[force (N); torque (N m)]`` the end-effector exerts
+      on the surface, at its frame origin, world axes.
+    - ``active``: number of acting contacts (penetration ``> 0``).
+    - ``penetration``: deepest penetration of the tool into the surface, m (``-dist``;
+      ``-inf`` when there is no contact: MuJoCo detects contacts only when the geoms
+      touch, the pair having no margin).
     """
 
     wrench: FloatArray
