@@ -25,7 +25,7 @@ through ``p0`` with normal ``n`` gives the MuJoCo plane through ``p0 - r n``; a
 ``Sphere``/``Cylinder`` of radius ``R`` gives a geom of radius ``R - r``). For a
 :class:`ToolFace` the offset is zero (the face contains the origin). So ``-h`` is the
 penetration of the tool into the geom (m), and MuJoCo's stiff contact holds it at
-micrometres (``/work/shared/notes/mujoco-contact.md``).
+micrometres (measured: README, "On an independent engine (MuJoCo)").
 
 Frames and units follow :mod:`motionforce.conventions`. Meshes are not exported (MuJoCo
 cannot read the ``.dae`` files of example-robot-data, and they do not change the

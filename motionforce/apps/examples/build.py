@@ -79,8 +79,7 @@ SPATIAL_ARM_POSTURE = (0.0, 0.3, 1.6, 0.0, math.pi - 1.9, 0.0)
 MUJOCO_TOOL_RADIUS = 0.015
 
 #: The contact of the moving plane on MuJoCo: solimp's ``dmin`` 0.95 instead of 0.99
-#: (``/work/shared/notes/mujoco-contact.md``: a stiffer contact loses the tool for one step
-#: at a time there).
+#: (measured: a stiffer contact loses the tool for one step at a time there).
 _SOFTER_CONTACT = ContactSettings(solimp=(0.95, 0.99, 0.001, 0.5, 2.0))
 #: The contact of the curved surfaces (the ball, the sine floor): ``dmin`` 0.9, ``dmax``
 #: 0.95. Measured over the whole latitude circle: 215 steps without contact with the
