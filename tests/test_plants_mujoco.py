@@ -198,12 +198,20 @@ def test_a_moving_surface_body_keeps_to_its_motion_within_a_step(panda: Any) -> 
 
 
 def test_a_moving_plane_is_tracked_without_contact_loss(panda: Any) -> None:
-    from motionforce import MotionForceController
+    from motionforce import JointFunction, MotionForceController
     from motionforce.constraints import Moving, Oscillation
 
     moving = Moving(panda.plane, Oscillation((0.0, 0.0, 1.0), 0.005, math.pi))
+
+    def joints(t: float) -> tuple[Any, Any, Any]:
+        # the fixed plane's joint path: on the moving plane q2 follows the surface (q1 only
+        # is tracked), so the task reference of the fixed plane is used as joint reference
+        s = panda.reference.sample(t)
+        return s.q, s.v, s.a
+
+    motion = JointFunction(joints, panda.robot.nq)
     ctrl = MotionForceController(
-        panda.robot, moving, panda.reference, panda.force, panda.gains, control_period=1e-3
+        panda.robot, moving, motion, panda.force, panda.gains, control_period=1e-3
     )
     plant = MujocoPlant(panda.robot, moving, contact=BENCH_CONTACT_MOVING, contact_check="raise")
     q0, v0 = panda.start()
