@@ -62,24 +62,29 @@ def test_notebook_is_stored_without_outputs(path: Path) -> None:
     assert "(eqn" in "\n".join(c.source for c in book.cells if c.cell_type == "markdown")
 
 
-@pytest.mark.parametrize(
-    "path", [p for p in NOTEBOOKS if p.stem not in RUN_ELSEWHERE], ids=lambda p: p.stem
-)
-def test_notebook_runs_headless(path: Path, tmp_path: Path) -> None:
+def run_notebook(path: Path, check: str, workdir: Path, timeout: int = CELL_TIMEOUT) -> list:
+    """Execute the notebook at ``path`` headless in ``workdir`` with the code cell ``check``
+    appended; return the error outputs (empty when every cell ran)."""
     book = nbformat.read(path, as_version=4)
-    book.cells.append(nbformat.v4.new_code_cell(_CHECK_SERVERS))
+    book.cells.append(nbformat.v4.new_code_cell(check))
     client = nbclient.NotebookClient(
         book,
-        timeout=CELL_TIMEOUT,
+        timeout=timeout,
         kernel_name="python3",
-        resources={"metadata": {"path": str(tmp_path)}},
+        resources={"metadata": {"path": str(workdir)}},
     )
     client.execute()
-    errors = [
+    return [
         out
         for cell in book.cells
         if cell.cell_type == "code"
         for out in cell.outputs
         if out.output_type == "error"
     ]
-    assert not errors
+
+
+@pytest.mark.parametrize(
+    "path", [p for p in NOTEBOOKS if p.stem not in RUN_ELSEWHERE], ids=lambda p: p.stem
+)
+def test_notebook_runs_headless(path: Path, tmp_path: Path) -> None:
+    assert run_notebook(path, _CHECK_SERVERS, tmp_path) == []

@@ -18,7 +18,7 @@ nbclient = pytest.importorskip("nbclient", reason="pip install nbclient ipykerne
 pytest.importorskip("ipykernel", reason="pip install ipykernel")
 pytest.importorskip("mujoco")
 
-from test_notebooks import _CHECK_SERVERS, RUN_ELSEWHERE  # noqa: E402 - one copy
+from test_notebooks import _CHECK_SERVERS, RUN_ELSEWHERE, run_notebook  # noqa: E402 - one copy
 
 NOTEBOOK = (
     Path(__file__).resolve().parents[1] / "examples" / "notebooks" / "05_mujoco_vs_ideal.ipynb"
@@ -42,20 +42,4 @@ def test_this_file_is_where_the_notebook_runs() -> None:
 
 
 def test_the_notebook_runs_headless(tmp_path: Path) -> None:
-    book = nbformat.read(NOTEBOOK, as_version=4)
-    book.cells.append(nbformat.v4.new_code_cell(_CHECK))
-    client = nbclient.NotebookClient(
-        book,
-        timeout=CELL_TIMEOUT,
-        kernel_name="python3",
-        resources={"metadata": {"path": str(tmp_path)}},
-    )
-    client.execute()
-    errors = [
-        out
-        for cell in book.cells
-        if cell.cell_type == "code"
-        for out in cell.outputs
-        if out.output_type == "error"
-    ]
-    assert not errors
+    assert run_notebook(NOTEBOOK, _CHECK, tmp_path, timeout=CELL_TIMEOUT) == []
