@@ -207,3 +207,60 @@ class StudyError(MotionForceError, ValueError):
 class SweepError(MotionForceError, RuntimeError):
     """A sweep that cannot proceed as asked (a missing optional dependency, an executor that
     cannot be reached, a cache directory that cannot be written)."""
+
+
+# ------------------------------------------------------ contact task and supervision (issue 14)
+class TaskOptionError(MotionForceError, ValueError):
+    """A contact task (:mod:`motionforce.task`) or supervision option out of range: a phase
+    setting, a path on another surface, a run-loop argument; the message names the value."""
+
+
+class SupervisionError(MotionForceError):
+    """A detection of :mod:`motionforce.supervision` with ``reaction="raise"``; its
+    ``detection`` attribute (when set) is the :class:`~motionforce.supervision.Detection`."""
+
+    detection: object = None
+
+
+class ContactLossError(SupervisionError, ContactLostError):
+    """The contact was lost in a contact phase (the normal force stayed below the threshold,
+    or ``|h|`` went beyond its tolerance)."""
+
+
+class ImplausibleWrenchError(SupervisionError):
+    """The force reading is impossible on a unilateral contact (a pull beyond the
+    threshold): a sensor sign or frame error, or an uncompensated tool weight."""
+
+
+class NoContactError(SupervisionError):
+    """The guarded approach reached its end without touching the surface."""
+
+
+class SupervisionWarning(MotionForceWarning):
+    """A detection of :mod:`motionforce.supervision` that the task reacted to (hold or
+    retract); the task's events have the record."""
+
+
+class ContactLossWarning(SupervisionWarning, ContactWarning):
+    """The contact was lost in a contact phase; the task reacted as configured."""
+
+
+class ImplausibleWrenchWarning(SupervisionWarning):
+    """An implausible force reading (a pull on a unilateral contact); the task reacted."""
+
+
+class NoContactWarning(SupervisionWarning):
+    """The guarded approach ended without contact; the task reacted."""
+
+
+__all__ += [
+    "TaskOptionError",
+    "SupervisionError",
+    "ContactLossError",
+    "ImplausibleWrenchError",
+    "NoContactError",
+    "SupervisionWarning",
+    "ContactLossWarning",
+    "ImplausibleWrenchWarning",
+    "NoContactWarning",
+]

@@ -30,6 +30,14 @@ force is above ``loss_force``) is counted at every MuJoCo step and reported per
 :class:`~motionforce.errors.ContactLostError`, or nothing; the log has the count and the
 first instant either way.
 
+**The Plant protocol** (:class:`~motionforce.plants.base.Plant`): besides :meth:`run`,
+a :class:`MujocoPlant` is driven one control period at a time by any loop (for example
+:func:`motionforce.task.run_task`): :meth:`~MujocoPlant.reset`,
+:meth:`~MujocoPlant.state`, :meth:`~MujocoPlant.contact_wrench` (the true ``omega_c``),
+:meth:`~MujocoPlant.in_contact`, :meth:`~MujocoPlant.advance` (whole MuJoCo steps, the
+surface's motion prescribed at each) and :meth:`~MujocoPlant.remove_surface` (MuJoCo's
+contacts are disabled from then on: the table disappears).
+
 Frames, units and the wrench sign follow :mod:`motionforce.conventions`.
 """
 
@@ -71,6 +79,9 @@ except ImportError as _exc:  # pragma: no cover - exercised without the extra
 from .wrench import contact_wrench
 
 __all__ = ["MujocoLog", "MujocoPlant", "run_on_mujoco"]
+
+#: MuJoCo's "no contacts" flag (:meth:`MujocoPlant.remove_surface`)
+_NO_CONTACT = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
 
 
 @dataclass
@@ -240,6 +251,12 @@ class MujocoPlant:
             jnt = self._model.joint(name)
             self._surface_q.append(int(jnt.qposadr[0]))
             self._surface_v.append(int(jnt.dofadr[0]))
+        # the Plant protocol's loop state (reset / advance / contact_wrench)
+        self._applied = np.zeros(self._nv)
+        self._pending_tau: deque[tuple[int, FloatArray]] = deque()
+        self._steps = 0
+        self._fresh = False
+        self._last_reading: Any = None
 
     # ------------------------------------------------------------------ properties
     @property
@@ -260,6 +277,108 @@ class MujocoPlant:
     @property
     def timestep(self) -> float:
         return self._dt
+
+    @property
+    def robot(self) -> Robot:
+        """The plant's arm."""
+        return self._robot
+
+    @property
+    def time(self) -> float:
+        """The MuJoCo time now, s."""
+        return float(self._data.time)
+
+    @property
+    def surface_removed(self) -> bool:
+        """True after :meth:`remove_surface` (until :meth:`reset` or :meth:`run`)."""
+        return bool(self._model.opt.disableflags & _NO_CONTACT)
+
+    # ------------------------------------------------------------------ Plant protocol
+    def reset(self, q: Any, v: Any, t: float = 0.0) -> None:
+        """Put the arm at ``(q, v)`` (Pinocchio coordinates) at time ``t`` (s), no torque
+        applied, the surface back in place (Plant protocol, :mod:`motionforce.plants.base`).
+
+        Raises:
+            ShapeError / NonFiniteError: a bad ``q`` or ``v`` (the plant is unchanged).
+            PlantOptionError: a bad ``t``.
+        """
+        r = self._robot
+        q = as_vector(q, r.nq, "q", hint=f"The plant's robot {r.name!r} has nq = {r.nq}.")
+        v = as_vector(v, r.nv, "v", hint=f"The plant's robot {r.name!r} has nv = {r.nv}.")
+        t = as_scalar(t, "t")
+        self._restore_surface()
+        self._data = mujoco.MjData(self._model)
+        self._applied = np.zeros(self._nv)
+        self._pending_tau.clear()
+        self._steps = 0
+        self.set_state(q, v, t)
+        self._last_reading = self.reading()
+        self._fresh = True
+
+    def _forward(self) -> Any:
+        """The contact reading at the current state with the torque being applied (one
+        ``mj_forward`` after an :meth:`advance`; poses and contacts read after ``mj_step``
+        belong to the start of that step)."""
+        if not self._fresh:
+            d = self._data
+            d.qfrc_applied[: self._nv] = self._applied
+            self._place_surface(float(d.time))
+            mujoco.mj_forward(self._model, d)
+            self._last_reading = self.reading()
+            self._fresh = True
+        return self._last_reading
+
+    def contact_wrench(self) -> FloatArray:
+        """The true contact wrench ``omega_c`` (k,) now (:mod:`motionforce.plants.wrench`):
+        the wrench the tool exerts ON the surface, at the end-effector origin, world axes,
+        workspace components, N and N m; zeros without contact."""
+        return np.asarray(self._forward().wrench[self._rows], dtype=float)
+
+    def in_contact(self) -> bool:
+        """True when the tool has an acting contact with the surface now."""
+        return bool(self._forward().active > 0)
+
+    def advance(self, tau: Any, duration: float) -> None:
+        """Apply ``tau`` (nv,), N m, for ``duration`` s (a whole number of MuJoCo steps),
+        clipped to the URDF effort limits with ``torque_limits="clip"``, after the plant's
+        ``latency``; the surface's motion is prescribed at every step.
+
+        Raises:
+            ShapeError / NonFiniteError: a bad ``tau``.
+            PlantOptionError: a ``duration`` that is not a positive whole number of
+                timesteps.
+        """
+        r = self._robot
+        tau = as_vector(tau, r.nv, "tau", hint=f"One torque per joint (nv = {r.nv}), N m.")
+        T = as_scalar(duration, "duration")
+        n = _multiple(T, self._dt, "duration", "MuJoCo timesteps")
+        if n < 1:
+            raise PlantOptionError(
+                f"duration = {duration!r} s is shorter than the MuJoCo timestep {self._dt!r} s; "
+                "advance by at least one step."
+            )
+        if self._clip:
+            tau = np.clip(tau, -self._effort, self._effort)
+        model, d = self._model, self._data
+        self._pending_tau.append((self._steps + self._latency_steps, tau))
+        for _ in range(n):
+            while self._pending_tau and self._pending_tau[0][0] <= self._steps:
+                self._applied = self._pending_tau.popleft()[1]
+            d.qfrc_applied[: self._nv] = self._applied
+            self._place_surface(float(d.time))
+            mujoco.mj_step(model, d)
+            self._steps += 1
+        self._fresh = False
+
+    def remove_surface(self) -> None:
+        """Take the surface away from now on: MuJoCo's contacts are disabled (the tool's
+        pairs are the model's only contacts), so the tool falls through where the surface
+        was. :meth:`reset` and :meth:`run` put it back."""
+        self._model.opt.disableflags |= _NO_CONTACT
+        self._fresh = False
+
+    def _restore_surface(self) -> None:
+        self._model.opt.disableflags &= ~_NO_CONTACT
 
     # ------------------------------------------------------------------ state
     def set_state(self, q: Any, v: Any, t: float = 0.0) -> None:
@@ -373,7 +492,9 @@ class MujocoPlant:
         ctrl.reset()
         if man is not None:
             ctrl.check_sampled_stability(Tc)
+        self._restore_surface()
         self._data = mujoco.MjData(self._model)
+        self._fresh = False
         self.set_state(q, v, t0)
         model, d = self._model, self._data
         k = r.workspace_dim

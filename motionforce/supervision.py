@@ -1,0 +1,272 @@
+"""Supervision of a contact: contact loss and implausible force readings, in bounded time.
+
+A :class:`ContactSupervisor` watches two signals at every control sample of a contact
+phase (:mod:`motionforce.task`):
+
+* the measured **normal force** ``f_n = -n' F`` (N): ``F`` the force part of the measured
+  ``omega_c`` (the wrench the tool exerts ON the surface, :mod:`motionforce.conventions`)
+  and ``n`` the surface's outward unit normal (the gradient of its unilateral row, the free
+  side being ``h > 0``), so ``f_n > 0`` is a press;
+* the **residual** ``h`` of that row at the measured pose (m): 0 on the surface, negative
+  inside it.
+
+It reports a :class:`Detection` when
+
+* **the contact is lost**: ``f_n < loss_force`` for ``loss_samples`` consecutive samples
+  (the detection time is at most ``loss_samples`` control periods after the force fell,
+  by construction), or ``|h| > h_tolerance`` (the tool is away from where the surface
+  should be: it went through, or lifted off);
+* **the reading is implausible**: ``f_n < -pull_force`` for ``pull_samples`` consecutive
+  samples. A unilateral contact can only push; a pull of that size means a sign error (a
+  sensor mounted the other way round), a frame error, or an uncompensated tool weight.
+
+What happens next is the user's choice, :attr:`Supervision.reaction`: ``"hold"`` the pose
+in free space, ``"retract"`` along the normal, or ``"raise"`` the detection's error
+(:class:`~motionforce.errors.ContactLossError`,
+:class:`~motionforce.errors.ImplausibleWrenchError`). Unless it raises, every detection is
+issued as a warning (:class:`~motionforce.errors.ContactLossWarning`,
+:class:`~motionforce.errors.ImplausibleWrenchWarning`, both
+:class:`~motionforce.MotionForceWarning`) and recorded as an event of the task: the task
+is never silent.
+
+The supervisor is a plain state machine on numbers (no robot, no controller): it can be
+tested, and used in another loop, on its own.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Literal
+
+from ._validation import as_int, as_positive, as_real
+from .errors import (
+    ContactLossError,
+    ContactLossWarning,
+    ImplausibleWrenchError,
+    ImplausibleWrenchWarning,
+    NoContactError,
+    NoContactWarning,
+    SupervisionError,
+    SupervisionWarning,
+    TaskOptionError,
+)
+
+__all__ = [
+    "ContactSupervisor",
+    "Detection",
+    "DetectionKind",
+    "Reaction",
+    "Supervision",
+]
+
+Reaction = Literal["hold", "retract", "raise"]
+_REACTIONS = ("hold", "retract", "raise")
+
+
+class DetectionKind(str, Enum):
+    """What the supervisor detected."""
+
+    CONTACT_LOSS = "contact loss"
+    IMPLAUSIBLE_WRENCH = "implausible wrench"
+    NO_CONTACT = "no contact"
+
+    def __str__(self) -> str:
+        return self.value
+
+    @property
+    def error(self) -> type[SupervisionError]:
+        """The error raised for this detection with ``reaction="raise"``."""
+        return _ERRORS[self]
+
+    @property
+    def warning(self) -> type[SupervisionWarning]:
+        """The warning issued for this detection otherwise."""
+        return _WARNINGS[self]
+
+
+_ERRORS: dict[DetectionKind, type[SupervisionError]] = {
+    DetectionKind.CONTACT_LOSS: ContactLossError,
+    DetectionKind.IMPLAUSIBLE_WRENCH: ImplausibleWrenchError,
+    DetectionKind.NO_CONTACT: NoContactError,
+}
+_WARNINGS: dict[DetectionKind, type[SupervisionWarning]] = {
+    DetectionKind.CONTACT_LOSS: ContactLossWarning,
+    DetectionKind.IMPLAUSIBLE_WRENCH: ImplausibleWrenchWarning,
+    DetectionKind.NO_CONTACT: NoContactWarning,
+}
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detection (a typed record).
+
+    Attributes:
+        t: the sample time of the detection, s.
+        kind: :class:`DetectionKind`.
+        cause: a readable sentence with the measured values.
+        since: the first sample of the condition (``t - since`` is the detection delay), s.
+        normal_force: the measured normal force at ``t``, N (positive: a press).
+        h: the surface row's residual at ``t``, m.
+    """
+
+    t: float
+    kind: DetectionKind
+    cause: str
+    since: float
+    normal_force: float
+    h: float
+
+
+@dataclass(frozen=True)
+class Supervision:
+    """Thresholds of the supervision and the reaction (see the module docstring).
+
+    Attributes:
+        loss_force: N; a measured normal force below this counts toward a contact loss.
+        loss_samples: consecutive samples below ``loss_force`` that declare a loss (the
+            detection takes at most this many control periods).
+        h_tolerance: m; ``|h|`` beyond this in contact declares a loss (``inf``: off).
+        pull_force: N; a measured pull (negative normal force) beyond this counts toward
+            an implausible reading.
+        pull_samples: consecutive such samples that declare it.
+        reaction: ``"hold"``, ``"retract"`` (default) or ``"raise"``.
+        retract_distance: m along the outward normal, for ``"retract"``.
+        retract_time: s, duration of that retract (quintic).
+
+    Raises:
+        TaskOptionError: a threshold that is not a positive number, a bad reaction.
+    """
+
+    loss_force: float = 1.0
+    loss_samples: int = 3
+    h_tolerance: float = 2e-3
+    pull_force: float = 2.0
+    pull_samples: int = 2
+    reaction: Reaction = "retract"
+    retract_distance: float = 0.03
+    retract_time: float = 0.4
+
+    def __post_init__(self) -> None:
+        err = TaskOptionError
+        as_positive(self.loss_force, "Supervision loss_force", error=err, unit="N")
+        as_int(self.loss_samples, "Supervision loss_samples", minimum=1, error=err, example=3)
+        tol = self.h_tolerance
+        if not (isinstance(tol, (int, float)) and not isinstance(tol, bool) and tol > 0):
+            raise err(
+                f"Supervision h_tolerance must be a distance > 0 in m (or math.inf to turn "
+                f"the residual check off), got {tol!r}; e.g. 2e-3."
+            )
+        as_positive(self.pull_force, "Supervision pull_force", error=err, unit="N")
+        as_int(self.pull_samples, "Supervision pull_samples", minimum=1, error=err, example=2)
+        if self.reaction not in _REACTIONS:
+            raise err(
+                f"Supervision reaction must be one of {_REACTIONS}, got {self.reaction!r}: "
+                "'hold' holds the pose in free space, 'retract' moves away along the normal, "
+                "'raise' raises the detection's error."
+            )
+        as_positive(self.retract_distance, "Supervision retract_distance", error=err, unit="m")
+        as_positive(self.retract_time, "Supervision retract_time", error=err, unit="s")
+
+    @property
+    def max_loss_delay(self) -> int:
+        """The largest number of samples between the force falling below ``loss_force`` and
+        the detection (the bound of the module docstring)."""
+        return int(self.loss_samples)
+
+
+class ContactSupervisor:
+    """The detection state machine of :class:`Supervision` (one per task).
+
+    Call :meth:`update` once per control sample while the task is in contact (or
+    approaching it), :meth:`reset` when a contact phase starts.
+    """
+
+    def __init__(self, settings: Supervision) -> None:
+        if not isinstance(settings, Supervision):
+            raise TaskOptionError(
+                f"settings must be a motionforce.supervision.Supervision, got "
+                f"{type(settings).__name__}; e.g. Supervision(loss_force=1.0)."
+            )
+        self._s = settings
+        self._low = 0
+        self._low_since = math.nan
+        self._pull = 0
+        self._pull_since = math.nan
+
+    @property
+    def settings(self) -> Supervision:
+        return self._s
+
+    def reset(self) -> None:
+        """Forget the counters (a new contact phase starts)."""
+        self._low = self._pull = 0
+        self._low_since = self._pull_since = math.nan
+
+    def update(
+        self, t: float, normal_force: float, h: float, *, check_loss: bool = True
+    ) -> Detection | None:
+        """Feed one sample; return a :class:`Detection` when one is declared, else None.
+
+        Args:
+            t: sample time, s.
+            normal_force: measured normal force, N (positive: a press).
+            h: the surface row's residual at the measured pose, m.
+            check_loss: False while a loss is expected (approaching the surface, the force
+                ramping down at lift-off): only the plausibility check runs.
+        """
+        t = as_real(t, "t", error=TaskOptionError)
+        fn = as_real(normal_force, "normal_force", error=TaskOptionError)
+        h = as_real(h, "h", error=TaskOptionError)
+        s = self._s
+        if fn < -s.pull_force:
+            if self._pull == 0:
+                self._pull_since = t
+            self._pull += 1
+            if self._pull >= s.pull_samples:
+                return Detection(
+                    t,
+                    DetectionKind.IMPLAUSIBLE_WRENCH,
+                    f"the sensor reads a pull of {-fn:.3g} N on a unilateral contact (more "
+                    f"than pull_force = {s.pull_force:g} N for {self._pull} samples): a sign "
+                    "or frame error of the force/torque sensor, or an uncompensated tool "
+                    "weight",
+                    self._pull_since,
+                    fn,
+                    h,
+                )
+        else:
+            self._pull = 0
+        if not check_loss:
+            self._low = 0
+            return None
+        if abs(h) > s.h_tolerance:
+            where = "inside" if h < 0 else "above"
+            return Detection(
+                t,
+                DetectionKind.CONTACT_LOSS,
+                f"the tool is {abs(h) * 1e3:.3g} mm {where} the surface (|h| > h_tolerance = "
+                f"{s.h_tolerance * 1e3:g} mm) while the normal force reads {fn:.3g} N",
+                t,
+                fn,
+                h,
+            )
+        if fn < s.loss_force:
+            if self._low == 0:
+                self._low_since = t
+            self._low += 1
+            if self._low >= s.loss_samples:
+                return Detection(
+                    t,
+                    DetectionKind.CONTACT_LOSS,
+                    f"the normal force fell to {fn:.3g} N (below loss_force = "
+                    f"{s.loss_force:g} N for {self._low} samples since t = "
+                    f"{self._low_since:.6g} s): the surface is gone or the tool left it",
+                    self._low_since,
+                    fn,
+                    h,
+                )
+        else:
+            self._low = 0
+        return None
