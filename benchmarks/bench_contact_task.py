@@ -158,6 +158,10 @@ def run_flipped(plant_name: str, case: Case) -> tuple[float, float]:
     return float(log.normal_force[i]), float(np.max(log.normal_force))
 
 
+def row(plant: str, case: str, figure: str, value: str, bound: str = "") -> None:
+    print(f"| {plant} | {case} | {figure} | {value} | {bound} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--plant", choices=("mujoco", "pinocchio", "both"), default="mujoco")
@@ -170,37 +174,34 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for name in plants:
         for speed in args.speeds:
-            log, wall = run_approach(name, case, speed)
+            log, _ = run_approach(name, case, speed)
             _, peak, err = touch_figures(log)
+            label = f"approach {speed * 100:g} cm/s"
             bound = "<= 20 N" if speed == 0.02 else "(reported)"
-            print(
-                f"| {name} | approach {speed * 100:g} cm/s | peak normal force | {peak:.3g} N | {bound} |"
-            )
+            row(name, label, "peak normal force", f"{peak:.3g} N", bound)
             if speed == 0.02:
-                print(
-                    f"| {name} | approach 2 cm/s | force error 0.3 s after the touch | {err * 100:.3g} % | <= 1 % |"
+                row(
+                    name, label, "force error 0.3 s after the touch", f"{err * 100:.2g} %", "<= 1 %"
                 )
                 t1 = log.event(Phase.PRESS).t  # type: ignore[union-attr]
                 m = log.mask(Phase.PRESS) & (log.t >= t1 + 0.2)  # settled at 10 N
                 pen = -float(np.mean(log.h[m]))
-                print(
-                    f"| {name} | path | penetration at 10 N (stiffness) | {pen * 1e3:.3g} mm ({FORCE / pen:.3g} N/m) | |"
+                row(
+                    name,
+                    "press",
+                    "penetration at 10 N",
+                    f"{pen * 1e3:.3g} mm ({FORCE / pen:.2g} N/m)",
                 )
                 ok &= peak <= 2 * FORCE and err <= 0.01
         log = run_removed(name, case)
         delay, travel, sat = loss_figures(log)
-        print(f"| {name} | table removed | detection delay | {delay * 1e3:.3g} ms | <= 5 ms |")
-        print(
-            f"| {name} | table removed | travel after detection | {travel * 1e3:.3g} mm | <= 2 mm |"
-        )
-        print(
-            f"| {name} | table removed | torques saturated in the reaction | {sat * 1e3:.3g} ms | <= 10 ms |"
-        )
+        row(name, "table removed", "detection delay", f"{delay * 1e3:.3g} ms", "<= 5 ms")
+        row(name, "table removed", "travel after detection", f"{travel * 1e3:.3g} mm", "<= 2 mm")
+        row(name, "table removed", "saturated in the reaction", f"{sat * 1e3:.3g} ms", "<= 10 ms")
         ok &= delay <= 5e-3 and travel <= 2e-3 and sat <= 10e-3
         f_det, f_peak = run_flipped(name, case)
-        print(
-            f"| {name} | sign flipped | true force at detection (peak) | {f_det:.3g} N ({f_peak:.3g} N) | < 15 N |"
-        )
+        row(name, "sign flipped", "true force at detection", f"{f_det:.3g} N", "< 15 N")
+        row(name, "sign flipped", "peak true force", f"{f_peak:.3g} N", "< 15 N")
         ok &= f_det < 1.5 * FORCE and f_peak < 1.5 * FORCE
     print(f"\nmust-show: {'met' if ok else 'NOT met'}")
 

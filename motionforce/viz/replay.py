@@ -15,10 +15,13 @@ page, ``viewer.animator.play()``, ``pause()`` and ``seek(seconds)`` (after a fir
 
 from __future__ import annotations
 
+import json
 import math
 import os
+from collections.abc import Sequence
+from html import escape
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from meshcat.animation import Animation
@@ -26,12 +29,24 @@ from meshcat.animation import Animation
 from .._validation import FloatArray, as_positive
 from ..constraints.base import Constraint
 from ..errors import ShapeError
-from ..log import SimulationLog
 from ..robot import Robot
 from .scene import ROOT, TRAIL_COLOR, Scene
 from .server import MeshcatServer, VisualizationError
 
-__all__ = ["frame_rows", "replay", "write_replay_html"]
+__all__ = ["ReplayLog", "frame_rows", "replay", "write_replay_html"]
+
+
+class ReplayLog(Protocol):
+    """What a replay reads from a log: a :class:`~motionforce.SimulationLog`, a
+    :class:`~motionforce.task.TaskLog` (rows of ``t`` (s), ``q``, ``position`` (m),
+    ``wrench`` and ``wrench_desired`` (ON the surface), and the ``workspace``)."""
+
+    t: FloatArray
+    q: FloatArray
+    position: FloatArray
+    wrench: FloatArray
+    wrench_desired: FloatArray
+    workspace: tuple[str, ...]
 
 
 def frame_rows(t: Any, fps: float, speed: float = 1.0) -> tuple[FloatArray, FloatArray]:
@@ -62,7 +77,7 @@ def frame_rows(t: Any, fps: float, speed: float = 1.0) -> tuple[FloatArray, Floa
     return rows, (ts[rows] - ts[0]) / speed
 
 
-def _check_log(log: SimulationLog, scene: Scene) -> None:
+def _check_log(log: ReplayLog, scene: Scene) -> None:
     robot = scene.robot
     if log.q.ndim != 2 or log.q.shape[1] != robot.nq:
         raise ShapeError(
@@ -79,7 +94,7 @@ def _check_log(log: SimulationLog, scene: Scene) -> None:
 
 
 def replay(
-    log: SimulationLog,
+    log: ReplayLog,
     scene: Scene,
     *,
     fps: float = 30.0,
@@ -91,7 +106,7 @@ def replay(
     """Animate ``log`` on ``scene`` and send the animation to its viewer.
 
     Args:
-        log: a simulation of ``scene.robot``.
+        log: a simulation of ``scene.robot`` (a :class:`ReplayLog`).
         scene: the :class:`Scene` (its surface should be the log's constraint).
         fps: animation frames per second (rows are picked at ``speed / fps`` s of log time).
         speed: playback speed (2 plays twice as fast as real time).
@@ -143,7 +158,7 @@ def _trail_segments(
     anim: Animation,
     vis: Any,
     base: Any,
-    log: SimulationLog,
+    log: ReplayLog,
     times: FloatArray,
     fps: float,
     speed: float,
@@ -181,13 +196,14 @@ def _trail_segments(
 def write_replay_html(
     scene_or_robot: Scene | Robot,
     constraint: Constraint | None,
-    log: SimulationLog,
+    log: ReplayLog,
     path: str | os.PathLike[str],
     *,
     geometry: str = "visual",
     fps: float = 30.0,
     speed: float = 1.0,
     trail_segments: int = 60,
+    captions: Sequence[tuple[float, str]] | None = None,
     **scene_options: Any,
 ) -> Path:
     """Write a standalone, playable HTML replay of ``log`` to ``path``.
@@ -202,6 +218,10 @@ def write_replay_html(
         path: the ``.html`` file to write (folders are created).
         geometry: ``"visual"`` or ``"collision"`` (lighter file), with a robot.
         fps, speed, trail_segments: as in :func:`replay`.
+        captions: ``(t, text)`` pairs (t in s of log time, increasing), shown in a box at
+            the top left of the page while the animation is past ``t``: for example the
+            phases of a contact task (:meth:`motionforce.task.TaskLog.captions`). The
+            whole list is also written in the page, as a timeline.
 
     Returns:
         The path written.
@@ -241,6 +261,51 @@ def write_replay_html(
             f"write_replay_html needs a Scene or a Robot, got {type(scene_or_robot).__name__} "
             f"({scene_or_robot!r:.80}). Pass the Scene you replayed on, or the Robot of the log."
         )
+    if captions is not None:
+        html = _with_captions(html, captions, float(log.t[0]), float(speed))
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html, encoding="utf-8")
     return out
+
+
+def _with_captions(
+    html: str, captions: Sequence[tuple[float, str]], t0: float, speed: float
+) -> str:
+    """``html`` with a caption box that follows the animation time (see
+    :func:`write_replay_html`)."""
+    items: list[tuple[float, str]] = []
+    for entry in captions:
+        try:
+            t, text = entry
+            t = float(t)
+        except (TypeError, ValueError):
+            raise VisualizationError(
+                f"captions must be (t, text) pairs (t in s), got {entry!r}; e.g. "
+                "[(0.0, 'phase: approach'), (1.0, 'phase: press')]."
+            ) from None
+        if not math.isfinite(t) or (items and t < items[-1][0]):
+            raise VisualizationError(
+                f"caption times must be finite and increasing, got {t!r} after "
+                f"{items[-1][0] if items else None!r}."
+            )
+        items.append((t, str(text)))
+    if not items:
+        return html
+    data = json.dumps([[(t - t0) / speed, text] for t, text in items])
+    timeline = "".join(f"<li>{t:.3f} s: {escape(text)}</li>" for t, text in items)
+    block = (
+        '<div id="mf-caption" style="position:fixed;top:8px;left:8px;z-index:10;'
+        "background:rgba(255,255,255,0.85);padding:4px 8px;font:14px sans-serif;"
+        f'border-radius:4px">{escape(items[0][1])}</div>'
+        f'<ol id="mf-timeline" style="display:none">{timeline}</ol>'
+        "<script>(function(){var caps=" + data + ";"
+        "function now(){try{var a=viewer.animator.actions;return a.length?a[0].time:0;}"
+        "catch(e){return 0;}}"
+        "function tick(){var t=now(),c=caps[0][1];for(var i=0;i<caps.length;i++)"
+        "{if(caps[i][0]<=t+1e-9){c=caps[i][1];}}"
+        "var el=document.getElementById('mf-caption');if(el&&el.textContent!==c)"
+        "{el.textContent=c;}}"
+        "setInterval(tick,50);})();</script>"
+    )
+    at = html.rfind("</body>")
+    return html + block if at < 0 else html[:at] + block + html[at:]

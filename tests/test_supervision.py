@@ -1,0 +1,150 @@
+"""ContactSupervisor: detections on constructed signals (delays known by construction),
+and the task's reactions on the MuJoCo plant (the table removed, the sensor's sign flipped).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+import pytest
+
+from motionforce.errors import (
+    ContactLossError,
+    ContactLossWarning,
+    ImplausibleWrenchWarning,
+    MotionForceWarning,
+    SupervisionWarning,
+    TaskOptionError,
+)
+from motionforce.supervision import ContactSupervisor, DetectionKind, Supervision
+from motionforce.task import Phase, run_task
+
+T = 1e-3
+
+
+def _feed(sup: ContactSupervisor, forces: Any, h: float = 0.0, **kw: Any) -> tuple[int, Any]:
+    """Feed ``forces`` at 1 kHz; the index and the detection of the first detection."""
+    for i, f in enumerate(forces):
+        det = sup.update(i * T, float(f), h, **kw)
+        if det is not None:
+            return i, det
+    return -1, None
+
+
+def test_loss_is_declared_at_the_nth_sample_below_the_threshold() -> None:
+    sup = ContactSupervisor(Supervision(loss_force=1.0, loss_samples=4))
+    forces = np.r_[np.full(20, 10.0), np.full(20, 0.2)]  # the force falls at sample 20
+    i, det = _feed(sup, forces)
+    assert i == 20 + 4 - 1
+    assert det.kind is DetectionKind.CONTACT_LOSS
+    assert det.since == pytest.approx(20 * T) and det.t - det.since == pytest.approx(3 * T)
+
+
+def test_a_dip_shorter_than_n_samples_is_not_a_loss() -> None:
+    sup = ContactSupervisor(Supervision(loss_force=1.0, loss_samples=4))
+    forces = np.r_[np.full(10, 10.0), np.full(3, 0.0), np.full(10, 10.0), np.full(3, 0.0)]
+    assert _feed(sup, forces) == (-1, None)
+
+
+def test_residual_beyond_the_tolerance_is_a_loss_at_once() -> None:
+    sup = ContactSupervisor(Supervision(h_tolerance=1e-3))
+    assert sup.update(0.0, 10.0, -0.9e-3) is None
+    det = sup.update(T, 10.0, -1.1e-3)
+    assert det is not None and det.kind is DetectionKind.CONTACT_LOSS and "inside" in det.cause
+
+
+def test_a_pull_is_implausible_even_when_losses_are_not_checked() -> None:
+    sup = ContactSupervisor(Supervision(pull_force=2.0, pull_samples=2))
+    forces = np.r_[np.zeros(5), -np.linspace(0.5, 5.0, 10)]  # -2.5 N first at index 9
+    i, det = _feed(sup, forces, check_loss=False)
+    first = int(np.argmax(forces < -2.0))
+    assert i == first + 1 and det.kind is DetectionKind.IMPLAUSIBLE_WRENCH
+    assert det.normal_force < -2.0 and "sign" in det.cause
+
+
+def test_no_loss_while_losses_are_not_checked() -> None:
+    sup = ContactSupervisor(Supervision())
+    assert _feed(sup, np.zeros(50), h=-1.0, check_loss=False) == (-1, None)
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"loss_force": -1.0}, "loss_force"),
+        ({"loss_samples": 0}, "loss_samples"),
+        ({"h_tolerance": 0.0}, "h_tolerance"),
+        ({"pull_force": math.nan}, "pull_force"),
+        ({"reaction": "stop"}, "reaction"),
+        ({"retract_distance": 0.0}, "retract_distance"),
+    ],
+)
+def test_bad_settings_are_package_errors(options: dict[str, Any], match: str) -> None:
+    with pytest.raises(TaskOptionError, match=match):
+        Supervision(**options)
+
+
+def test_detection_warnings_are_motionforce_warnings() -> None:
+    for kind in DetectionKind:
+        assert issubclass(kind.warning, SupervisionWarning)
+        assert issubclass(kind.warning, MotionForceWarning)
+    assert issubclass(DetectionKind.CONTACT_LOSS.error, ContactLossError)
+
+
+# ---------------------------------------------------------------------- in the task (MuJoCo)
+pytest.importorskip("mujoco")
+
+from test_task import FORCE, make_plant, small_task  # noqa: E402
+
+
+def _removed_run(reaction: str) -> tuple[Any, Any]:
+    task = small_task(supervision=Supervision(reaction=reaction))  # type: ignore[arg-type]
+    plant = make_plant(task)
+    t_press = 0.42  # in the press phase (touch at ~0.36 s), pressing 10 N
+    log = run_task(task, plant, t_press + 0.12, q0=task.approach_configuration,
+                   remove_surface_at=t_press)  # fmt: skip
+    return task, log
+
+
+def test_table_removed_is_detected_within_the_loss_samples() -> None:
+    with pytest.warns(ContactLossWarning):
+        task, log = _removed_run("hold")
+    det = task.detections[0]
+    s = task.supervision
+    # the force falls at the first sample after the removal; detected loss_samples later
+    assert det.kind is DetectionKind.CONTACT_LOSS
+    assert det.t - log.surface_removed_at <= (s.loss_samples + 1) * T + 1e-9
+    assert task.phase is Phase.HOLD
+
+
+def test_after_the_detection_the_tool_travels_less_than_2_mm() -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ContactLossWarning)
+        task, log = _removed_run("retract")
+    det = task.detections[0]
+    z = log.position[:, 2]
+    i = int(np.searchsorted(log.t, det.t - 1e-9))
+    travel = z[i] - z[i:].min()
+    assert 0.0 <= travel <= 2e-3
+    # and the retract moves the tool up, along the normal
+    assert z[-1] > z[i]
+
+
+def test_reaction_raise_raises_with_the_detection() -> None:
+    with pytest.raises(ContactLossError, match="contact loss") as info:
+        _removed_run("raise")
+    assert info.value.detection is not None  # type: ignore[attr-defined]
+
+
+def test_sign_flip_is_detected_before_1_5_times_the_target() -> None:
+    task = small_task()
+    plant = make_plant(task)
+    with pytest.warns(ImplausibleWrenchWarning):
+        log = run_task(task, plant, 0.5, sensor=lambda t, q, w: -w,
+                       q0=task.approach_configuration)  # fmt: skip
+    det = task.detections[0]
+    assert det.kind is DetectionKind.IMPLAUSIBLE_WRENCH
+    assert np.max(log.normal_force) < 1.5 * FORCE
+    assert task.phase in (Phase.SAFE_RETRACT, Phase.HOLD)
