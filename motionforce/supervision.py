@@ -217,7 +217,7 @@ class ContactSupervisor:
                 ramping down at lift-off): only the plausibility check runs.
         """
         t = as_real(t, "t", error=TaskOptionError)
-        fn = as_real(normal_force, "normal_force", error=TaskOptionError)
+        fn = as_real(normal_force, "normal_force", error=TaskOptionError) + 0.0  # no -0
         h = as_real(h, "h", error=TaskOptionError)
         s = self._s
         if fn < -s.pull_force:

@@ -813,7 +813,7 @@ class ContactTask:
         norm = float(np.linalg.norm(G))
         h = float(np.asarray(self._surface.value(M, t), dtype=float)[self._row]) / norm
         self._n_last = G / norm
-        return self._force_along(w), h
+        return self._force_along(w) + 0.0, h  # + 0.0: no "-0 N" in the messages
 
     def _force_along(self, w: FloatArray) -> float:
         w6 = np.zeros(6)

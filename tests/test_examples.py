@@ -142,3 +142,28 @@ def test_scripts_document_their_options(name: str) -> None:
         assert flag in proc.stdout
     if name != "paper_planar_arm":
         assert "--mode" in proc.stdout
+
+
+# ---------------------------------------------------------------------- issue 14: contact task
+def test_panda_contact_task_script_runs_every_phase_and_shows_it_in_the_replay(
+    tmp_path: Path,
+) -> None:
+    pytest.importorskip("mujoco")
+    page = tmp_path / "contact_task.html"
+    out = _output(_start("panda_contact_task", "--quick", "--replay", str(page)))
+    for phase in ("guarded approach -> press", "path -> lift-off", "retract -> done"):
+        assert phase in out
+    peak = float(re.search(rf"peak normal force: {NUMBER} N", out).group(1))  # type: ignore[union-attr]
+    assert peak <= 20.0  # 2 x the 10 N target at 2 cm/s
+    html = page.read_text()
+    assert 'id="mf-caption"' in html
+    assert "phase: press" in html and "phase: guarded approach" in html
+
+
+def test_contact_loss_script_detects_the_removed_table_and_holds() -> None:
+    pytest.importorskip("mujoco")
+    out = _output(_start("contact_loss", "--reaction", "hold"))
+    assert "ContactLossWarning" in out and "path -> hold" in out
+    delay = float(re.search(rf"\({NUMBER} ms later\)", out).group(1))  # type: ignore[union-attr]
+    travel = float(re.search(rf"travel after the detection: {NUMBER} mm", out).group(1))  # type: ignore[union-attr]
+    assert delay <= 5.0 and travel <= 2.0

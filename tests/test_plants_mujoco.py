@@ -220,3 +220,76 @@ def test_a_moving_plane_is_tracked_without_contact_loss(panda: Any) -> None:
     normal_error = (log.wrench_desired - log.wrench)[w, 2]
     assert log.contact_loss_steps == 0
     assert float(np.sqrt(np.mean(normal_error**2))) < 0.1  # N; 10 N pressed
+
+
+# ---------------------------------------------------------------------- the Plant protocol
+def test_mujoco_plant_implements_the_plant_protocol(panda: Any) -> None:
+    from motionforce.plants import Plant
+
+    plant = MujocoPlant(panda.robot, panda.plane)
+    assert isinstance(plant, Plant)
+    q0, v0 = panda.start()
+    plant.reset(q0, v0, 0.25)
+    q, v = plant.state()
+    assert plant.time == 0.25 and np.allclose(q, q0) and np.allclose(v, v0)
+
+
+def test_advance_from_rest_follows_the_free_dynamics(panda: Any) -> None:
+    """One 1 ms step without torque from rest, far from the table: v = aba(q, 0, 0) dt to
+    first order (Pinocchio's articulated-body algorithm, an independent engine)."""
+    import pinocchio as pin
+
+    r = panda.robot
+    plant = MujocoPlant(r, None)
+    q0 = r.q_ref
+    plant.reset(q0, np.zeros(r.nv))
+    dt = 1e-3
+    plant.advance(np.zeros(r.nv), dt)
+    qdd = pin.aba(r.model, r.model.createData(), q0, np.zeros(r.nv), np.zeros(r.nv))
+    _, v = plant.state()
+    assert plant.time == pytest.approx(dt)
+    assert np.allclose(v, qdd * dt, rtol=1e-3, atol=1e-6)
+
+
+def test_advance_rejects_bad_torques_and_durations(panda: Any) -> None:
+    from motionforce.errors import ShapeError
+
+    plant = MujocoPlant(panda.robot, panda.plane)
+    q0, v0 = panda.start()
+    plant.reset(q0, v0)
+    with pytest.raises(ShapeError, match="tau"):
+        plant.advance(np.zeros(3), 1e-3)
+    with pytest.raises(PlantOptionError, match="whole number"):
+        plant.advance(np.zeros(panda.robot.nv), 1.5e-3)
+    assert plant.time == 0.0  # unchanged
+
+
+def test_contact_wrench_balances_the_pressing_torque(panda: Any) -> None:
+    """At rest on the table with tau = H - J' F (a push F down), the contact gives back F."""
+    r = panda.robot
+    plant = MujocoPlant(r, panda.plane, contact=ContactSettings(solref=(0.02, 1.0)))
+    q0, _ = panda.start()
+    st = r.state_at(q0)
+    push = np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0])  # the tool pushes down with 10 N
+    tau = st.H + st.J_E.T @ push
+    plant.reset(q0, np.zeros(r.nv))
+    plant.advance(tau, 2e-3)
+    assert plant.in_contact()
+    assert plant.contact_wrench()[2] == pytest.approx(-10.0, rel=0.05)
+
+
+def test_remove_surface_takes_the_table_away_until_reset(panda: Any) -> None:
+    r = panda.robot
+    plant = MujocoPlant(r, panda.plane, contact=ContactSettings(solref=(0.02, 1.0)))
+    q0, _ = panda.start()
+    st = r.state_at(q0)
+    tau = st.H + st.J_E.T @ np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0])
+    plant.reset(q0, np.zeros(r.nv))
+    plant.advance(tau, 2e-3)
+    plant.remove_surface()
+    assert not plant.in_contact() and np.all(plant.contact_wrench() == 0.0)
+    plant.advance(tau, 5e-3)
+    assert plant.surface_removed and not plant.in_contact()
+    plant.reset(q0, np.zeros(r.nv))
+    plant.advance(tau, 2e-3)
+    assert not plant.surface_removed and plant.in_contact()

@@ -8,6 +8,7 @@ tool's positions), not against the task's own signals.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from typing import Any
 
@@ -88,9 +89,7 @@ def test_the_phases_run_in_order(full_run: tuple[ContactTask, TaskLog]) -> None:
                      Phase.RETRACT, Phase.DONE]  # fmt: skip
     starts = [t for _, t, _ in log.spans()[1:]]
     assert [e.t for e in task.events] == pytest.approx(starts)
-    assert [(e.from_phase, e.to_phase) for e in task.events] == list(
-        zip(order[:-1], order[1:], strict=True)
-    )
+    assert [(e.from_phase, e.to_phase) for e in task.events] == list(itertools.pairwise(order))
     assert not task.detections
 
 
