@@ -30,6 +30,7 @@ from motionforce.task import Approach, ContactTask, GuardedApproach, run_task
 parser = argparse.ArgumentParser(description="The table removed mid-path: detect and react.")
 parser.add_argument("--reaction", choices=("retract", "hold", "raise"), default="retract")
 parser.add_argument("--no-show", action="store_true", help="do not open the plot window")
+parser.add_argument("--figures", default=None, help="save the two figures (PNG) in this folder")
 args = parser.parse_args()
 
 robot = mf.Robot.from_example(
@@ -74,15 +75,29 @@ saturated_ms = np.count_nonzero(log.saturated[after].any(axis=1))  # 1 row per m
 print(f"torques saturated after the detection: {saturated_ms} ms")
 print(f"final phase: {task.phase}")
 
-if not args.no_show:
+if args.figures or not args.no_show:
+    import matplotlib
+
+    if args.figures:
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, layout="constrained")
+    fig1, top = plt.subplots(layout="constrained")
     top.plot(log.t, z - p0[2])
-    top.axvline(det.t, color="r", lw=0.8)
-    top.set_ylabel("height above the table (m)")
+    top.axvline(det.t, color="r", lw=0.8, label="detected")
+    top.set(xlabel="t (s)", ylabel="height above the table (m)")
+    top.legend()
+    fig2, bottom = plt.subplots(layout="constrained")
     bottom.plot(log.t, log.normal_force_measured, label="measured normal force")
     bottom.axvline(log.surface_removed_at, color="0.5", lw=0.8, label="table removed")
     bottom.set(xlabel="t (s)", ylabel="N")
     bottom.legend()
-    plt.show()
+    if args.figures:
+        import pathlib
+
+        folder = pathlib.Path(args.figures)
+        folder.mkdir(parents=True, exist_ok=True)
+        fig1.savefig(folder / "contact_loss-height.png", dpi=80)
+        fig2.savefig(folder / "contact_loss-forces.png", dpi=80)
+    if not args.no_show:
+        plt.show()

@@ -34,6 +34,7 @@ parser.add_argument("--speed", type=float, default=0.02, help="guarded speed, m/
 parser.add_argument("--quick", action="store_true", help="short heights and path (for tests)")
 parser.add_argument("--replay", default=None, help="write the replay HTML page here")
 parser.add_argument("--no-show", action="store_true", help="do not open the plot window")
+parser.add_argument("--figures", default=None, help="save the two figures (PNG) in this folder")
 args = parser.parse_args()
 
 # 1. The robot and the table through the hand at the reference posture (normal +z).
@@ -95,17 +96,31 @@ if args.replay:
                             captions=log.captions())  # fmt: skip
     print(f"replay written to {out}")
 
-if not args.no_show:
+if args.figures or not args.no_show:
+    import matplotlib
+
+    if args.figures:
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, layout="constrained")
+    fig1, top = plt.subplots(layout="constrained")
     top.plot(log.t, log.position[:, 2] - p0[2])
-    top.set_ylabel("height above the table (m)")
+    top.set(xlabel="t (s)", ylabel="height above the table (m)")
+    fig2, bottom = plt.subplots(layout="constrained")
     bottom.plot(log.t, log.normal_force, label="normal force")
     bottom.plot(log.t, log.force_desired, "--", label="desired")
-    for _, t_start, _ in log.spans():
+    for phase, t_start, _ in log.spans():
         for ax in (top, bottom):
             ax.axvline(t_start, color="0.8", lw=0.8)
+        bottom.text(t_start, 1.0, str(phase), rotation=90, fontsize=7, va="bottom")
     bottom.set(xlabel="t (s)", ylabel="N")
     bottom.legend()
-    plt.show()
+    if args.figures:
+        import pathlib
+
+        folder = pathlib.Path(args.figures)
+        folder.mkdir(parents=True, exist_ok=True)
+        fig1.savefig(folder / "panda_contact_task-height.png", dpi=80)
+        fig2.savefig(folder / "panda_contact_task-forces.png", dpi=80)
+    if not args.no_show:
+        plt.show()
