@@ -29,6 +29,8 @@ from motionforce.task import Approach, ContactTask, GuardedApproach, run_task
 
 parser = argparse.ArgumentParser(description="The table removed mid-path: detect and react.")
 parser.add_argument("--reaction", choices=("retract", "hold", "raise"), default="retract")
+parser.add_argument("--mode", choices=("sampled",), default="sampled", help="a 1 kHz loop only")
+parser.add_argument("--t-final", type=float, default=None, help="s (default: 0.6 s after removal)")
 parser.add_argument("--no-show", action="store_true", help="do not open the plot window")
 parser.add_argument("--figures", default=None, help="save the two figures (PNG) in this folder")
 args = parser.parse_args()
@@ -54,7 +56,7 @@ t_remove = 0.05 + 0.3 + 0.3 + 0.25  # approach, guarded, press, half the path
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always", SupervisionWarning)
     try:
-        log = run_task(task, plant, t_remove + 0.6, q0=task.approach_configuration,
+        log = run_task(task, plant, args.t_final or t_remove + 0.6, q0=task.approach_configuration,
                        remove_surface_at=t_remove)  # fmt: skip
     except ContactLossError as err:
         print(f"raised: {err}")
