@@ -176,6 +176,30 @@ class Supervision:
         return int(self.loss_samples)
 
 
+class _Streak:
+    """Consecutive samples of a condition (``count``) and the first one's time (``since``)."""
+
+    __slots__ = ("count", "since")
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.since = math.nan
+
+    def reset(self) -> None:
+        self.count = 0
+        self.since = math.nan
+
+    def update(self, hit: bool, t: float) -> int:
+        """Count this sample; the streak's length (0 when ``hit`` is False)."""
+        if not hit:
+            self.count = 0
+            return 0
+        if self.count == 0:
+            self.since = t
+        self.count += 1
+        return self.count
+
+
 class ContactSupervisor:
     """The detection state machine of :class:`Supervision` (one per task).
 
@@ -190,10 +214,8 @@ class ContactSupervisor:
                 f"{type(settings).__name__}; e.g. Supervision(loss_force=1.0)."
             )
         self._s = settings
-        self._low = 0
-        self._low_since = math.nan
-        self._pull = 0
-        self._pull_since = math.nan
+        self._low = _Streak()
+        self._pull = _Streak()
 
     @property
     def settings(self) -> Supervision:
@@ -201,8 +223,8 @@ class ContactSupervisor:
 
     def reset(self) -> None:
         """Forget the counters (a new contact phase starts)."""
-        self._low = self._pull = 0
-        self._low_since = self._pull_since = math.nan
+        self._low.reset()
+        self._pull.reset()
 
     def update(
         self, t: float, normal_force: float, h: float, *, check_loss: bool = True
@@ -220,26 +242,21 @@ class ContactSupervisor:
         fn = as_real(normal_force, "normal_force", error=TaskOptionError) + 0.0  # no -0
         h = as_real(h, "h", error=TaskOptionError)
         s = self._s
-        if fn < -s.pull_force:
-            if self._pull == 0:
-                self._pull_since = t
-            self._pull += 1
-            if self._pull >= s.pull_samples:
-                return Detection(
-                    t,
-                    DetectionKind.IMPLAUSIBLE_WRENCH,
-                    f"the sensor reads a pull of {-fn:.3g} N on a unilateral contact (more "
-                    f"than pull_force = {s.pull_force:g} N for {self._pull} samples): a sign "
-                    "or frame error of the force/torque sensor, or an uncompensated tool "
-                    "weight",
-                    self._pull_since,
-                    fn,
-                    h,
-                )
-        else:
-            self._pull = 0
+        pull = self._pull
+        if pull.update(fn < -s.pull_force, t) >= s.pull_samples:
+            return Detection(
+                t,
+                DetectionKind.IMPLAUSIBLE_WRENCH,
+                f"the sensor reads a pull of {-fn:.3g} N on a unilateral contact (more than "
+                f"pull_force = {s.pull_force:g} N for {pull.count} samples): a sign or frame "
+                "error of the force/torque sensor, or an uncompensated tool weight",
+                pull.since,
+                fn,
+                h,
+            )
+        low = self._low
         if not check_loss:
-            self._low = 0
+            low.reset()
             return None
         if abs(h) > s.h_tolerance:
             where = "inside" if h < 0 else "above"
@@ -252,21 +269,15 @@ class ContactSupervisor:
                 fn,
                 h,
             )
-        if fn < s.loss_force:
-            if self._low == 0:
-                self._low_since = t
-            self._low += 1
-            if self._low >= s.loss_samples:
-                return Detection(
-                    t,
-                    DetectionKind.CONTACT_LOSS,
-                    f"the normal force fell to {fn:.3g} N (below loss_force = "
-                    f"{s.loss_force:g} N for {self._low} samples since t = "
-                    f"{self._low_since:.6g} s): the surface is gone or the tool left it",
-                    self._low_since,
-                    fn,
-                    h,
-                )
-        else:
-            self._low = 0
+        if low.update(fn < s.loss_force, t) >= s.loss_samples:
+            return Detection(
+                t,
+                DetectionKind.CONTACT_LOSS,
+                f"the normal force fell to {fn:.3g} N (below loss_force = {s.loss_force:g} N "
+                f"for {low.count} samples since t = {low.since:.6g} s): the surface is gone "
+                "or the tool left it",
+                low.since,
+                fn,
+                h,
+            )
         return None
