@@ -233,6 +233,7 @@ def write_replay_html(
         ShapeError: see :func:`replay`.
     """
     out = Path(path)
+    items = [] if captions is None else _caption_items(captions)
     if isinstance(scene_or_robot, Scene):
         scene = scene_or_robot
         if constraint is not None and constraint is not scene.constraint:
@@ -261,18 +262,15 @@ def write_replay_html(
             f"write_replay_html needs a Scene or a Robot, got {type(scene_or_robot).__name__} "
             f"({scene_or_robot!r:.80}). Pass the Scene you replayed on, or the Robot of the log."
         )
-    if captions is not None:
-        html = _with_captions(html, captions, float(log.t[0]), float(speed))
+    if items:
+        html = _with_captions(html, items, float(log.t[0]), float(speed))
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(html, encoding="utf-8")
     return out
 
 
-def _with_captions(
-    html: str, captions: Sequence[tuple[float, str]], t0: float, speed: float
-) -> str:
-    """``html`` with a caption box that follows the animation time (see
-    :func:`write_replay_html`)."""
+def _caption_items(captions: Sequence[tuple[float, str]]) -> list[tuple[float, str]]:
+    """The checked ``(t, text)`` pairs of :func:`write_replay_html`."""
     items: list[tuple[float, str]] = []
     for entry in captions:
         try:
@@ -289,9 +287,15 @@ def _with_captions(
                 f"{items[-1][0] if items else None!r}."
             )
         items.append((t, str(text)))
+    return items
+
+
+def _with_captions(html: str, items: list[tuple[float, str]], t0: float, speed: float) -> str:
+    """``html`` with a caption box that follows the animation time (see
+    :func:`write_replay_html`)."""
     if not items:
         return html
-    data = json.dumps([[(t - t0) / speed, text] for t, text in items])
+    data = json.dumps([[(t - t0) / speed, text] for t, text in items]).replace("</", "<\\/")
     timeline = "".join(f"<li>{t:.3f} s: {escape(text)}</li>" for t, text in items)
     block = (
         '<div id="mf-caption" style="position:fixed;top:8px;left:8px;z-index:10;'
