@@ -128,8 +128,9 @@ def test_after_the_detection_the_tool_travels_less_than_2_mm() -> None:
     i = int(np.searchsorted(log.t, det.t - 1e-9))
     travel = z[i] - z[i:].min()
     assert 0.0 <= travel <= 2e-3
-    # and the retract moves the tool up, along the normal
+    # and the retract moves the tool up, along the normal, without saturating the torques
     assert z[-1] > z[i]
+    assert np.count_nonzero(np.any(log.saturated[i:], axis=1)) <= 10  # <= 10 ms at 1 kHz
 
 
 def test_reaction_raise_raises_with_the_detection() -> None:
