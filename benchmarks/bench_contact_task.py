@@ -74,12 +74,15 @@ def make_plant(name: str, case: Case) -> Any:
         return MujocoPlant(
             case.robot, case.table, contact=ContactSettings(solref=(MUJOCO_SOLREF, 1.0))
         )
-    from motionforce.contact_models import CompliantContact  # type: ignore[import-not-found]
-    from motionforce.plants.pinocchio import PinocchioPlant  # type: ignore[import-not-found]
+    from motionforce.contact_models import CompliantContact
+    from motionforce.plants.pinocchio import PinocchioPlant
 
     k = STIFFNESS
     return PinocchioPlant(
-        case.robot, case.table, contact=CompliantContact(k, 2.0 * math.sqrt(k * 2.0))
+        case.robot,
+        case.table,
+        contact=CompliantContact(k, 2.0 * math.sqrt(k * 2.0)),
+        contact_check="ignore",  # the task supervises; its lift-off is planned
     )
 
 

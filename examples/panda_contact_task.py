@@ -72,7 +72,8 @@ else:
     from motionforce.contact_models import CompliantContact
     from motionforce.plants.pinocchio import PinocchioPlant
 
-    plant = PinocchioPlant(robot, table, contact=CompliantContact(1e5, 2 * math.sqrt(2e5)))
+    plant = PinocchioPlant(robot, table, contact=CompliantContact(1e5, 2 * math.sqrt(2e5)),
+                           contact_check="ignore")  # fmt: skip
 
 # 5. The loop (run_task): q, v = plant.state(); w = plant.contact_wrench();
 #    tau = task.compute(t, q, v, w); plant.advance(tau, 1e-3). Start above the circle.
