@@ -37,12 +37,15 @@ from .references import (
 )
 from .robot import Robot, RobotState, WorkspaceDynamics
 from .simulation import Simulator
+from .supervision import Supervision
+from .task import ContactTask, TaskLog, run_task
 from .task_space import TaskReference
 from .urdf_tools import planar_arm_urdf
 
 __all__ = [
     "ConstraintForce",
     "ConstraintManifold",
+    "ContactTask",
     "ControlOutput",
     "FixedJoint",
     "ForceReference",
@@ -62,6 +65,8 @@ __all__ = [
     "SampledForceLoopWarning",
     "SimulationLog",
     "Simulator",
+    "Supervision",
+    "TaskLog",
     "TaskReference",
     "WorkspaceDynamics",
     "WrenchFunction",
@@ -73,6 +78,7 @@ __all__ = [
     "lti_error_solution",
     "paths",
     "planar_arm_urdf",
+    "run_task",
     "sampled_force_loop_pole",
     "timing",
 ]
