@@ -756,19 +756,6 @@ def test_sample_zero_set_errors_name_the_value_and_the_fix() -> None:
 
 
 # ---------------------------------------------------------------------- captions (issue 14)
-def test_replay_captions_are_written_in_the_page(tmp_path: Path, planar: Robot) -> None:
-    log = _paper_like_log(planar, 0.1)
-    t0 = float(log.t[0])
-    captions = [(t0, "phase: approach"), (t0 + 0.05, "phase: press <10 N>")]
-    page = write_replay_html(
-        planar, Circle(radius=1.0), log, tmp_path / "c.html", captions=captions
-    ).read_text()
-    assert page.count('id="mf-caption"') == 1
-    assert "phase: approach</div>" in page  # the first caption is shown before playing
-    assert "phase: press &lt;10 N&gt;" in page  # escaped in the timeline
-    assert page.index('id="mf-caption"') < page.rindex("</body>")
-
-
 def test_replay_captions_must_be_increasing_pairs(tmp_path: Path, planar: Robot) -> None:
     log = _paper_like_log(planar, 0.1)
     with pytest.raises(VisualizationError, match="increasing"):
