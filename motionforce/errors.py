@@ -50,6 +50,8 @@ __all__ = [
     "MissingDependencyError",
     "StudyError",
     "SweepError",
+    "SensorError",
+    "CalibrationError",
 ]
 
 
@@ -207,3 +209,16 @@ class StudyError(MotionForceError, ValueError):
 class SweepError(MotionForceError, RuntimeError):
     """A sweep that cannot proceed as asked (a missing optional dependency, an executor that
     cannot be reached, a cache directory that cannot be written)."""
+
+
+# ---------------------------------------------------------------- F/T sensor (issue 14)
+class SensorError(MotionForceError, ValueError):
+    """A force/torque sensor argument out of its range (a tool mass, centre of mass, bias,
+    sign, mounting offset, rate, delay or noise; a reading or pose of the wrong shape or of
+    another sensor); the message names the value, what was expected and the fix."""
+
+
+class CalibrationError(SensorError):
+    """:func:`motionforce.sensor.calibrate` cannot identify the tool and the bias: too few
+    poses, a degenerate pose set (the message says which parameters are missing and which
+    poses to add), or a negative identified mass (a flipped sensor sign)."""
