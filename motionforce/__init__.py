@@ -36,6 +36,7 @@ from .references import (
     ZeroForce,
 )
 from .robot import Robot, RobotState, WorkspaceDynamics
+from .sensor import ForceTorqueSensor
 from .simulation import Simulator
 from .task_space import TaskReference
 from .urdf_tools import planar_arm_urdf
@@ -47,6 +48,7 @@ __all__ = [
     "FixedJoint",
     "ForceReference",
     "ForceReferenceWarning",
+    "ForceTorqueSensor",
     "Gains",
     "JointFunction",
     "JointSample",

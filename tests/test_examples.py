@@ -142,3 +142,16 @@ def test_scripts_document_their_options(name: str) -> None:
         assert flag in proc.stdout
     if name != "paper_planar_arm":
         assert "--mode" in proc.stdout
+
+
+def test_sensor_calibration_script_meets_the_issue_figures() -> None:
+    """Issue 14: from 6 poses with 0.05 N of noise per sample (0.0025 N m), each averaged over
+    a 0.1 s dwell at 1 kHz: bias within 0.02 N, mass within 2 %, centre of mass within 2 mm.
+    The flipped sensor's free-space reading is twice the tool's weight, 2 m g (closed form)."""
+    text = _output(_start("sensor_calibration"))
+    assert _value(text, "force bias error") < 0.02  # N; measured 0.0042
+    assert _value(text, "mass error") < 2.0  # %; measured 0.024
+    assert _value(text, "centre of mass error") < 2.0  # mm; measured 0.043
+    assert _value(text, "pressing force read") == pytest.approx(10.0, abs=0.02)
+    free = re.search(rf"normal force {NUMBER} N in free space", text)
+    assert free and float(free.group(1)) == pytest.approx(2 * 1.2 * 9.81, rel=2e-3)
