@@ -12,29 +12,19 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from test_sensor_model import ONE_JOINT  # the one-joint arm with a flange and a tool tip
 
 import motionforce as mf
 from motionforce.errors import SensorError
 from motionforce.sensor import ForceTorqueSensor, SensorSimulator, Tool
 
-ARM = """<robot name="one_joint">
-  <link name="base"/>
-  <link name="arm"><inertial><mass value="1"/><origin xyz="0 0 0.15"/>
-    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <link name="flange"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
-    <origin xyz="0 0 0.5"/><axis xyz="1 0 0"/><limit lower="-3" upper="3" effort="10" velocity="1"/>
-  </joint>
-  <joint name="flange_joint" type="fixed"><parent link="arm"/><child link="flange"/>
-    <origin xyz="0 0 0.3"/></joint>
-</robot>"""
 T = 1e-3  # loop period, s
 BIAS = np.array([0.5, -0.5, 1.0, 0.01, 0.02, -0.03])
 
 
 @pytest.fixture(scope="module")
 def sensor() -> ForceTorqueSensor:
-    robot = mf.Robot.from_urdf(ARM, "flange")
+    robot = mf.Robot.from_urdf(ONE_JOINT, "tip")
     return ForceTorqueSensor(robot, "flange", tool=Tool(0.5, (0, 0, 0.04)), bias=BIAS)
 
 

@@ -57,13 +57,15 @@ from ..robot import Robot, RobotState
 __all__ = ["ForceTorqueSensor", "SensorPose", "Tool"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Tool:
     """The rigid tool carried by the sensor (what :func:`calibrate` identifies).
 
     Attributes:
         mass: kg, ``>= 0``.
         com: centre of mass, m, (3,), in the sensor frame ``S``.
+
+    Compared by identity (``eq=False``: its ``com`` is an array).
 
     Raises:
         SensorError: a negative or non-finite mass, a ``com`` not of 3 finite numbers.
@@ -131,13 +133,20 @@ def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
+def _check_rotation(R: FloatArray, name: str) -> None:
+    if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
+        raise SensorError(
+            f"{name} must be a rotation matrix (R' R = I, det R = +1), got {R.tolist()}. Build "
+            "it with pinocchio.utils.rpyToMatrix(roll, pitch, yaw) or pass a pinocchio.SE3."
+        )
+
+
 def _as_offset(offset: Any, name: str) -> pin.SE3:
+    """A mounting offset (``pinocchio.SE3`` or a 3x3 rotation) as a checked ``SE3``."""
     if offset is None:
         return pin.SE3.Identity()
     if isinstance(offset, pin.SE3):
-        R = np.array(offset.rotation)
-        if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
-            raise SensorError(f"{name} rotation is not a rotation matrix: {R.tolist()}.")
+        _check_rotation(np.array(offset.rotation), name)
         return pin.SE3(offset)
     R = as_array(
         offset,
@@ -146,11 +155,7 @@ def _as_offset(offset: Any, name: str) -> pin.SE3:
         error=SensorError,
         hint="Pass a pinocchio.SE3 (rotation and translation) or a 3x3 rotation matrix.",
     )
-    if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) < 0:
-        raise SensorError(
-            f"{name} must be a rotation matrix (R' R = I, det R = +1), got {R.tolist()}. Build "
-            "it with pinocchio.utils.rpyToMatrix(roll, pitch, yaw) or pass a pinocchio.SE3."
-        )
+    _check_rotation(R, name)
     return pin.SE3(R, np.zeros(3))
 
 
