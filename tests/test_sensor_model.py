@@ -1,8 +1,9 @@
 """motionforce.sensor.model: the reading of a static tool and its compensation into omega_c.
 
 References: hand-computed readings of a one-joint arm whose sensor frame is known exactly
-(q = 0: the world's axes; q = pi/2: rotated 90 deg about x), and Pinocchio's own wrench
-action (``SE3.act`` / ``actInv`` on ``pinocchio.Force``) on the Panda at random poses.
+(q = 0: the world's axes; q = pi/2: rotated 90 deg about x), Pinocchio's own wrench action
+(``SE3.act`` / ``actInv`` on ``pinocchio.Force``) on the Panda at random poses, and
+MuJoCo's force/torque sensors (another engine's statics) on a tool body at those poses.
 """
 
 from __future__ import annotations
@@ -106,6 +107,38 @@ def test_the_reading_matches_pinocchios_wrench_action_on_the_panda(panda: mf.Rob
         weight = oMs.actInv(oMc.act(pin.Force(TOOL.mass * panda.gravity, np.zeros(3))))
         expected = (surface_on_tool + weight).vector + BIAS
         np.testing.assert_allclose(sensor.reading(pose, w), expected, atol=1e-12)
+
+
+def test_the_reading_matches_mujocos_force_torque_sensor(panda: mf.Robot) -> None:
+    """MuJoCo's ``force``/``torque`` sensors on a site of the tool body read the wrench its
+    parent (the sensor) exerts on the tool: ``sign=-1`` here."""
+    mujoco = pytest.importorskip("mujoco")
+    sensor = ForceTorqueSensor(panda, "panda_link8", tool=TOOL, sign=-1)
+    rng = np.random.default_rng(1)
+
+    def num(values: np.ndarray) -> str:
+        return " ".join(f"{x:.17g}" for x in values)
+
+    for _ in range(3):
+        q = panda.random_configuration(rng)
+        w = rng.normal(size=6) * [10, 10, 10, 1, 1, 1]
+        pose = sensor.pose(q)
+        quat = pin.Quaternion(pose.rotation)
+        xml = f"""<mujoco><option gravity="{num(panda.gravity)}"/><worldbody>
+          <body name="flange" pos="{num(pose.origin)}"
+                quat="{num(np.array([quat.w, quat.x, quat.y, quat.z]))}">
+            <body name="tool"><site name="s"/>
+              <inertial pos="{num(TOOL.com)}" mass="{TOOL.mass}" diaginertia="0.01 0.01 0.01"/>
+            </body></body></worldbody>
+          <sensor><force site="s"/><torque site="s"/></sensor></mujoco>"""
+        model = mujoco.MjModel.from_xml_string(xml)
+        data = mujoco.MjData(model)
+        mujoco.mj_kinematics(model, data)
+        force = -w[:3]  # the surface's reaction on the tool, applied at the tool tip
+        data.xfrc_applied[2, :3] = force
+        data.xfrc_applied[2, 3:] = -w[3:] + np.cross(pose.ee_origin - data.xipos[2], force)
+        mujoco.mj_forward(model, data)
+        np.testing.assert_allclose(data.sensordata, sensor.reading(pose, w), atol=1e-12)
 
 
 def test_compensation_recovers_omega_c_exactly_without_noise(panda: mf.Robot) -> None:

@@ -16,7 +16,9 @@ mass ``c`` (m, in ``S``), gravity ``g`` the robot model's (world, m/s^2; ``g_s =
 
 Sign. With ``sign = +1`` the sensor reads the wrench the tool exerts ON the sensor (the load
 it carries: ATI's convention, "the wrench applied to the tool side"); ``sign = -1`` reads
-the opposite, the wrench the sensor exerts on the tool. A static tool is in equilibrium
+the opposite, the wrench the sensor exerts on the tool (MuJoCo's ``force``/``torque``
+sensors on a site of the tool body read this way, checked in ``tests/test_sensor_model.py``).
+A static tool is in equilibrium
 under the sensor's wrench, its weight and the surface's reaction ``-omega_c``, so the tool
 exerts on the sensor its weight minus ``omega_c`` (both moved to ``p_s``, ``S`` axes)::
 
