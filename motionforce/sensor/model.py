@@ -216,6 +216,7 @@ class ForceTorqueSensor:
         b = np.zeros(6) if bias is None else as_vector(bias, 6, "bias", error=SensorError).copy()
         b.flags.writeable = False
         self._robot = robot
+        self._model = model
         self._frame = frame
         self._tool = tool
         self._bias = b
@@ -224,13 +225,13 @@ class ForceTorqueSensor:
         fid = int(model.getFrameId(frame))
         f = model.frames[fid]
         self._joint = int(f.parentJoint)
-        local = f.placement * self._offset  # sensor frame in its parent joint's frame
-        self._local_R = np.array(local.rotation)
-        self._local_p = np.array(local.translation)
+        self._local = f.placement * self._offset  # sensor frame in its parent joint's frame
         ee = model.frames[robot.ee_frame_id]
         self._ee_joint = int(ee.parentJoint)
         self._ee_local = np.array(ee.placement.translation)
         self._gravity = robot.gravity
+        self._first_moment = tool.first_moment
+        self._rows = robot.workspace_rows
         self._mounting = (float(fid), *np.array(self._offset.homogeneous).ravel()[:12].tolist())
         self._data = model.createData()
 
@@ -304,7 +305,7 @@ class ForceTorqueSensor:
             SensorError: a state of another robot.
         """
         if isinstance(state, RobotState):
-            if state.robot.model is not self._robot.model:
+            if state.robot.model is not self._model:
                 raise SensorError(
                     f"the state belongs to robot {state.robot.name!r}, not to the sensor's "
                     f"robot {self._robot.name!r}; pass a state of robot.create_state()."
@@ -312,16 +313,14 @@ class ForceTorqueSensor:
             state.q  # noqa: B018 - raises when the state was never updated
             data = state.data
         else:
-            model = self._robot.model
+            model = self._model
             q = as_vector(state, model.nq, "q", hint=f"The robot has nq={model.nq}.")
             data = self._data
             pin.forwardKinematics(model, data, q)
-        oMj = data.oMi[self._joint]
-        Rj = oMj.rotation
-        R = Rj @ self._local_R
-        p = Rj @ self._local_p + oMj.translation
-        oMe = data.oMi[self._ee_joint]
-        p_e = oMe.rotation @ self._ee_local + oMe.translation
+        oMs = data.oMi[self._joint] * self._local  # one SE3 product in Pinocchio
+        R = oMs.rotation
+        p = oMs.translation
+        p_e = data.oMi[self._ee_joint].act(self._ee_local)
         return SensorPose(R, p, p_e, R.T @ self._gravity, self._mounting)
 
     def _check_pose(self, pose: Any) -> SensorPose:
@@ -338,9 +337,13 @@ class ForceTorqueSensor:
         return pose
 
     # ------------------------------------------------------------------ the two directions
-    def _weight(self, pose: SensorPose) -> tuple[FloatArray, FloatArray]:
-        f = self._tool.mass * pose.gravity
-        return f, _cross(self._tool.com, f)
+    def _weight(self, pose: SensorPose) -> FloatArray:
+        """``G = [m g_s; (m c) x g_s]`` (6,), the tool's weight on the sensor."""
+        g = pose.gravity
+        out = np.empty(6)
+        out[:3] = self._tool.mass * g
+        out[3:] = _cross(self._first_moment, g)
+        return out
 
     def reading(self, pose: SensorPose, omega_c: npt.ArrayLike | None = None) -> FloatArray:
         """What the sensor reads (eqn S.1) for a static tool pressing with ``omega_c``.
@@ -354,16 +357,14 @@ class ForceTorqueSensor:
             the reading ``[f; t]`` (6,), N and N m, sensor axes, about the sensor origin.
         """
         pose = self._check_pose(pose)
-        fg, tg = self._weight(pose)
+        out = self._weight(pose)
         if omega_c is not None:
             w = self._as_wrench(omega_c)
-            RT = pose.rotation.T
             F = w[:3]
-            fg = fg - RT @ F
-            tg = tg - RT @ (w[3:] + _cross(pose.ee_origin - pose.origin, F))
-        out = np.empty(6)
-        out[:3] = fg
-        out[3:] = tg
+            moved = np.empty((2, 3))  # omega_c moved to p_s, world axes, one row per part
+            moved[0] = F
+            moved[1] = w[3:] + _cross(pose.ee_origin - pose.origin, F)
+            out -= (moved @ pose.rotation).ravel()  # rows R_s' x
         if self._sign < 0:
             out *= -1.0
         out += self._bias
@@ -384,18 +385,14 @@ class ForceTorqueSensor:
         """
         pose = self._check_pose(pose)
         r = as_vector(reading, 6, "reading", error=SensorError, hint="A reading is [f; t].")
-        fg, tg = self._weight(pose)
-        s = float(self._sign)
-        uf = fg - s * (r[:3] - self._bias[:3])
-        ut = tg - s * (r[3:] - self._bias[3:])
-        R = pose.rotation
-        out = np.empty(6)
-        out[:3] = R @ uf
-        out[3:] = R @ ut - _cross(pose.ee_origin - pose.origin, out[:3])
+        u = self._weight(pose)
+        u -= float(self._sign) * (r - self._bias)
+        out = (u.reshape(2, 3) @ pose.rotation.T).ravel()  # rows R_s u_F, R_s u_T
+        out[3:] -= _cross(pose.ee_origin - pose.origin, out[:3])
         return out
 
     def _as_wrench(self, omega_c: npt.ArrayLike) -> FloatArray:
-        rows = self._robot.workspace_rows
+        rows = self._rows
         if len(rows) < 6 and np.shape(omega_c) == (len(rows),):
             w = np.zeros(6)
             w[rows] = as_vector(omega_c, len(rows), "omega_c", error=SensorError)
