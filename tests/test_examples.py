@@ -66,7 +66,12 @@ def _value(text: str, label: str) -> float:
 
 
 def test_every_example_script_is_short_and_headless_capable() -> None:
-    assert set(SCRIPTS) == {*apps_examples.EXAMPLES, "paper_planar_arm"}
+    # every runner task has its flat script; a script without a runner counterpart (e.g.
+    # the sensor calibration) has its own test in this file that runs it
+    assert {*apps_examples.EXAMPLES, "paper_planar_arm"} <= set(SCRIPTS)
+    here = Path(__file__).read_text()
+    for name in set(SCRIPTS) - {*apps_examples.EXAMPLES, "paper_planar_arm"}:
+        assert f'_start("{name}"' in here, f"examples/{name}.py has no test here"
     for name in SCRIPTS:
         text = (ROOT / "examples" / f"{name}.py").read_text()
         assert len(text.splitlines()) <= 130, name
