@@ -36,6 +36,7 @@ from .references import (
     ZeroForce,
 )
 from .robot import Robot, RobotState, WorkspaceDynamics
+from .sensor import ForceTorqueSensor
 from .simulation import Simulator
 from .supervision import Supervision
 from .task import ContactTask, TaskLog, run_task
@@ -50,6 +51,7 @@ __all__ = [
     "FixedJoint",
     "ForceReference",
     "ForceReferenceWarning",
+    "ForceTorqueSensor",
     "Gains",
     "JointFunction",
     "JointSample",
