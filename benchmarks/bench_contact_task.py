@@ -8,8 +8,9 @@ Cases, the Panda pressing 10 N on a table (k ~ 1e5 N/m), 1 kHz:
 * **table removed** mid-path: the detection delay (<= 5 ms), the tool's travel along the
   inward normal after the detection (<= 2 mm) and how long the torques stay saturated
   during the reaction (<= 10 ms);
-* **sensor sign flipped** from the start: the true normal force when the implausible
-  reading is detected (< 1.5 x 10 N).
+* **sensor sign flipped** from the start (:class:`~motionforce.sensor.SensorSimulator`
+  ``flip_sign=True`` on the flange, a weightless tool and a 0.5 kg one): the true normal
+  force when the implausible reading is detected (< 1.5 x 10 N).
 
 Run::
 
@@ -144,14 +145,19 @@ def run_removed(plant_name: str, case: Case) -> TaskLog:
         )  # fmt: skip
 
 
-def run_flipped(plant_name: str, case: Case) -> tuple[float, float]:
-    """``(true normal force at the detection, peak true normal force)``, N."""
+def run_flipped(plant_name: str, case: Case, tool_mass: float) -> tuple[float, float]:
+    """``(true normal force at the detection, peak true normal force)``, N, behind a
+    sign-flipped F/T sensor on the flange carrying a tool of ``tool_mass`` (kg)."""
+    from motionforce.sensor import ForceTorqueSensor, SensorSimulator, Tool
+
     task = make_task(case, 0.02)
     plant = make_plant(plant_name, case)
+    model = ForceTorqueSensor(case.robot, "panda_link8", tool=Tool(tool_mass, np.zeros(3)))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SupervisionWarning)
         log = run_task(
-            task, plant, 0.2 + HEIGHT / 0.02 + 0.6, PERIOD, sensor=lambda t, q, w: -w,
+            task, plant, 0.2 + HEIGHT / 0.02 + 0.6, PERIOD,
+            sensor=SensorSimulator(model, flip_sign=True), sensor_model=model,
             q0=task.approach_configuration,
         )  # fmt: skip
     det = next((e for e in log.events if e.detection is not None), None)
@@ -202,10 +208,12 @@ def main() -> None:
         row(name, "table removed", "travel after detection", f"{travel * 1e3:.3g} mm", "<= 2 mm")
         row(name, "table removed", "saturated in the reaction", f"{sat * 1e3:.3g} ms", "<= 10 ms")
         ok &= delay <= 5e-3 and travel <= 2e-3 and sat <= 10e-3
-        f_det, f_peak = run_flipped(name, case)
-        row(name, "sign flipped", "true force at detection", f"{f_det:.3g} N", "< 15 N")
-        row(name, "sign flipped", "peak true force", f"{f_peak:.3g} N", "< 15 N")
-        ok &= f_det < 1.5 * FORCE and f_peak < 1.5 * FORCE
+        for mass in (0.0, 0.5):
+            f_det, f_peak = run_flipped(name, case, mass)
+            label = f"sign flipped, {mass:g} kg tool"
+            row(name, label, "true force at detection", f"{f_det:.3g} N", "< 15 N")
+            row(name, label, "peak true force", f"{f_peak:.3g} N", "< 15 N")
+            ok &= f_det < 1.5 * FORCE and f_peak < 1.5 * FORCE
     print(f"\nmust-show: {'met' if ok else 'NOT met'}")
 
 

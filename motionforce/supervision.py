@@ -17,8 +17,12 @@ It reports a :class:`Detection` when
   by construction), or ``|h| > h_tolerance`` (the tool is away from where the surface
   should be: it went through, or lifted off);
 * **the reading is implausible**: ``f_n < -pull_force`` for ``pull_samples`` consecutive
-  samples. A unilateral contact can only push; a pull of that size means a sign error (a
-  sensor mounted the other way round), a frame error, or an uncompensated tool weight.
+  samples (a unilateral contact can only push), or ``f_n > pull_force`` while the tool is
+  more than ``h_tolerance`` above the surface (a press with nothing to press on). Either
+  means a sign error (a sensor mounted the other way round, which also turns the tool's
+  weight into a phantom force), a frame error, an uncompensated tool weight, or a surface
+  that is not where the constraint says. This check runs in every supervised phase, free
+  approach included.
 
 What happens next is the user's choice, :attr:`Supervision.reaction`: ``"hold"`` the pose
 in free space, ``"retract"`` along the normal, or ``"raise"`` the detection's error
@@ -216,6 +220,7 @@ class ContactSupervisor:
         self._s = settings
         self._low = _Streak()
         self._pull = _Streak()
+        self._phantom = _Streak()
 
     @property
     def settings(self) -> Supervision:
@@ -225,6 +230,7 @@ class ContactSupervisor:
         """Forget the counters (a new contact phase starts)."""
         self._low.reset()
         self._pull.reset()
+        self._phantom.reset()
 
     def update(
         self, t: float, normal_force: float, h: float, *, check_loss: bool = True
@@ -251,6 +257,20 @@ class ContactSupervisor:
                 f"pull_force = {s.pull_force:g} N for {pull.count} samples): a sign or frame "
                 "error of the force/torque sensor, or an uncompensated tool weight",
                 pull.since,
+                fn,
+                h,
+            )
+        phantom = self._phantom
+        if phantom.update(fn > s.pull_force and h > s.h_tolerance, t) >= s.pull_samples:
+            return Detection(
+                t,
+                DetectionKind.IMPLAUSIBLE_WRENCH,
+                f"the sensor reads a press of {fn:.3g} N while the tool is {h * 1e3:.3g} mm "
+                f"above the surface (more than pull_force = {s.pull_force:g} N beyond "
+                f"h_tolerance = {s.h_tolerance * 1e3:g} mm, for {phantom.count} samples): a "
+                "sign or frame error of the force/torque sensor, an uncompensated tool "
+                "weight, or a surface that is not where the task's constraint puts it",
+                phantom.since,
                 fn,
                 h,
             )

@@ -36,10 +36,11 @@ wrench filter's state carry over from law to law, and the force ramps from the m
 force, not from 0. A supervision reaction (hold, retract) instead restarts the reference
 at the measured pose AT REST: the law brakes the arm at once.
 
-**Supervision.** In the guarded approach the force reading must be plausible (no pull on
-the unilateral contact). In press, path and lift-off the contact must also hold (the
-normal force above ``loss_force``, ``|h|`` within ``h_tolerance``) while the desired force
-is at least twice ``loss_force`` (so neither the touch nor the end of the lift-off ramp
+**Supervision.** In the approach and the guarded approach the force reading must be
+plausible (no pull on the unilateral contact, no press while far above the surface). In
+press, path and lift-off the contact must also hold (the normal force above
+``loss_force``, ``|h|`` within ``h_tolerance``) while the desired force is at least twice
+``loss_force`` (so neither the touch nor the end of the lift-off ramp
 count as a loss). A guarded approach that ends without a touch is a detection too. See
 :class:`~motionforce.supervision.Supervision` for the reactions; every detection is an
 event and, unless it raises, a warning.
@@ -916,6 +917,10 @@ class ContactTask:
         ph, tau = self._phase, t - self._t_phase
         g = self._guarded
         if ph is Phase.APPROACH:
+            det = self._supervisor.update(t, fn, h, check_loss=False)
+            if det is not None:
+                self._react(t, q, det)
+                return True
             if tau >= self._approach.duration:
                 self._switch(
                     t,
@@ -1040,8 +1045,9 @@ def run_task(
     plant: Any,
     t_final: float,
     control_period: float = 1e-3,
-    sensor: Sensor | None = None,
+    sensor: Any = None,
     *,
+    sensor_model: Any = None,
     q0: npt.ArrayLike | None = None,
     v0: npt.ArrayLike | None = None,
     remove_surface_at: float | None = None,
@@ -1059,9 +1065,16 @@ def run_task(
             current time, else it runs on from its state.
         t_final: end time, s (after the plant's current time).
         control_period: s (the plant may need a whole number of its steps).
-        sensor: a callable ``(t, q, omega_c_true) -> omega_c_measured`` (k,) standing for
-            the force/torque sensor; None: the true wrench. A sign-flipped sensor is
-            ``lambda t, q, w: -w``.
+        sensor: the force/torque sensor between the plant and the task: None (the task gets
+            the true wrench), a :class:`~motionforce.sensor.SensorSimulator` (the true
+            sensor with its tool, bias, noise, delay, rate and faults such as
+            ``flip_sign``: its reading is compensated into ``omega_c`` by
+            ``sensor_model``), or any callable ``(t, q, omega_c_true) -> omega_c_measured``
+            (k,) (e.g. ``lambda t, q, w: -w``).
+        sensor_model: the :class:`~motionforce.sensor.ForceTorqueSensor` the task believes
+            (from :func:`~motionforce.sensor.calibrate`), which turns a SensorSimulator's
+            reading into ``omega_c`` (required with a SensorSimulator: pass the sensor
+            the simulator was built from for a perfect calibration).
         remove_surface_at: the time (s) at which ``plant.remove_surface()`` is called (a
             contact-loss test), or None.
 
@@ -1077,6 +1090,8 @@ def run_task(
 
     if not isinstance(task, ContactTask):
         raise _ERR(f"task must be a ContactTask, got {type(task).__name__}.")
+    if hasattr(sensor, "reset") and hasattr(sensor, "read"):
+        sensor.reset()  # a SensorSimulator starts again with the run
     if not isinstance(plant, Plant):
         raise _ERR(
             f"plant must implement motionforce.plants.Plant (robot, time, reset, state, "
@@ -1091,8 +1106,7 @@ def run_task(
             f"{tuple(pr.workspace)}) differs from the task's {r.name!r} (nq = {r.nq}, nv = "
             f"{r.nv}, workspace {tuple(r.workspace)}); they must have the same joints."
         )
-    if sensor is not None and not callable(sensor):
-        raise _ERR(f"sensor must be a callable (t, q, wrench) -> measured wrench, got {sensor!r}.")
+    measure = _measurement(sensor, sensor_model, r)
     T = _pos(control_period, "control_period", "s")
     if q0 is not None:
         plant.reset(q0, np.zeros(r.nv) if v0 is None else v0, plant.time)
@@ -1113,7 +1127,7 @@ def run_task(
         t = t0 + i * T
         q, v = plant.state()
         w = np.asarray(plant.contact_wrench(), dtype=float)
-        wm = w if sensor is None else as_vector(sensor(t, q, w), k, "the sensor's reading")
+        wm = w if measure is None else as_vector(measure(t, q, w), k, "the sensor's reading")
         contact = bool(plant.in_contact())
         tau = task.compute(t, q, v, wm)
         sig = task.signals
@@ -1153,6 +1167,44 @@ def run_task(
         workspace=tuple(r.workspace),
         joint_names=tuple(r.joint_names),
     )
+
+
+def _measurement(sensor: Any, model: Any, robot: Robot) -> Sensor | None:
+    """The ``(t, q, omega_c_true) -> omega_c_measured`` of :func:`run_task`'s ``sensor``."""
+    from .sensor import ForceTorqueSensor, SensorSimulator
+
+    if sensor is None:
+        if model is not None:
+            raise _ERR("sensor_model needs a sensor=SensorSimulator(...) to compensate.")
+        return None
+    if isinstance(sensor, SensorSimulator):
+        believed = model
+        if model is None:
+            raise _ERR(
+                "a sensor=SensorSimulator(...) needs sensor_model=, the ForceTorqueSensor the "
+                "task believes (the one the simulator was built from, or calibrate()'s "
+                "result): the simulator's own sensor carries its faults."
+            )
+        if not isinstance(believed, ForceTorqueSensor) or believed.robot is not robot:
+            raise _ERR(
+                f"sensor_model must be a motionforce.sensor.ForceTorqueSensor of the task's "
+                f"robot {robot.name!r}, got {believed!r}."
+            )
+        rows = robot.workspace_rows
+
+        def measure(t: float, q: FloatArray, w: FloatArray) -> FloatArray:
+            reading = sensor.read(t, q, w)
+            return believed.wrench(believed.pose(q), reading)[rows]
+
+        return measure
+    if model is not None:
+        raise _ERR("sensor_model goes with a sensor=SensorSimulator(...), not a callable.")
+    if not callable(sensor):
+        raise _ERR(
+            f"sensor must be a motionforce.sensor.SensorSimulator or a callable (t, q, "
+            f"wrench) -> measured wrench, got {sensor!r}."
+        )
+    return sensor  # type: ignore[no-any-return]
 
 
 _LOG_KEYS = (

@@ -139,13 +139,41 @@ def test_reaction_raise_raises_with_the_detection() -> None:
     assert info.value.detection is not None  # type: ignore[attr-defined]
 
 
-def test_sign_flip_is_detected_before_1_5_times_the_target() -> None:
+def _flipped_run(mass: float) -> tuple[Any, Any]:
+    """The task behind a sign-flipped F/T sensor on the flange carrying ``mass`` (kg)."""
+    from motionforce.sensor import ForceTorqueSensor, SensorSimulator, Tool
+
     task = small_task()
-    plant = make_plant(task)
+    model = ForceTorqueSensor(task.robot, "panda_link8", tool=Tool(mass, np.array([0, 0, 0.05])))
+    flipped = SensorSimulator(model, flip_sign=True)
     with pytest.warns(ImplausibleWrenchWarning):
-        log = run_task(task, plant, 0.5, sensor=lambda t, q, w: -w,
+        log = run_task(task, make_plant(task), 0.5, sensor=flipped, sensor_model=model,
                        q0=task.approach_configuration)  # fmt: skip
+    return task, log
+
+
+def test_sign_flip_is_detected_before_1_5_times_the_target() -> None:
+    task, log = _flipped_run(0.0)  # a weightless tool: the flipped press reads as a pull
     det = task.detections[0]
-    assert det.kind is DetectionKind.IMPLAUSIBLE_WRENCH
+    assert det.kind is DetectionKind.IMPLAUSIBLE_WRENCH and "pull" in det.cause
     assert np.max(log.normal_force) < 1.5 * FORCE
     assert task.phase in (Phase.SAFE_RETRACT, Phase.HOLD)
+
+
+def test_sign_flip_with_a_tool_is_a_phantom_press_of_twice_its_weight() -> None:
+    """Flipped, a tool of mass m reads -omega_c + 2 m g: a press of 2 m g in free space."""
+    task, log = _flipped_run(0.5)
+    det = task.detections[0]
+    assert det.kind is DetectionKind.IMPLAUSIBLE_WRENCH and "above the surface" in det.cause
+    assert det.normal_force == pytest.approx(2 * 0.5 * 9.81, rel=1e-3)
+    assert det.t <= 2 * T + 1e-9  # at the start, in free space
+    assert np.max(log.normal_force) == 0.0  # never touched
+
+
+def test_a_sensor_simulator_needs_the_believed_model() -> None:
+    from motionforce.sensor import ForceTorqueSensor, SensorSimulator
+
+    task = small_task()
+    sim = SensorSimulator(ForceTorqueSensor(task.robot, "panda_link8"))
+    with pytest.raises(TaskOptionError, match="sensor_model"):
+        run_task(task, make_plant(task), 0.1, sensor=sim, q0=task.approach_configuration)
