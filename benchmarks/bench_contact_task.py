@@ -1,6 +1,7 @@
 """The contact task's must-show figures (issue 14), on each plant: prints a table.
 
-Cases, the Panda pressing 10 N on a table (k ~ 1e5 N/m), 1 kHz:
+Cases, the Panda pressing 10 N on a table (MuJoCo ``solref 0.02``; the package's plant
+with k = 1e5 N/m), 1 kHz:
 
 * **approach**: from 5 cm above the table, guarded approach at 2 cm/s (and 5, 10 cm/s):
   the peak normal force (<= 2 x 10 N at 2 cm/s) and the force error 0.3 s after the touch
@@ -14,7 +15,7 @@ Cases, the Panda pressing 10 N on a table (k ~ 1e5 N/m), 1 kHz:
 
 Run::
 
-    python benchmarks/bench_contact_task.py            # MuJoCo (solref 0.02: k ~ 1e5 N/m)
+    python benchmarks/bench_contact_task.py            # MuJoCo (solref 0.02)
     python benchmarks/bench_contact_task.py --plant mujoco --speeds 0.02
 """
 
@@ -39,8 +40,9 @@ from motionforce.timing import TrapezoidalScaling
 FORCE = 10.0  # N
 HEIGHT = 0.05  # m above the table
 STIFFNESS = 1e5  # N/m, the compliant contact of the package's plant
-#: MuJoCo's solref time constant that gives k ~ 1e5 N/m at 10 N on this case (measured:
-#: 0.099 mm of penetration at 10 N, see the table's last column)
+#: MuJoCo's solref time constant: a soft contact, 0.01 mm deep at 10 N at rest and about
+#: 0.1 mm while sliding (MuJoCo's soft contact is not a linear spring; measured, see the
+#: table's penetration row)
 MUJOCO_SOLREF = 0.02
 PERIOD = 1e-3
 

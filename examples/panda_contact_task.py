@@ -6,8 +6,8 @@ wrench)`` per control period against a plant (here :func:`motionforce.task.run_t
 that loop), the phase changes printed as they happened, and a replay page with the phase
 shown in it.
 
-The plant: MuJoCo (``--plant mujoco``, ``solref 0.02``: a compliant contact of about
-k = 1e5 N/m) or the package's own plant with a compliant contact (``--plant pinocchio``,
+The plant: MuJoCo (``--plant mujoco``, ``solref 0.02``: a soft contact, 0.01-0.1 mm
+deep at 10 N) or the package's own plant with a compliant contact (``--plant pinocchio``,
 k = 1e5 N/m; it needs ``motionforce.plants.pinocchio``).
 
 Run::

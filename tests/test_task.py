@@ -67,7 +67,7 @@ def small_task(**options: Any) -> ContactTask:
 
 
 def make_plant(task: ContactTask) -> Any:
-    """MuJoCo with solref 0.02: k ~ 1e5 N/m (benchmarks/bench_contact_task.py)."""
+    """MuJoCo with solref 0.02, a soft contact (benchmarks/bench_contact_task.py)."""
     from motionforce.plants import ContactSettings
     from motionforce.plants.mujoco import MujocoPlant
 
