@@ -197,12 +197,7 @@ def main() -> None:
                 t1 = log.event(Phase.PRESS).t  # type: ignore[union-attr]
                 m = log.mask(Phase.PRESS) & (log.t >= t1 + 0.2)  # settled at 10 N
                 pen = -float(np.mean(log.h[m]))
-                row(
-                    name,
-                    "press",
-                    "penetration at 10 N",
-                    f"{pen * 1e3:.3g} mm ({FORCE / pen:.2g} N/m)",
-                )
+                row(name, "press", "penetration at 10 N, at rest", f"{pen * 1e3:.3g} mm")
                 ok &= peak <= 2 * FORCE and err <= 0.01
         log = run_removed(name, case)
         delay, travel, sat = loss_figures(log)
