@@ -4,6 +4,7 @@ and the task's reactions on the MuJoCo plant (the table removed, the sensor's si
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from typing import Any
@@ -108,9 +109,18 @@ def _removed_run(reaction: str) -> tuple[Any, Any]:
     return task, log
 
 
+@functools.cache
+def _removed(reaction: str) -> tuple[Any, Any, list[Any]]:
+    """One run per reaction, shared by the tests: ``(task, log, warning categories)``."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MotionForceWarning)
+        task, log = _removed_run(reaction)
+    return task, log, [w.category for w in caught]
+
+
 def test_table_removed_is_detected_within_the_loss_samples() -> None:
-    with pytest.warns(ContactLossWarning):
-        task, log = _removed_run("hold")
+    task, log, caught = _removed("hold")
+    assert ContactLossWarning in caught
     det = task.detections[0]
     s = task.supervision
     # the force falls at the first sample after the removal; detected loss_samples later
@@ -120,9 +130,7 @@ def test_table_removed_is_detected_within_the_loss_samples() -> None:
 
 
 def test_after_the_detection_the_tool_travels_less_than_2_mm() -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ContactLossWarning)
-        task, log = _removed_run("retract")
+    task, log, _ = _removed("retract")
     det = task.detections[0]
     z = log.position[:, 2]
     i = int(np.searchsorted(log.t, det.t - 1e-9))
@@ -177,3 +185,21 @@ def test_a_sensor_simulator_needs_the_believed_model() -> None:
     sim = SensorSimulator(ForceTorqueSensor(task.robot, "panda_link8"))
     with pytest.raises(TaskOptionError, match="sensor_model"):
         run_task(task, make_plant(task), 0.1, sensor=sim, q0=task.approach_configuration)
+
+
+def test_the_hold_reaction_stops_the_tool_as_the_lti_error_law_predicts() -> None:
+    """The hold reaction restarts the reference at rest at the detected pose: with the exact
+    model (MuJoCo and Pinocchio agree), the error obeys e''' + K_D e'' + K_P e' + K_I e = 0
+    (eqn 4.20, triple pole -a = -20 1/s) from e = 0, e' = -v_d: e(t) = -v_d (t - a t^2 / 2)
+    e^(-a t) (closed form), so the tool travels v_d max_t (t - a t^2 / 2) e^(-a t) past the
+    detected pose, at t = (2 - sqrt 2) / a."""
+    task, log, _ = _removed("hold")
+    det = task.detections[0]
+    i = int(np.searchsorted(log.t, det.t - 1e-9))
+    v_d = -float((task.robot.state_at(log.q[i]).J6 @ log.v[i])[2])  # down, m/s
+    a = 20.0
+    t_max = (2.0 - math.sqrt(2.0)) / a
+    predicted = v_d * (t_max - a * t_max**2 / 2.0) * math.exp(-a * t_max)
+    z = log.position[:, 2]
+    assert z[i] - z[i:].min() == pytest.approx(predicted, rel=0.05)
+    assert log.t[i + int(np.argmin(z[i:]))] - det.t == pytest.approx(t_max, abs=2e-3)
