@@ -208,3 +208,17 @@ def test_no_contact_is_a_detection() -> None:
         log = run_task(task, plant, 0.5, q0=task.approach_configuration, remove_surface_at=0.0)
     assert task.phase is Phase.HOLD
     assert math.isclose(log.surface_removed_at, 0.0)
+
+
+def test_the_wrench_filter_carries_over_the_switch_updated_once() -> None:
+    flt = mf.LowPassWrenchFilter(0.5)
+    task = small_task(wrench_filter=flt)
+    q, v = task.approach_configuration, np.zeros(task.robot.nv)
+    quiet = np.array([0.0, 0.0, -0.2, 0.0, 0.0, 0.0])  # below the 1 N touch
+    task.compute(0.0, q, v, quiet)
+    task.compute(0.03, q, v, quiet)
+    y0 = flt.state
+    press = np.array([0.0, 0.0, -4.0, 0.0, 0.0, 0.0])  # a touch (the raw reading decides)
+    task.compute(0.031, task.touch_configuration, v, press)
+    assert task.phase is Phase.PRESS
+    np.testing.assert_allclose(flt.state, y0 + 0.5 * (press - y0), rtol=0, atol=1e-15)
