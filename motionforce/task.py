@@ -1204,7 +1204,7 @@ def _measurement(sensor: Any, model: Any, robot: Robot) -> Sensor | None:
             f"sensor must be a motionforce.sensor.SensorSimulator or a callable (t, q, "
             f"wrench) -> measured wrench, got {sensor!r}."
         )
-    return sensor  # type: ignore[no-any-return]
+    return sensor
 
 
 _LOG_KEYS = (
