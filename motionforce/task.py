@@ -358,17 +358,15 @@ class TaskLog:
 _Nominal = Callable[[float], tuple[FloatArray, FloatArray, FloatArray]]
 
 
-def _hermite(s: float, T: float) -> tuple[float, float, float, float, float, float]:
-    """``beta`` (1 -> 0) and ``gamma`` (slope 1 -> 0) quintic Hermite blends at ``s = tau /
-    T`` and their first two time derivatives."""
+def _gamma(s: float, T: float) -> tuple[float, float, float]:
+    """The velocity blend of :class:`_Segment`: ``T (s - 6 s^3 + 8 s^4 - 3 s^5)`` at ``s =
+    tau / T`` (quintic Hermite: value 0, slope 1 at 0; value, slope and curvature 0 at 1)
+    and its first two time derivatives. The position blend is ``1 - QuinticScaling``."""
     s2, s3 = s * s, s * s * s
-    b = 1.0 - 10.0 * s3 + 15.0 * s2 * s2 - 6.0 * s3 * s2
-    bd = (-30.0 * s2 + 60.0 * s3 - 30.0 * s2 * s2) / T
-    bdd = (-60.0 * s + 180.0 * s2 - 120.0 * s3) / (T * T)
     g = T * (s - 6.0 * s3 + 8.0 * s2 * s2 - 3.0 * s3 * s2)
     gd = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s2 * s2
     gdd = (-36.0 * s + 96.0 * s2 - 60.0 * s3) / T
-    return b, bd, bdd, g, gd, gdd
+    return g, gd, gdd
 
 
 class _Segment:
@@ -391,6 +389,7 @@ class _Segment:
         self._dq = pin.difference(model, q0, q)
         self._dv = np.zeros_like(v0) if v is None else v - v0
         self._T = blend
+        self._fade = QuinticScaling(blend)
 
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         tau = t - self.t_start
@@ -398,8 +397,9 @@ class _Segment:
         T = self._T
         if tau >= T:
             return q, v, a
-        s = max(tau, 0.0) / T
-        b, bd, bdd, g, gd, gdd = _hermite(s, T)
+        x, xd, xdd = self._fade(max(tau, 0.0))
+        b, bd, bdd = 1.0 - x, -xd, -xdd
+        g, gd, gdd = _gamma(max(tau, 0.0) / T, T)
         dq, dv = self._dq, self._dv
         return (
             pin.integrate(self._model, q, b * dq + g * dv),
@@ -1024,13 +1024,12 @@ class _ForceProfile(ConstraintForce):
         self.set(0.0, 0.0, 0.0, 1.0)
 
     def set(self, t_start: float, f_from: float, f_to: float, duration: float) -> None:
-        self._ts, self._f0, self._f1, self._T = t_start, f_from, f_to, duration
+        self._ts, self._f0, self._f1 = t_start, f_from, f_to
+        self._ramp = QuinticScaling(duration)
 
     def value(self, t: float) -> float:
         """The desired normal force at ``t``, N."""
-        u = min(max((t - self._ts) / self._T, 0.0), 1.0)
-        s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
-        return self._f0 + (self._f1 - self._f0) * s
+        return self._f0 + (self._f1 - self._f0) * self._ramp(t - self._ts)[0]
 
     def scale(self, t: float) -> float:
         return self.value(t) / self._target

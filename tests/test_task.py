@@ -222,3 +222,24 @@ def test_the_wrench_filter_carries_over_the_switch_updated_once() -> None:
     task.compute(0.031, task.touch_configuration, v, press)
     assert task.phase is Phase.PRESS
     np.testing.assert_allclose(flt.state, y0 + 0.5 * (press - y0), rtol=0, atol=1e-15)
+
+
+def test_the_reference_after_the_touch_is_c2_and_joins_the_path_start() -> None:
+    """The restarted reference: its velocity and acceleration are the finite differences of
+    its position (C2), and it ends at rest at the path's start."""
+    task = small_task()
+    _, law = task.controllers
+    q, v = task.approach_configuration, np.zeros(task.robot.nv)
+    task.compute(0.0, q, v, np.zeros(6))
+    task.compute(0.03, q, v, np.zeros(6))
+    rng = np.random.default_rng(2)
+    v_touch = 0.01 * rng.standard_normal(task.robot.nv)
+    task.compute(0.031, task.touch_configuration, v_touch, np.array([0, 0, -3.0, 0, 0, 0]))
+    ref, h = law.motion, 1e-5
+    for t in (0.031 + 1e-4, 0.05, 0.1, 0.2, 0.2305):
+        lo, mid, hi = ref.sample(t - h), ref.sample(t), ref.sample(t + h)
+        np.testing.assert_allclose((hi.q - lo.q) / (2 * h), mid.v, rtol=0, atol=1e-6)
+        np.testing.assert_allclose((hi.v - lo.v) / (2 * h), mid.a, rtol=0, atol=1e-4)
+    end = ref.sample(0.031 + 0.2)  # ramp + settle: the blend is over
+    np.testing.assert_allclose(end.q, task.touch_configuration, rtol=0, atol=1e-12)
+    assert np.max(np.abs(end.v)) < 1e-12
