@@ -7,7 +7,7 @@ import importlib
 import motionforce.constraints as constraints
 
 MODULES = ["base", "plane", "sphere", "cylinder", "circle", "orientation", "stack", "motion"]
-MODULES += ["moving", "function", "check"]
+MODULES += ["moving", "function", "check", "symbolic"]
 
 
 def test_all_names_exist() -> None:

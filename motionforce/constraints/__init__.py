@@ -16,6 +16,7 @@ from .orientation import AxisAlignment, FixedOrientation, FlatFaceOnPlane
 from .plane import Plane
 from .sphere import Sphere
 from .stack import Stack
+from .symbolic import SymbolicConstraint
 
 __all__ = [
     "AxisAlignment",
@@ -36,5 +37,6 @@ __all__ = [
     "Rotation",
     "Sphere",
     "Stack",
+    "SymbolicConstraint",
     "check_derivatives",
 ]
