@@ -7,12 +7,21 @@ Pinocchio calls any computed-torque controller needs (crba + nonLinearEffects + 
 kinematics + frame Jacobian + classical drift), timed the same way. Ratios are measured in
 this one run, so they do not depend on the machine's speed that day.
 
+The user-surface rows put a sine floor ``z = z0 + a sin(k x)`` (``a = 2`` cm, ``k = 15``
+rad/m, through the hand) under the UR5 and the Panda, written as a
+:class:`~motionforce.constraints.SymbolicConstraint` (exact derivatives, CasADi) and as a
+:class:`~motionforce.constraints.FunctionConstraint` without derivatives (finite
+differences; also with ``stencil=5``, the scheme before issue 11). A second table times
+the constraint's ``evaluate()`` alone, the part of ``compute()`` a compiled law would still
+call back into Python for.
+
 Run: ``python benchmarks/bench_step.py [--repeat N]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import timeit
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -21,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 import motionforce as mf
-from motionforce.constraints import Circle, Plane
+from motionforce.constraints import Circle, Constraint, FunctionConstraint, Plane
 from motionforce.paths import circle_on_plane
 
 PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -76,6 +85,41 @@ def _planar_case() -> Case:
     return Case("planar 2-DOF on circle", robot, ctrl, q0, v0, np.array([5.0, 0.0]))
 
 
+FLOOR_A, FLOOR_K = 0.02, 15.0
+
+
+def _sine_floor(robot: mf.Robot, kind: str) -> Constraint:
+    """The floor ``z = z0 + a sin(k x)`` through the hand at ``q_ref``, as ``kind``."""
+    p = robot.state_at(robot.q_ref).position
+    z0 = float(p[2] - FLOOR_A * math.sin(FLOOR_K * p[0]))
+    if kind == "symbolic":
+        import casadi as ca
+
+        from motionforce.constraints import SymbolicConstraint
+
+        return SymbolicConstraint(
+            lambda p, R, t: p[2] - z0 - FLOOR_A * ca.sin(FLOOR_K * p[0]), name="sine_floor"
+        )
+
+    def h(M: pin.SE3, t: float) -> np.ndarray:
+        return np.array([M.translation[2] - z0 - FLOOR_A * math.sin(FLOOR_K * M.translation[0])])
+
+    return FunctionConstraint(h, 1, stationary=True, stencil=5 if kind == "fd5" else 3)
+
+
+def _user_surface_case(name: str, robot: mf.Robot, surface: Constraint) -> Case:
+    man = mf.ConstraintManifold(robot, surface)
+    q0, v0 = man.project(robot.q_ref, 0.0, np.full(robot.nv, 0.1))
+    ctrl = mf.MotionForceController(
+        robot,
+        surface,
+        mf.FixedJoint(q0, robot.nv),
+        mf.ConstraintForce(10.0),
+        mf.Gains.from_poles([-10, -10, -10], kf=0.5),
+    )
+    return Case(name, robot, ctrl, q0, v0, np.array([0, 0, -10.0, 0, 0, 0]))
+
+
 def _floor(robot: mf.Robot, q: np.ndarray, v: np.ndarray) -> Callable[[], None]:
     model = robot.model
     data = model.createData()
@@ -114,6 +158,18 @@ def main(argv: list[str] | None = None) -> int:
         _plane_case("UR5 on plane, Python step", ur5, compiled=False),
         _plane_case("Panda on plane, Python step", panda, compiled=False),
     ]
+    surfaces: list[tuple[str, mf.Robot, Constraint]] = []
+    for label, robot in (("UR5", ur5), ("Panda", panda)):
+        kinds = [("fd", "FD FunctionConstraint"), ("fd5", "FD, stencil=5")]
+        try:
+            import casadi  # noqa: F401
+        except ImportError:
+            print("(casadi is not installed: no SymbolicConstraint rows)")
+        else:
+            kinds.insert(0, ("symbolic", "SymbolicConstraint"))
+        for kind, text in kinds:
+            surfaces.append((f"{label}, {text}", robot, _sine_floor(robot, kind)))
+    cases += [_user_surface_case(n, r, c) for n, r, c in surfaces]
     print(f"{'case':<30}{'floor [us]':>12}{'compute() [us]':>16}{'ratio':>8}  step")
     for c in cases:
         floor = _time(_floor(c.robot, c.q, c.v), args.repeat, args.number)
@@ -126,6 +182,18 @@ def main(argv: list[str] | None = None) -> int:
         cost = _time(step, args.repeat, args.number)
         kind = "compiled" if c.controller.uses_compiled_step else "Python"
         print(f"{c.name:<30}{floor:>12.1f}{cost:>16.1f}{cost / floor:>8.1f}  {kind}")
+    print(f"\n{'sine floor terms alone':<30}{'floor [us]':>12}{'evaluate() [us]':>16}{'ratio':>8}")
+    for name, robot, surface in surfaces:
+        state = robot.state_at(robot.q_ref)
+        M = pin.SE3(state.placement)
+        nu = np.array([0.1, -0.2, 0.05, 0.3, 0.1, -0.2])
+        floor = _time(_floor(robot, robot.q_ref, np.full(robot.nv, 0.1)), args.repeat, args.number)
+
+        def terms(surface: Constraint = surface, M: pin.SE3 = M, nu: np.ndarray = nu) -> None:
+            surface.evaluate(M, 0.0, nu)
+
+        cost = _time(terms, args.repeat, args.number)
+        print(f"{name:<30}{floor:>12.1f}{cost:>16.1f}{cost / floor:>8.1f}")
     return 0
 
 
