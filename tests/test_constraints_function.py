@@ -267,3 +267,39 @@ def test_function_constraint_errors_name_the_value_and_the_fix() -> None:
         FunctionConstraint(h, 1, jacobian="G")  # type: ignore[arg-type]
     with pytest.raises(ConstraintError, match=r"unilateral must be .*got \[True, False\]\. Pass"):
         FunctionConstraint(h, 1, unilateral=[True, False])
+
+
+def test_a_function_reusing_its_output_array_gets_correct_derivatives() -> None:
+    # h writes into one buffer and returns it every time: each sample must be copied
+    out = np.zeros(2)
+
+    def h(M: pin.SE3, t: float) -> np.ndarray:
+        x, _, z = M.translation
+        out[0] = z - A * np.sin(K * x - W * t)
+        out[1] = M.rotation[2, 2]
+        return out
+
+    rng = np.random.default_rng(12)
+    M, t, nu = random_placement(rng), 0.4, random_twist(rng)
+    G, h_t, drift = sine_floor_terms(M, t, nu)
+    terms = FunctionConstraint(h, 2).evaluate(M, t, nu)
+    np.testing.assert_allclose(terms.G[0:1], G, rtol=G_TOL, atol=G_TOL)
+    np.testing.assert_allclose(terms.h_t[:1], h_t, rtol=G_TOL, atol=G_TOL)
+    np.testing.assert_allclose(terms.drift[:1], drift, rtol=DRIFT_TOL, atol=DRIFT_TOL)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_five_point_stencil_reaches_its_stated_accuracy(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    M, t, nu = random_placement(rng), float(rng.uniform(0, 3)), random_twist(rng)
+    G, h_t, _ = sine_floor_terms(M, t, nu)
+    c = FunctionConstraint(sine_floor, 1, stencil=5)
+    assert (c.stencil, c.step) == (5, 1e-4)
+    np.testing.assert_allclose(c.jacobian(M, t), G, rtol=1e-11, atol=1e-11)
+    np.testing.assert_allclose(c.time_derivative(M, t), h_t, rtol=1e-11, atol=1e-11)
+
+
+@pytest.mark.parametrize("stencil", [4, 7, True, "3"])
+def test_stencil_must_be_three_or_five(stencil) -> None:
+    with pytest.raises(ConstraintError, match=r"stencil must be 3 or 5 .*got"):
+        FunctionConstraint(sine_floor, 1, stencil=stencil)

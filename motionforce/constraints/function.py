@@ -416,23 +416,34 @@ class FunctionConstraint(Constraint):
         v = self._h(placement, t)
         if type(v) is np.ndarray and v.dtype is _F64 and v.shape == self._shape:
             if all_finite(v):  # the fast path; the full check (and message) otherwise
-                return v
+                return v.copy()  # h may return the same array (mutated) at every call
         elif self._m == 1 and isinstance(v, float) and math.isfinite(v):
             return np.array([v])
-        return checked_output(v, self._shape, self._label, self._where(placement, t))
+        value = checked_output(v, self._shape, self._label, self._where(placement, t))
+        return value.copy() if value is v else value
 
     def _sample(self, points: list[Point]) -> FloatArray:
         """``h`` at each ``(placement, t)``, rows of an array (n, m); checked, finite."""
-        h, shape, one = self._h, self._shape, self._m == 1
-        F = np.empty((len(points), self._m))
-        for i, (X, t) in enumerate(points):
-            v = h(X, t)
-            if type(v) is np.ndarray and v.dtype is _F64 and v.shape == shape:
-                F[i] = v
-            elif one and isinstance(v, float):
-                F[i, 0] = v
-            else:
-                F[i] = checked_output(v, shape, self._label, self._where(X, t))
+        h, shape = self._h, self._shape
+        if self._m == 1:  # one equation: collect floats (copies), one array at the end
+            values: list[float] = []
+            for X, t in points:
+                v = h(X, t)
+                if type(v) is np.ndarray and v.dtype is _F64 and v.shape == shape:
+                    values.append(v[0])
+                elif isinstance(v, float):
+                    values.append(v)
+                else:
+                    values.append(checked_output(v, shape, self._label, self._where(X, t))[0])
+            F = np.array(values).reshape(-1, 1)
+        else:  # copied row by row: h may return the same (mutated) array each time
+            F = np.empty((len(points), self._m))
+            for i, (X, t) in enumerate(points):
+                v = h(X, t)
+                if type(v) is np.ndarray and v.dtype is _F64 and v.shape == shape:
+                    F[i] = v
+                else:
+                    F[i] = checked_output(v, shape, self._label, self._where(X, t))
         if not all_finite(F):
             bad = int(np.argwhere(~np.isfinite(F))[0, 0])
             X, t = points[bad]
