@@ -173,6 +173,16 @@ def test_separate_methods_match_evaluate() -> None:
         np.testing.assert_array_equal(c.drift(M, t, nu), terms.drift)
 
 
+def test_the_casadi_function_has_the_documented_layout() -> None:
+    c = SymbolicConstraint(_travelling_floor)
+    M, t, nu = next(_samples(9, 1))
+    x = np.concatenate([M.rotation.ravel(order="F"), M.translation, [t], nu])
+    out = np.asarray(c.function(x)).ravel()
+    terms = c.evaluate(M, t, nu)
+    expected = np.concatenate([terms.h, terms.G.ravel(), terms.h_t, terms.drift])
+    np.testing.assert_array_equal(out, expected)
+
+
 def test_returned_terms_are_not_overwritten_by_the_next_call() -> None:
     c = SymbolicConstraint(_travelling_floor)
     (M1, t1, nu1), (M2, t2, nu2) = list(_samples(7, 2))

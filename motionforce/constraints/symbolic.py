@@ -26,10 +26,13 @@ These are compiled into three :class:`casadi.Function` objects (value; value, ``
 ``h_t``; everything with the drift), built once. Each call evaluates one of them in
 CasADi's virtual machine through a preallocated buffer (:meth:`casadi.Function.buffer`:
 the inputs are written into one numpy vector, the outputs read from another; no CasADi
-objects are created per call). C code generation is not used: the virtual machine
-evaluates the surfaces of this package in under a microsecond, less than the Python cost of
-reading the placement and returning the terms, so a compiled kernel (and a compiler, a
-cache and its invalidation) would not pay for itself here; see ``benchmarks/bench_step.py``.
+objects are created per call). C code generation is not used: measured, the virtual
+machine evaluates all the terms of the sine floor in 0.6 us and of a tool-tip ellipsoid
+(200 instructions) in 1.1 us, against 0.4 us for the same functions generated as C and
+compiled with ``gcc -O2``; the Python around the call (reading the placement, checking
+and returning the terms) costs more than the difference, so a compiled kernel (a compiler
+at run time, a cache and its invalidation) would not pay for itself here. The CasADi
+functions are the natural input of a future compiled control law.
 
 CasADi is an optional dependency (``pip install "motionforce[casadi]"``): this module
 imports without it, and :class:`SymbolicConstraint` raises
@@ -255,6 +258,16 @@ class SymbolicConstraint(Constraint):
     def expression(self) -> str:
         """The CasADi expression of ``h`` as text."""
         return self._expression
+
+    @property
+    def function(self) -> Any:
+        """The compiled terms, a :class:`casadi.Function` of one input, one output.
+
+        Input (19): ``[vec(R) (9, column-major), p (3), t, nu (6)]``; output (``9 m``):
+        ``[h (m), G (6 m, row-major), h_t (m), drift (m)]``. For code that evaluates the
+        terms itself (e.g. a compiled control law: ``function.generate()`` writes C).
+        """
+        return self._f_all
 
     @property
     def dim(self) -> int:
