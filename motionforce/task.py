@@ -40,13 +40,12 @@ at the measured pose AT REST: the law brakes the arm at once.
 plausible (no pull on the unilateral contact, no press while far above the surface). In
 press, path and lift-off the contact must also hold (the normal force above
 ``loss_force``, ``|h|`` within ``h_tolerance``) while the desired force is at least twice
-``loss_force`` (so neither the touch nor the end of the lift-off ramp
-count as a loss). A guarded approach that ends without a touch is a detection too. See
+``loss_force`` (so neither the touch nor the end of the lift-off ramp count as a loss). A guarded approach that ends without a touch is a detection too. See
 :class:`~motionforce.supervision.Supervision` for the reactions; every detection is an
 event and, unless it raises, a warning.
 
-Surfaces: any fixed constraint with a unilateral row (a plane, a sphere, a cylinder, a
-face on a plane); its first unilateral row gives the normal and ``h``. Frames, units and
+Surfaces: a fixed constraint with a unilateral row; its first unilateral row gives the
+normal and ``h`` (the tests and benchmarks use a plane; a ``Moving`` surface is refused). Frames, units and
 signs follow :mod:`motionforce.conventions`: ``omega_c`` is the wrench the tool exerts ON
 the surface, so the normal force ``f_n = -n' F`` is positive when pressing.
 """
