@@ -40,14 +40,16 @@ at the measured pose AT REST: the law brakes the arm at once.
 plausible (no pull on the unilateral contact, no press while far above the surface). In
 press, path and lift-off the contact must also hold (the normal force above
 ``loss_force``, ``|h|`` within ``h_tolerance``) while the desired force is at least twice
-``loss_force`` (so neither the touch nor the end of the lift-off ramp count as a loss). A guarded approach that ends without a touch is a detection too. See
+``loss_force`` (so neither the touch nor the end of the lift-off ramp count as a loss).
+A guarded approach that ends without a touch is a detection too. See
 :class:`~motionforce.supervision.Supervision` for the reactions; every detection is an
 event and, unless it raises, a warning.
 
 Surfaces: a fixed constraint with a unilateral row; its first unilateral row gives the
-normal and ``h`` (the tests and benchmarks use a plane; a ``Moving`` surface is refused). Frames, units and
-signs follow :mod:`motionforce.conventions`: ``omega_c`` is the wrench the tool exerts ON
-the surface, so the normal force ``f_n = -n' F`` is positive when pressing.
+normal and ``h`` (the tests and benchmarks use a plane; a ``Moving`` surface is refused).
+Frames, units and signs follow :mod:`motionforce.conventions`: ``omega_c`` is the wrench
+the tool exerts ON the surface, so the normal force ``f_n = -n' F`` is positive when
+pressing.
 """
 
 from __future__ import annotations
@@ -1024,11 +1026,11 @@ class _ForceProfile(ConstraintForce):
 
     def set(self, t_start: float, f_from: float, f_to: float, duration: float) -> None:
         self._ts, self._f0, self._f1 = t_start, f_from, f_to
-        self._ramp = QuinticScaling(duration)
+        self._profile = QuinticScaling(duration)
 
     def value(self, t: float) -> float:
         """The desired normal force at ``t``, N."""
-        return self._f0 + (self._f1 - self._f0) * self._ramp(t - self._ts)[0]
+        return self._f0 + (self._f1 - self._f0) * self._profile(t - self._ts)[0]
 
     def scale(self, t: float) -> float:
         return self.value(t) / self._target
