@@ -80,7 +80,7 @@ def make_plant(name: str, case: Case) -> Any:
     from motionforce.contact_models import CompliantContact
     from motionforce.plants.pinocchio import PinocchioPlant
 
-    k = STIFFNESS
+    k = STIFFNESS  # damping 2 sqrt(2 k): a damping ratio of 0.7 for the Panda's 3.97 kg
     return PinocchioPlant(
         case.robot,
         case.table,
@@ -208,8 +208,8 @@ def main() -> None:
         for mass in (0.0, 0.5):
             f_det, f_peak = run_flipped(name, case, mass)
             label = f"sign flipped, {mass:g} kg tool"
-            row(name, label, "true force at detection", f"{f_det:.3g} N", "< 15 N")
-            row(name, label, "peak true force", f"{f_peak:.3g} N", "< 15 N")
+            row(name, label, "true force at detection", f"{f_det + 0.0:.3g} N", "< 15 N")
+            row(name, label, "peak true force", f"{f_peak + 0.0:.3g} N", "< 15 N")
             ok &= f_det < 1.5 * FORCE and f_peak < 1.5 * FORCE
     print(f"\nmust-show: {'met' if ok else 'NOT met'}")
 
