@@ -39,6 +39,22 @@ class SimulationLog:
         dependent: (N, m) velocity indices of ``q2`` (changes when re-partitioned).
         saturated: (N, nv) True where ``|tau|`` exceeded the plant's effort limit.
         workspace: workspace axis names; joint_names: the plant's joints.
+
+    Contact figures (optional: None when a simulator does not record them; the package's
+    :class:`~motionforce.Simulator` always does):
+
+    Attributes:
+        in_contact: (N,) bool, True where the tool had an acting contact: a compliant
+            surface row pressing, or a rigid one not pulling (same meaning as the MuJoCo
+            plant's).
+        penetration: (N,) deepest first-order penetration ``-h_i / |dh_i/dp|`` of the tool
+            into a surface row, m (negative: apart; ``-inf``: no surface row).
+        normal_force: (N,) total pressing force over the surface rows, N.
+        friction: (N, k) the friction part of ``wrench`` (ON the surface), or None without
+            a friction model.
+        lift_offs: compliant surface rows that stopped pressing during the run (counted at
+            every integration step, not only at logged rows).
+        compliant: True when the contact was a ``CompliantContact``.
     """
 
     t: FloatArray
@@ -60,6 +76,12 @@ class SimulationLog:
     saturated: FloatArray
     workspace: tuple[str, ...] = field(default=AXES)
     joint_names: tuple[str, ...] = ()
+    in_contact: FloatArray | None = None
+    penetration: FloatArray | None = None
+    normal_force: FloatArray | None = None
+    friction: FloatArray | None = None
+    lift_offs: int = 0
+    compliant: bool = False
 
     @property
     def saturation_count(self) -> int:
@@ -77,7 +99,9 @@ class SimulationLog:
         Leading columns: ``t, q1..qn, dq1..dqn, tau1..taun``, the measured wrench
         ``f<axis>`` (``fx, fy, fz`` for forces, ``mx, my, mz`` for moments), the desired
         wrench ``fd<axis>`` / ``md<axis>``, then ``e, de, int_e`` (numbered ``e1, ...`` when
-        ``l > 1``), then ``h``, ``lambda`` and ``motion_leak``.
+        ``l > 1``), then ``h``, ``lambda`` and ``motion_leak``. With a compliant contact:
+        ``in_contact`` (0/1), ``penetration`` and ``normal_force``; with friction, the
+        friction wrench ``friction_<f-name>`` (e.g. ``friction_fx``).
         """
         cols: dict[str, FloatArray] = {"t": self.t}
         nq, nv = self.q.shape[1], self.v.shape[1]
@@ -106,6 +130,14 @@ class SimulationLog:
         for i in range(m):
             cols["lambda" if m == 1 else f"lambda{i + 1}"] = self.lam[:, i]
         cols["motion_leak"] = self.motion_leak
+        if self.compliant:
+            for name in ("in_contact", "penetration", "normal_force"):
+                value = getattr(self, name)
+                if value is not None:
+                    cols[name] = np.asarray(value, dtype=float)
+        if self.friction is not None:
+            for j, n in enumerate(names):
+                cols["friction_" + n] = self.friction[:, j]
         return cols
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
@@ -145,9 +177,24 @@ class LogBuffer:
         "position",
         "dependent",
         "saturated",
+        "in_contact",
+        "penetration",
+        "normal_force",
+        "friction",
     )
 
-    def __init__(self, rows: int, nq: int, nv: int, k: int, l: int, m: int, m_dep: int) -> None:  # noqa: E741
+    def __init__(
+        self,
+        rows: int,
+        nq: int,
+        nv: int,
+        k: int,
+        l: int,  # noqa: E741
+        m: int,
+        m_dep: int,
+        *,
+        friction: bool = False,
+    ) -> None:
         self.row = 0
         self.t = np.zeros(rows)
         self.q = np.zeros((rows, nq))
@@ -166,8 +213,19 @@ class LogBuffer:
         self.position = np.zeros((rows, 3))
         self.dependent = np.zeros((rows, m_dep))
         self.saturated = np.zeros((rows, nv), dtype=bool)
+        self.in_contact = np.zeros(rows, dtype=bool)
+        self.penetration = np.zeros(rows)
+        self.normal_force = np.zeros(rows)
+        self.friction = np.zeros((rows, k)) if friction else None
 
-    def to_log(self, workspace: tuple[str, ...], joint_names: tuple[str, ...]) -> SimulationLog:
+    def to_log(
+        self,
+        workspace: tuple[str, ...],
+        joint_names: tuple[str, ...],
+        *,
+        lift_offs: int = 0,
+        compliant: bool = False,
+    ) -> SimulationLog:
         """The :class:`SimulationLog` of the rows written so far (views, not copies)."""
         n = self.row
         return SimulationLog(
@@ -190,6 +248,12 @@ class LogBuffer:
             saturated=self.saturated[:n],
             workspace=workspace,
             joint_names=joint_names,
+            in_contact=self.in_contact[:n],
+            penetration=self.penetration[:n],
+            normal_force=self.normal_force[:n],
+            friction=None if self.friction is None else self.friction[:n],
+            lift_offs=lift_offs,
+            compliant=compliant,
         )
 
 

@@ -9,6 +9,7 @@ frame and the workspace rows. :class:`RobotState` computes every Pinocchio term 
 from __future__ import annotations
 
 import difflib
+import math
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -419,6 +420,45 @@ class Robot:
                 i = j.idx_q
                 q[i] = rng.uniform(lo[i], hi[i])
         return np.asarray(q, dtype=float)
+
+    def with_scaled_inertias(self, scale: float) -> Robot:
+        """A copy of this arm whose link masses and rotational inertias are ``scale`` times
+        these (a density error: each body's centre of mass is kept).
+
+        The joints, frames, limits, workspace, end-effector frame, gravity and ``q_ref`` are
+        the same, so a controller built on this robot can drive the copy as its plant (a
+        mass-error study: ``Simulator(ctrl, plant=robot.with_scaled_inertias(1.2))``).
+        Meshes for views are those of this robot.
+
+        Args:
+            scale: the factor, a finite number > 0 (1.2 for masses 20% heavier).
+
+        Raises:
+            RobotModelError: a scale that is not a finite positive number.
+        """
+        ok = isinstance(scale, int | float | np.floating | np.integer) and not isinstance(
+            scale, bool
+        )
+        s = float(scale) if ok else math.nan
+        if not (math.isfinite(s) and s > 0.0):
+            raise RobotModelError(
+                f"scale must be a finite number > 0 (the factor on every link mass and "
+                f"rotational inertia), got {scale!r}. Pass e.g. with_scaled_inertias(1.2) for "
+                "20% heavier links."
+            )
+        model = pin.Model(self._model)
+        for i in range(1, model.njoints):
+            inertia = model.inertias[i]
+            # scaling the density: mass and rotational inertia together, centre of mass kept
+            model.inertias[i] = pin.Inertia(inertia.mass * s, inertia.lever, inertia.inertia * s)
+        return Robot(
+            model,
+            self._ee_frame,
+            workspace=self._workspace,
+            q_ref=self._q_ref,
+            name=f"{self._name} x{s:g} inertia",
+            _source=self._source,
+        )
 
     # ------------------------------------------------------------------ geometry (views)
     def geometry_model(self, kind: str = "visual") -> pin.GeometryModel:

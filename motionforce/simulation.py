@@ -9,18 +9,30 @@ where ``A = G J_E``, ``hddot = A qdd + gamma`` and ``a`` is a Baumgarte rate tha
 integration drift back onto the surface. The contact wrench the end-effector exerts on
 the surface is ``omega_c = G' lambda`` (workspace components; :mod:`motionforce.conventions`).
 
+**Real contacts** (:mod:`motionforce.contact_models`): ``friction=Friction(mu, viscous,
+slip_velocity)`` adds regularised Coulomb plus viscous friction at the end-effector origin;
+on a rigid surface it is linear in ``lambda`` (the sliding direction is known from the
+state), so the KKT system keeps its size with friction columns added to ``A'`` and is still
+solved exactly. ``contact=CompliantContact(stiffness, damping)`` replaces the surface rows
+by unilateral Kelvin-Voigt springs (lift-off, re-contact, an approach from above); the
+bilateral rows stay rigid. The law and its derivation are in
+:mod:`motionforce.plants.pinocchio` (:class:`~motionforce.plants.pinocchio.ContactDynamics`),
+written once for both modes.
+
 Two modes:
 
 * ``"continuous"``: fixed-step RK4; the controller is evaluated at every stage and the
-  force loop (torque affine in the measured wrench, wrench affine in the torque) is solved
-  exactly; the controller's integral of ``e`` is part of the ODE state.
+  force loop (torque affine in the measured wrench, wrench affine in the torque, friction
+  included) is solved exactly; the controller's integral of ``e`` is part of the ODE state.
 * ``"sampled"``: the controller runs every ``control_period`` through its real-time
   :meth:`~motionforce.MotionForceController.compute` with the wrench measured at the
   sample instant (it reflects the previous period's torque), the torque is held (zero-order
-  hold) and the plant is integrated in ``substeps`` RK4 steps per period.
+  hold) and a :class:`~motionforce.plants.pinocchio.PinocchioPlant` is integrated in
+  ``substeps`` RK4 steps per period.
 
 The plant may use a different :class:`~motionforce.Robot` from the controller (e.g. a mass
-error) for robustness studies. The simulator owns the plant: its own
+error, :meth:`Robot.with_scaled_inertias <motionforce.Robot.with_scaled_inertias>`) for
+robustness studies. The simulator owns the plant: its own
 :class:`~motionforce.RobotState` and ``pinocchio.Data`` of the plant robot, even when the
 plant is the controller's robot; it uses only the controller's public API and never writes
 the controller's state or Data.
@@ -28,10 +40,11 @@ the controller's state or Data.
 
 from __future__ import annotations
 
+import inspect
 import math
 import sys
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple
+from typing import Any, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -48,6 +61,7 @@ from ._validation import (
 )
 from .constraints.base import Constraint
 from .control_output import ControlOutput
+from .contact_models import CompliantContact, ContactModel, Friction
 from .controller import MotionForceController
 from .errors import (
     ContactLostError,
@@ -58,64 +72,13 @@ from .errors import (
 )
 from .log import LogBuffer, SimulationLog, logged_rows
 from .manifold import ConstraintManifold
+from .plants.pinocchio import ContactSolution, PinocchioPlant, PlantTerms
 from .robot import Robot
 
 __all__ = ["Simulator"]
 
 
 # ---------------------------------------------------------------------- internal records
-@dataclass(slots=True)
-class _PlantTerms:
-    """The plant's dynamics and contact terms at one ``(q, v, t)``.
-
-    Computed by the simulator's own :class:`~motionforce.RobotState` of the plant robot, or
-    read from the controller's outputs at the same ``(q, v, t)`` when the plant and the
-    surface are the controller's; ``D^-1`` is always factorised in the plant's own
-    ``pinocchio.Data``. Shapes: ``nv`` plant
-    velocities, ``m`` surface equations (0 without a surface), ``k`` workspace axes; frames
-    per :mod:`motionforce.conventions`. ``H`` and ``position`` are read-only views into the
-    plant state, valid until its next update (copy what you keep).
-
-    Attributes:
-        t: time, s.
-        H: Coriolis, centrifugal and gravity torques (nv,), N m (N for prismatic joints).
-        Minv: inverse of the plant's mass matrix ``D^-1`` (nv, nv), from Pinocchio's
-            Cholesky factorisation of ``D`` in the plant's Data.
-        position: end-effector origin in the world (3,), m.
-        A: constraint Jacobian ``dh/dq = G J_E`` (m, nv).
-        rhs: constraint row of the KKT system, ``-gamma - 2 a hdot - a^2 h`` (m,).
-        G_w: workspace columns of ``dh/dchi`` (m, k): the wrench ON the surface is
-            ``G_w' lambda``.
-        h: constraint residual (m,), units of ``h``.
-        hdot: its rate ``A v + h_t`` (m,).
-    """
-
-    t: float
-    H: FloatArray
-    Minv: FloatArray
-    position: FloatArray
-    A: FloatArray
-    rhs: FloatArray
-    G_w: FloatArray
-    h: FloatArray
-    hdot: FloatArray
-
-
-class _Solution(NamedTuple):
-    """The constrained dynamics solved for one torque law (see :meth:`Simulator._solve`).
-
-    Attributes:
-        qdd: joint acceleration (nv,), rad/s^2 (m/s^2 for prismatic joints).
-        lam: constraint multipliers (m,).
-        wrench: contact wrench ``omega_c = G_w' lambda`` the end-effector exerts ON the
-            surface (k,), workspace components, N and N m.
-    """
-
-    qdd: FloatArray
-    lam: FloatArray
-    wrench: FloatArray
-
-
 @dataclass(slots=True)
 class _Stage:
     """One evaluation of the closed loop (an RK4 stage of the continuous mode).
@@ -129,6 +92,7 @@ class _Stage:
         lam: constraint multipliers (m,).
         tau: applied torque (nv,) (clipped to the effort limits when ``torque_limits="clip"``).
         plant: the plant terms used.
+        sol: the plant's solution with ``tau``.
     """
 
     qdd: FloatArray
@@ -138,7 +102,8 @@ class _Stage:
     wrench: FloatArray
     lam: FloatArray
     tau: FloatArray
-    plant: _PlantTerms
+    plant: PlantTerms
+    sol: ContactSolution
 
 
 def _start_hint(name: str, size: int, robot: Robot, what: str) -> str:
@@ -193,10 +158,22 @@ class Simulator:
             to the plant URDF's effort limits; ``"ignore"``: no limit. Either way every
             instant where ``|tau|`` exceeds a limit is flagged in ``SimulationLog.saturated``
             and :attr:`SimulationLog.saturation_count` (never silently).
+        contact: :class:`~motionforce.contact_models.RigidContact` (default, the KKT
+            plant above) or :class:`~motionforce.contact_models.CompliantContact` (Kelvin-
+            Voigt surface rows with lift-off; the run may start above the surface). The
+            integration step (``dt``, or ``control_period / substeps``) must keep RK4
+            stable on the spring ``sqrt(k / m_eff) h``: checked at the start state. A
+            lift-off is reported per ``contact_check`` and counted in
+            :attr:`SimulationLog.lift_offs`.
+        friction: :class:`~motionforce.contact_models.Friction` (regularised Coulomb plus
+            viscous at the end-effector origin), or None (frictionless).
 
     Raises:
         SimulationOptionError: an option of the wrong type or out of its range, or a plant
             whose joints, workspace or end-effector frame differ from the controller's.
+
+    With a compliant contact in sampled mode the controller's sampled-stability check
+    receives the contact's stiffness and damping and the start configuration.
     """
 
     def __init__(
@@ -214,6 +191,8 @@ class Simulator:
         residual_limit: float = 1e-6,
         pull_tolerance: float = 1e-9,
         torque_limits: Literal["clip", "ignore"] = "clip",
+        contact: ContactModel | None = None,
+        friction: Friction | None = None,
     ) -> None:
         # every check first: a rejected construction changes nothing
         if not isinstance(controller, MotionForceController):
@@ -286,8 +265,20 @@ class Simulator:
         )
         self._plant = p
         self._plant_model = p.model
-        self._pstate = p.create_state()  # the plant's own RobotState and pinocchio.Data
-        self._pdata = self._pstate.data
+        # the plant physics: a PinocchioPlant (sampled mode steps it; the continuous mode
+        # solves its ContactDynamics at every RK4 stage, closing the force loop exactly)
+        compliant = contact is not None and bool(getattr(contact, "compliant", False))
+        self._pp = PinocchioPlant(
+            p, self._constraint, contact=contact, friction=friction,
+            step=self._Tc / self._sub, baumgarte=self._a, torque_limits=limits,
+            contact_check=check if compliant else "ignore",
+            residual_limit=self._res_lim, pull_tolerance=self._pull_tol,
+        )  # fmt: skip
+        self._dyn = self._pp.dynamics
+        # the plant reports a compliant contact's lift-offs (and its rigid rows) itself
+        self._guard_sampled = not self._dyn.compliant
+        self._lift_offs = 0
+        self._rows_in_contact: FloatArray | None = None
         # same robot and surface as the controller: share the terms it computes (read-only)
         self._shared = p is r and (man is None or self._constraint is man.constraint)
         self._mode = mode_
@@ -295,16 +286,13 @@ class Simulator:
         self._k = r.workspace_dim
         self._rows = r.workspace_rows.astype(int)
         self._m = 0 if self._constraint is None else int(self._constraint.dim)
-        self._unilateral = (
-            np.array(self._constraint.unilateral, dtype=bool)
-            if self._constraint
-            else np.zeros(0, bool)
-        )
         eff = np.array(p.model.effortLimit, dtype=float)
         self._effort = np.where(eff > 0, eff, np.inf)
         self._clip = limits == "clip"
-        self._no_rows = (np.zeros(0), np.zeros((0, r.nv)), np.zeros((0, self._k)))
-        if mode_ == "sampled":
+        self._stiffness_check = "stiffness" in inspect.signature(
+            controller.check_sampled_stability
+        ).parameters
+        if mode_ == "sampled" and not (self._dyn.compliant and self._stiffness_check):
             controller.check_sampled_stability(self._Tc)
 
     @staticmethod
@@ -334,115 +322,72 @@ class Simulator:
     # ------------------------------------------------------------------ plant
     def _plant_terms(
         self, q: FloatArray, v: FloatArray, t: float, out: ControlOutput | None = None
-    ) -> _PlantTerms:
-        """The plant's terms at ``(q, v, t)`` (see :class:`_PlantTerms`).
+    ) -> PlantTerms:
+        """The plant's terms at ``(q, v, t)`` (:meth:`ContactDynamics.terms`).
 
         ``out`` is the controller's output just evaluated at this very ``(q, v, t)``. When
         the plant is the controller's robot and the surface is the controller's, the
         Pinocchio and constraint terms are the ones the controller computed: they are read
         (read-only) from :attr:`MotionForceController.state` and ``out.manifold`` instead of
-        being computed twice. The mass matrix is copied into the plant's own Data for the
-        factorisation, so the controller's Data is never written. Otherwise the plant's own
-        state computes everything.
+        being computed twice; the mass matrix is factorised in the plant's own Data.
         """
-        ms = None if out is None else out.manifold
-        data = self._pdata
-        if self._shared and out is not None and (ms is not None or not self._m):
-            st = self._ctrl.state
-            data.M[:, :] = st.D
-            pin.cholesky.decompose(self._plant_model, data)
-            Minv = pin.cholesky.computeMinv(self._plant_model, data)
-            if ms is None:
-                h0, A0, G0 = self._no_rows
-                return _PlantTerms(t, st.H, Minv, st.position, A0, h0, G0, h0, h0)
-            hdot = ms.A @ v + ms.h_t
-            rhs = -ms.gamma - 2 * self._a * hdot - self._a**2 * ms.h
-            return _PlantTerms(t, st.H, Minv, st.position, ms.A, rhs, ms.G_w, ms.h, hdot)
-        st = self._pstate.update(q, v)
-        # D^-1 from the Cholesky factors of the D that crba left in the plant's own Data
-        pin.cholesky.decompose(self._plant_model, data)
-        Minv = pin.cholesky.computeMinv(self._plant_model, data)
-        if not self._m:
-            h0, A0, G0 = self._no_rows
-            return _PlantTerms(t, st.H, Minv, st.position, A0, h0, G0, h0, h0)
-        c = self._constraint
-        if c is None:  # pragma: no cover - _m > 0 implies a constraint
-            raise SimulationError("internal: constraint rows without a constraint")
-        terms = c.evaluate(st.placement, t, st.twist6)
-        A = terms.G @ st.J6
-        hdot = A @ v + terms.h_t
-        rhs = -(terms.G @ st.drift6 + terms.drift) - 2 * self._a * hdot - self._a**2 * terms.h
-        G_w = terms.G if self._k == 6 else terms.G[:, self._rows]
-        return _PlantTerms(t, st.H, Minv, st.position, A, rhs, G_w, terms.h, hdot)
+        if self._shared and out is not None:
+            return self._dyn.terms(q, v, t, (self._ctrl.state, out.manifold))
+        return self._dyn.terms(q, v, t)
 
-    def _solve(self, P: _PlantTerms, tau_free: FloatArray, B: FloatArray | None) -> _Solution:
-        """``qdd``, ``lambda`` and the wrench for ``tau = tau_free + B omega`` (exact loop).
+    def _step_hint(self) -> str:
+        if self._mode == "continuous":
+            return f"dt = {self._dt:.3g} s"
+        return f"control_period = {self._Tc:.3g} s, substeps = {self._sub}"
 
-        Schur complement of the KKT system: ``qdd = D^-1 (tau - H - A' lambda)``,
-        ``A qdd = rhs``; with the measured wrench ``omega = G_w' lambda`` fed back through
-        ``B`` the system stays linear in ``lambda``.
-        """
-        Minv = P.Minv
-        a0 = Minv @ (tau_free - P.H)
-        if not self._m:
-            return _Solution(a0, np.zeros(0), np.zeros(self._k))
-        A, G_w = P.A, P.G_w
-        MA = Minv @ A.T
-        C = Minv @ (B @ G_w.T) - MA if B is not None else -MA
-        S = A @ C
-        r = P.rhs - A @ a0
-        if self._m == 1:
-            s00 = float(S[0, 0])
-            if not abs(s00) > 1e-300:
-                raise SimulationError(self._singular_message(P, f"A D^-1 A' = {s00!r}"))
-            lam = r / s00
-        else:
-            try:
-                lam = np.linalg.solve(S, r)
-            except np.linalg.LinAlgError:
-                raise SimulationError(
-                    self._singular_message(P, f"A D^-1 A' = {np.round(S, 6).tolist()} is singular")
-                ) from None
-        qdd: FloatArray = a0 + C @ lam
-        return _Solution(qdd, lam, np.asarray(G_w.T @ lam, dtype=float))
+    def _report(self, msg: str | None) -> None:
+        if msg is None or self._check == "ignore":
+            return
+        if self._check == "raise":
+            raise ContactLostError(msg)
+        import warnings
 
-    def _singular_message(self, P: _PlantTerms, what: str) -> str:
-        return (
-            f"the constrained dynamics are singular at t = {P.t:.6g} s, end-effector at "
-            f"{np.round(P.position, 6).tolist()} m: {what} (the constraint gradients are zero "
-            "or dependent in joint space at this configuration, e.g. the arm is stretched "
-            "along the surface normal or two surface rows are parallel). Start the arm away "
-            "from this configuration, or remove the dependent constraint rows."
-        )
+        warnings.warn(msg, ContactWarning, stacklevel=5)
 
-    def _contact_guard(self, P: _PlantTerms, lam: FloatArray) -> None:
+    def _contact_guard(self, P: PlantTerms, sol: ContactSolution) -> None:
         if self._check == "ignore" or not self._m:
             return
-        t, h = P.t, P.h
-        msg = None
-        press = -lam * np.linalg.norm(P.G_w, axis=1)
-        pulling = self._unilateral & (press < -self._pull_tol)
-        if np.any(pulling):
-            i = int(np.argmax(pulling))
-            msg = (
-                f"contact lost at t = {t:.6g} s: constraint row {i} would need a pull of "
-                f"{-press[i]:.3g} N on the surface (a real contact can only push; "
-                f"pull_tolerance = {self._pull_tol:.3g} N). Raise the desired normal force, "
-                "slow the motion, or ramp the force in."
-            )
-        elif float(np.max(np.abs(h))) > self._res_lim:
-            msg = (
-                f"the end-effector left the surface at t = {t:.6g} s: constraint residual "
-                f"max|h| = {float(np.max(np.abs(h))):.3g} > residual_limit = "
-                f"{self._res_lim:.3g}. Reduce the step (dt = {self._dt:.3g} s, control_period "
-                f"= {self._Tc:.3g} s) or raise the Baumgarte rate (baumgarte = {self._a:.3g})."
-            )
-        if msg is not None:
-            if self._check == "raise":
-                raise ContactLostError(msg)
-            import warnings
+        self._report(self._dyn.check(P, sol, self._step_hint()))
 
-            warnings.warn(msg, ContactWarning, stacklevel=4)
+    def _watch_lift_off(self, P: PlantTerms) -> None:
+        """Continuous mode: count (and report) compliant rows that stop pressing."""
+        rows = self._dyn.row_contact(P)
+        if rows is None:
+            return
+        prev, self._rows_in_contact = self._rows_in_contact, rows
+        if prev is None:
+            return
+        lost = int(np.count_nonzero(prev & ~rows))
+        if lost:
+            self._lift_offs += lost
+            self._report(
+                f"the tool lifted off the surface at t = {P.t:.6g} s (compliant contact, "
+                f"{self._lift_offs} lift-off(s) so far). Raise the desired normal force or "
+                "slow the motion, or pass contact_check='warn' or 'ignore' where lift-off is "
+                "expected."
+            )
+
+    def _check_compliant_step(self, P: PlantTerms) -> None:
+        if not self._dyn.compliant:
+            return
+        if self._mode == "continuous":
+            self._dyn.check_step(P, self._dt, lambda hs: f"Use dt <= {hs:.3g} s")
+        else:
+            sub = self._sub
+
+            def fix(hs: float) -> str:
+                return (
+                    f"Use substeps >= {math.ceil(self._Tc / hs)} (now {sub}) or a shorter "
+                    "control_period"
+                )
+
+            self._dyn.check_step(P, self._Tc / sub, fix)
+
 
     # ------------------------------------------------------------------ run
     def run(
@@ -531,18 +476,32 @@ class Simulator:
                 "of the physical range. Start from a moderate state, e.g. v0 = "
                 f"np.zeros({r.nv}), or omit q0 and v0 to start from the motion reference."
             )
-        if self._m and float(np.max(np.abs(P.h))) > self._res_lim:
+        h_rigid = np.abs(P.h[self._dyn.rigid_rows])
+        if h_rigid.size and float(np.max(h_rigid)) > self._res_lim:
             raise ContactLostError(
                 f"the initial state is not on the surface: max|h| = "
-                f"{float(np.max(np.abs(P.h))):.3g} > residual_limit = {self._res_lim:.3g}. "
+                f"{float(np.max(h_rigid)):.3g} > residual_limit = {self._res_lim:.3g}"
+                f"{' on the rigid rows' if self._dyn.compliant else ''}. "
                 "Use ConstraintManifold.project(q0, t0, v0) to get a consistent initial "
                 "state, or omit q0 and v0 to start from the motion reference projected "
                 "onto the surface."
             )
+        self._check_compliant_step(P)
         ctrl = self._ctrl
+        if self._mode == "sampled" and self._dyn.compliant and self._stiffness_check:
+            cm = self._dyn.contact
+            assert isinstance(cm, CompliantContact)
+            ctrl.check_sampled_stability(  # type: ignore[call-arg,unused-ignore]
+                self._Tc, stiffness=cm.stiffness, damping=cm.damping, q=q
+            )
+        self._lift_offs = 0
+        self._rows_in_contact = None
         ctrl.reset()
         m_dep = self._m if ctrl.manifold is None else ctrl.robot.nv - ctrl.l
-        buf = LogBuffer(logged_rows(n, every), r.nq, r.nv, self._k, ctrl.l, self._m, m_dep)
+        buf = LogBuffer(
+            logged_rows(n, every), r.nq, r.nv, self._k, ctrl.l, self._m, m_dep,
+            friction=self._dyn.friction is not None,
+        )  # fmt: skip
         bar = None
         if progress is None:
             progress = n > 5000 and sys.stderr.isatty()
@@ -558,7 +517,10 @@ class Simulator:
         finally:
             if bar is not None:
                 bar.close()
-        log = buf.to_log(r.workspace, tuple(r.joint_names))
+        log = buf.to_log(
+            r.workspace, tuple(r.joint_names), lift_offs=self._lift_offs,
+            compliant=self._dyn.compliant,
+        )  # fmt: skip
         if log.saturation_count:
             import warnings
 
@@ -605,14 +567,13 @@ class Simulator:
         t: float,
         q: FloatArray,
         v: FloatArray,
-        tau: FloatArray,
         out: ControlOutput,
-        wrench: FloatArray,
         measured: FloatArray,
-        lam: FloatArray,
-        P: _PlantTerms,
+        P: PlantTerms,
+        sol: ContactSolution,
     ) -> None:
         ms = out.manifold
+        wrench, tau = sol.wrench, sol.tau
         i = buf.row
         buf.row = i + 1
         buf.t[i] = t
@@ -625,7 +586,7 @@ class Simulator:
         buf.e[i] = out.e
         buf.e_dot[i] = out.e_dot
         buf.integral[i] = out.integral
-        buf.lam[i] = lam
+        buf.lam[i] = sol.lam
         buf.h[i] = P.h
         buf.hdot[i] = P.hdot
         buf.motion_leak[i] = 0.0 if ms is None else float(np.linalg.norm(ms.J.T @ wrench))
@@ -633,17 +594,30 @@ class Simulator:
         if ms is not None:
             buf.dependent[i] = ms.partition.dependent
         buf.saturated[i] = np.abs(tau) >= self._effort
+        reading = self._dyn.reading(P, sol)
+        buf.in_contact[i] = reading.in_contact
+        buf.penetration[i] = reading.penetration
+        buf.normal_force[i] = reading.normal_force
+        if buf.friction is not None:
+            buf.friction[i] = reading.friction
 
     def _rhs(self, t: float, q: FloatArray, v: FloatArray, Z: FloatArray, W: FloatArray) -> _Stage:
         out = self._ctrl.evaluate(t, q, v, Z, W)
         P = self._plant_terms(q, v, t, out)
-        qdd, lam, wrench = self._solve(P, out.tau_free, out.wrench_gain)
-        tau = out.torque(wrench)
-        if self._clip and np.any(np.abs(tau) > self._effort):
+        sol = self._dyn.solve(P, out.tau_free, out.wrench_gain)
+        tau = out.torque(sol.wrench)
+        if tau is not sol.tau and not np.array_equal(tau, sol.tau):
+            # the controller's torque is not its affine law here (e.g. its own saturation
+            # rule): the plant gets that torque, held fixed
+            sol = self._dyn.solve(P, tau, None)
+        if self._clip and np.any(np.abs(sol.tau) > self._effort):
             # the actuators saturate: the plant gets the clipped torque (logged as saturated)
-            tau = np.clip(tau, -self._effort, self._effort)
-            qdd, lam, wrench = self._solve(P, tau, None)
-        return _Stage(qdd, out.integral_rate, out.force_error(wrench), out, wrench, lam, tau, P)
+            sol = self._dyn.solve(P, np.clip(sol.tau, -self._effort, self._effort), None)
+        wrench = sol.wrench
+        return _Stage(
+            sol.qdd, out.integral_rate, out.force_error(wrench), out, wrench, sol.lam, sol.tau,
+            P, sol,
+        )  # fmt: skip
 
     def _run_continuous(
         self, q: FloatArray, v: FloatArray, t: float, n: int, buf: LogBuffer, bar: Any, every: int
@@ -652,11 +626,14 @@ class Simulator:
         Z = np.zeros(self._plant.nv)
         W = np.zeros(self._k)
         h2 = 0.5 * dt
+        watch = self._dyn.compliant
         for i in range(n + 1):
             s1 = self._rhs(t, q, v, Z, W)
-            self._contact_guard(s1.plant, s1.lam)
+            self._contact_guard(s1.plant, s1.sol)
+            if watch:
+                self._watch_lift_off(s1.plant)
             if i % every == 0 or i == n:
-                self._record(buf, t, q, v, s1.tau, s1.out, s1.wrench, s1.wrench, s1.lam, s1.plant)
+                self._record(buf, t, q, v, s1.out, s1.wrench, s1.plant, s1.sol)
             if i == n:
                 break
             a1, z1, w1 = s1.qdd, s1.integral_rate, s1.force_error
@@ -679,44 +656,36 @@ class Simulator:
             t = t + dt
             if bar is not None:
                 bar.update(1)
-
-    def _plant_accel(self, t: float, q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
-        return self._solve(self._plant_terms(q, v, t), tau, None).qdd
+        if not (all_finite(q) and all_finite(v)):
+            raise SimulationError(
+                f"the simulation diverged before t = {t:.6g} s (non-finite state). Reduce dt "
+                f"(now {dt:.3g} s), or check the gains and the contact stiffness."
+            )
 
     def _run_sampled(
         self, q: FloatArray, v: FloatArray, t: float, n: int, buf: LogBuffer, bar: Any, every: int
     ) -> None:
-        model = self._plant_model
-        ctrl = self._ctrl
+        ctrl, plant = self._ctrl, self._pp
         h = self._Tc / self._sub
+        plant.reset(q, v, t)
         # initial measurement: the consistent wrench of the continuous law at t0
         out0 = ctrl.evaluate(t, q, v)
-        measured = self._solve(self._plant_terms(q, v, t), out0.tau_free, out0.wrench_gain).wrench
+        measured = self._dyn.solve(plant.terms(), out0.tau_free, out0.wrench_gain).wrench
         for i in range(n + 1):
             tau_cmd = ctrl.compute(t, q, v, measured)
-            tau = np.clip(tau_cmd, -self._effort, self._effort) if self._clip else tau_cmd
+            tau = plant.clip(tau_cmd)
             out = ctrl.last_output  # what compute() evaluated (same state, same integrals)
-            P = self._plant_terms(q, v, t, out)
-            _, lam, wrench = self._solve(P, tau, None)
-            self._contact_guard(P, lam)
+            P, sol = plant.evaluate(tau)
+            if self._guard_sampled:
+                self._contact_guard(P, sol)
             if i % every == 0 or i == n:
-                self._record(buf, t, q, v, tau, out, wrench, measured, lam, P)
+                self._record(buf, t, q, v, out, measured, P, sol)
             if i == n:
                 break
-            for _ in range(self._sub):
-                a1 = self._plant_accel(t, q, v, tau)
-                q2 = pin.integrate(model, q, 0.5 * h * v)
-                v2 = v + 0.5 * h * a1
-                a2 = self._plant_accel(t + 0.5 * h, q2, v2, tau)
-                q3 = pin.integrate(model, q, 0.5 * h * v2)
-                v3 = v + 0.5 * h * a2
-                a3 = self._plant_accel(t + 0.5 * h, q3, v3, tau)
-                q4 = pin.integrate(model, q, h * v3)
-                v4 = v + h * a3
-                a4 = self._plant_accel(t + h, q4, v4, tau)
-                q = pin.integrate(model, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
-                v = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-                t = t + h
-            measured = self._solve(self._plant_terms(q, v, t), tau, None).wrench
+            plant.integrate(tau, h, self._sub)
+            q, v = plant.state()
+            t = plant.time
+            measured = plant.contact_wrench()
             if bar is not None:
                 bar.update(1)
+        self._lift_offs = plant.lift_offs

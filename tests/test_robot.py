@@ -514,3 +514,30 @@ def test_geometry_from_bare_model_raises() -> None:
     robot = Robot.from_model(pin.buildModelFromUrdf(str(PLANAR_2DOF)), "ee")
     with pytest.raises(RobotModelError, match=r"built from a pinocchio\.Model"):
         robot.geometry_model("collision")
+
+
+# ---------------------------------------------------------------------- with_scaled_inertias
+def test_scaled_inertias_scale_the_dynamics_and_keep_the_kinematics() -> None:
+    # D(q) and the gravity torque are linear in the link inertias (mass, first moment m c,
+    # rotational inertia): scaling the density by s scales both by s, the kinematics stay
+    urdf = ROOT / "motionforce" / "data" / "spatial_6dof.urdf"
+    robot = Robot.from_urdf(urdf, "tool", gravity=(0.0, 0.0, -9.81))
+    heavy = robot.with_scaled_inertias(1.2)
+    rng = np.random.default_rng(7)
+    q, v = robot.random_configuration(rng), rng.normal(size=robot.nv)
+    a, b = robot.state_at(q, v), heavy.state_at(q, v)
+    np.testing.assert_allclose(b.D, 1.2 * a.D, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(b.H, 1.2 * a.H, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(b.J6, a.J6)
+    for i in range(1, robot.model.njoints):
+        np.testing.assert_array_equal(heavy.model.inertias[i].lever, robot.model.inertias[i].lever)
+    assert heavy.joint_names == robot.joint_names and heavy.ee_frame == robot.ee_frame
+    assert heavy.workspace == robot.workspace and "x1.2" in heavy.name
+    np.testing.assert_array_equal(robot.state_at(q, v).D, a.D)  # the original is untouched
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0, float("nan"), float("inf"), "2", True])
+def test_scaled_inertias_reject_a_bad_scale(scale: object) -> None:
+    robot = Robot.from_urdf(planar_arm_urdf(2), "ee", workspace="xy")
+    with pytest.raises(RobotModelError, match=r"scale must be a finite number > 0.*e\.g\."):
+        robot.with_scaled_inertias(scale)  # type: ignore[arg-type]

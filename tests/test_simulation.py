@@ -20,10 +20,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
+from _block import MX, block
 
 from motionforce import (
     ConstraintForce,
     ConstraintManifold,
+    FixedJoint,
     Gains,
     JointFunction,
     LowPassWrenchFilter,
@@ -38,8 +40,10 @@ from motionforce import (
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane, Sphere
+from motionforce.contact_models import CompliantContact, Friction
 from motionforce.errors import (
     ContactLostError,
+    ContactWarning,
     NonFiniteError,
     SaturationWarning,
     ShapeError,
@@ -741,3 +745,143 @@ def test_shared_terms_equal_the_plants_own_terms(planar: Robot) -> None:
     ]
     np.testing.assert_allclose(logs[0].q, logs[1].q, rtol=0, atol=1e-13)
     np.testing.assert_allclose(logs[0].wrench, logs[1].wrench, rtol=0, atol=1e-11)
+
+
+# ---------------------------------------------------------------------- real contacts
+# The block (tests/_block.py) has a diagonal mass matrix: the force loop and the motion are
+# decoupled, so even with friction the normal force is the desired one exactly (eqn 4.23) and
+# the friction is the closed form mu F_n v / sqrt(v^2 + v_s^2) + b v of the block's speed.
+FLOOR = Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+SLIDE = 0.3  # m/s
+
+
+def _block_ctrl(force: Any = None) -> MotionForceController:
+    ref = JointFunction(
+        lambda t: (np.array([SLIDE * t, 0.0]), np.array([SLIDE, 0.0]), np.zeros(2)), 2
+    )
+    return MotionForceController(
+        block(), FLOOR, ref, force or ConstraintForce(10.0), Gains.from_poles([-20] * 3, kf=0.5)
+    )
+
+
+def _friction_closed_form(log: SimulationLog, fr: Friction) -> np.ndarray:
+    v = log.v[:, 0]  # the block's (and the end-effector's) sliding speed, m/s
+    fn = -log.wrench[:, 1]
+    return fr.mu * fn * v / np.sqrt(v**2 + fr.slip_velocity**2) + fr.viscous * v
+
+
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_friction_on_a_sliding_block_is_coulomb_plus_viscous(mode: str) -> None:
+    fr = Friction(0.3, viscous=2.0, slip_velocity=1e-3)
+    sim = Simulator(_block_ctrl(), mode=mode, friction=fr, dt=1e-3, substeps=2)  # type: ignore[arg-type]
+    log = sim.run(np.array([0.0, 0.0]), np.array([0.25, 0.0]), 0.2)
+    assert log.friction is not None and np.abs(log.v[:, 0] - SLIDE).max() > 0.01
+    # continuous mode: the force loop is closed exactly, friction included
+    start = 0 if mode == "continuous" else 20  # sampled: the error shrinks by K_F per period
+    np.testing.assert_allclose(log.normal_force[start:], 10.0, rtol=0, atol=FORCE_ATOL)
+    np.testing.assert_allclose(log.wrench[start:, 1], -10.0, rtol=0, atol=FORCE_ATOL)
+    expected = _friction_closed_form(log, fr)
+    np.testing.assert_allclose(log.wrench[:, 0], expected, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(log.friction[:, 0], expected, rtol=1e-12, atol=1e-12)
+    assert log.in_contact.all() and log.lift_offs == 0
+
+
+def test_friction_drives_the_motion_error_as_a_forced_lti() -> None:
+    # e = x_D - x obeys e'' + K_D e' + K_P e + K_I int e = F_fr / M_x on the block: check the
+    # residual of that ODE from the logged e, e', int e and a central difference of e'
+    fr = Friction(0.2, viscous=1.0)
+    ctrl = _block_ctrl()
+    log = Simulator(ctrl, friction=fr, dt=1e-3).run(np.zeros(2), np.array([0.25, 0.0]), 0.2)
+    g = ctrl.gains
+    e, ed, ie = log.e[:, 0], log.e_dot[:, 0], log.integral[:, 0]
+    edd = (ed[2:] - ed[:-2]) / (2e-3)
+    lhs = edd + float(g.kd[0]) * ed[1:-1] + float(g.kp[0]) * e[1:-1] + float(g.ki[0]) * ie[1:-1]
+    # the central difference errs by dt^2 e^(4) / 6 ~ 1e-6 * 20^4 * 0.05 / 6 ~ 1e-3 early on
+    np.testing.assert_allclose(lhs, log.friction[1:-1, 0] / MX, rtol=0, atol=1e-3)
+    assert np.abs(log.friction[:, 0] / MX).min() > 0.5  # the residual bound is meaningful
+
+
+def test_zero_friction_changes_nothing(planar: Robot) -> None:
+    q0, v0, _ = _paper_ref(0.0)
+    runs = [
+        Simulator(_planar_ctrl(planar, ConstraintForce(5.0)), dt=1e-3, friction=f).run(
+            q0, v0, 0.02
+        )
+        for f in (None, Friction(0.0))
+    ]
+    np.testing.assert_array_equal(runs[0].q, runs[1].q)
+    np.testing.assert_array_equal(runs[0].wrench, runs[1].wrench)
+    assert runs[0].friction is None and not runs[0].compliant
+
+
+def _arm_on_table(planar: Robot, gap: float) -> tuple[Plane, np.ndarray, np.ndarray]:
+    q = np.array([0.6, -1.6])
+    n = np.array([0.0, 1.0, 0.0])
+    p = planar.state_at(q).position
+    table = Plane(p - gap * n, n)
+    q_on, _ = ConstraintManifold(planar, table).project(q, 0.0, np.zeros(2))
+    return table, np.asarray(q_on, dtype=float), q
+
+
+def _compliant_press(
+    planar: Robot, force: Any, t_final: float, check: str = "raise", mode: str = "continuous"
+) -> SimulationLog:
+    k = 1e5
+    table, q_on, q_above = _arm_on_table(planar, gap=2e-3)  # starts 2 mm above the table
+    ctrl = MotionForceController(
+        planar, table, FixedJoint(q_on), force, Gains.from_poles([-20] * 3, kf=0.5)
+    )
+    sim = Simulator(
+        ctrl,
+        contact=CompliantContact(k, damping=600.0),
+        contact_check=check,  # type: ignore[arg-type]
+        mode=mode,  # type: ignore[arg-type]
+        dt=1e-3,
+        substeps=4,
+    )
+    return sim.run(q_above, np.zeros(2), t_final)
+
+
+@pytest.mark.parametrize("mode", ["continuous", "sampled"])
+def test_compliant_approach_settles_at_the_desired_force_and_penetration(
+    planar: Robot, mode: str
+) -> None:
+    log = _compliant_press(planar, ConstraintForce(10.0), 0.5, mode=mode)
+    assert not log.in_contact[0] and log.penetration[0] == pytest.approx(-2e-3, rel=1e-9)
+    assert log.in_contact[-1] and log.lift_offs == 0 and log.compliant
+    # at any equilibrium the law gives omega_c = omega_cD; the spring then sits at F / k
+    assert log.normal_force[-1] == pytest.approx(10.0, rel=1e-4)
+    assert log.penetration[-1] == pytest.approx(10.0 / 1e5, rel=1e-4)
+    assert {"in_contact", "penetration", "normal_force"} <= set(log.columns())
+
+
+def _push_then_pull(M: pin.SE3, t: float) -> np.ndarray:
+    return np.array([0.0, -10.0 if t < 0.15 else 10.0])  # pressing 10 N, then pulling
+
+
+def test_compliant_lift_off_is_reported_and_counted(planar: Robot) -> None:
+    with pytest.raises(ContactLostError, match="lifted off"):
+        _compliant_press(planar, WrenchFunction(_push_then_pull), 0.25)
+    with pytest.warns(ContactWarning, match="lifted off"):
+        log = _compliant_press(planar, WrenchFunction(_push_then_pull), 0.25, check="warn")
+    assert log.lift_offs == 1 and log.in_contact[100] and not log.in_contact[-1]
+    assert log.penetration[-1] < 0 and log.normal_force[-1] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("mode", "match"),
+    [("continuous", r"Use dt <= \S+ s"), ("sampled", r"Use substeps >= \d+ \(now 4\)")],
+)
+def test_compliant_step_beyond_rk4_stability_is_rejected(mode: str, match: str) -> None:
+    sim = Simulator(
+        _block_ctrl(), contact=CompliantContact(1e9), mode=mode, dt=1e-3  # type: ignore[arg-type]
+    )
+    with pytest.raises(SimulationOptionError, match=match):
+        sim.run(np.zeros(2), np.zeros(2), 0.01)
+
+
+def test_bad_contact_options_are_rejected() -> None:
+    with pytest.raises(SimulationOptionError, match="contact must be"):
+        Simulator(_block_ctrl(), contact="soft")  # type: ignore[arg-type]
+    with pytest.raises(SimulationOptionError, match="friction must be"):
+        Simulator(_block_ctrl(), friction=0.3)  # type: ignore[arg-type]

@@ -462,15 +462,7 @@ def _panda() -> Robot:
 
 @functools.lru_cache(maxsize=16)
 def _panda_scaled(scale: float) -> Robot:
-    nominal = _panda()
-    model = pin.Model(nominal.model)
-    for i in range(1, model.njoints):
-        inertia = model.inertias[i]
-        # scaling the density: mass and rotational inertia together, centre of mass kept
-        model.inertias[i] = pin.Inertia(
-            inertia.mass * scale, inertia.lever, inertia.inertia * scale
-        )
-    return Robot(model, nominal.ee_frame, q_ref=nominal.q_ref, name=f"panda x{scale:g} mass")
+    return _panda().with_scaled_inertias(scale)
 
 
 @functools.lru_cache(maxsize=16)

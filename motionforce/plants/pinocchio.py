@@ -1,0 +1,855 @@
+"""The package's own plant: constrained or compliant contact dynamics on Pinocchio.
+
+:class:`ContactDynamics` is the contact law, written once: it computes the plant's terms at
+one ``(q, v, t)`` (:meth:`ContactDynamics.terms`) and solves the dynamics for a torque that
+may be affine in the measured wrench (:meth:`ContactDynamics.solve`). :class:`PinocchioPlant`
+integrates it (fixed-step RK4, zero-order-hold torque) behind the
+:class:`~motionforce.plants.base.Plant` interface; :class:`~motionforce.Simulator` steps a
+``PinocchioPlant`` in its sampled mode and uses the same ``ContactDynamics`` in its
+continuous mode. Frames, units and signs per :mod:`motionforce.conventions`; the contact
+models are those of :mod:`motionforce.contact_models`.
+
+**Dynamics.** With ``A = G J6`` (m x nv) the constraint Jacobian, the contact wrench ON the
+surface ``omega_c`` and the reaction ``-omega_c`` on the robot at the end-effector frame
+origin::
+
+    D qdd + H = tau - A' lambda + J_lin' f_fr + tau_known
+
+Rigid rows ``R`` (every row with :class:`~motionforce.contact_models.RigidContact`; the
+bilateral rows with :class:`~motionforce.contact_models.CompliantContact`) are held by their
+multipliers ``lambda_R``: ``A_R qdd = -gamma_R - 2 a hdot_R - a^2 h_R`` (Baumgarte rate
+``a``). Compliant surface rows ``C`` carry the known Kelvin-Voigt force ``F_i = max(0, k d_i
++ c d_i')``, ``d_i = -h_i / g_i`` with ``g_i = |dh_i/dp|``, i.e. the known multiplier
+``lambda_i = -F_i / g_i`` (the pressing force is ``-lambda_i g_i``, as for a rigid row).
+
+**Friction** (``J_lin`` the linear rows of the frame Jacobian, ``n_i = (dh_i/dp) / g_i`` the
+outward normal, ``v_t,i`` the sliding velocity of the end-effector origin relative to the
+surface, tangent to row ``i``, ``s_i = v_t,i / sqrt(|v_t,i|^2 + v_s^2)``). The friction
+force on the end-effector is ``f_fr = sum_i -(mu F_n,i s_i + b v_t,i)`` over the surface
+rows in contact. It acts at the end-effector frame origin, which the package's constraints
+put on the surface (a tool whose contact point is elsewhere should put its frame there). The
+sliding direction is known from the state, so on a rigid surface row ``F_n,i = -g_i
+lambda_i`` makes the friction LINEAR in the multipliers::
+
+    f_fr = F lambda_R + f_0,    F[:, j] = mu g_j s_j  (rigid surface rows j),
+    f_0  = -sum_i b v_t,i - sum_(i in C) mu F_i s_i
+
+and the KKT system keeps its size, with the friction columns added to ``A'``::
+
+    [[D, A_R' - J_lin' F], [A_R, 0]] [qdd; lambda_R] = [tau - H + tau_0; rhs_R]
+    tau_0 = J_lin' f_0 - A_C' lambda_C
+
+The wrench ON the surface is affine in ``lambda_R`` too: ``omega_c = W lambda_R + w_0`` with
+``W = G_wR' - E_w F`` and ``w_0 = G_wC' lambda_C - E_w f_0`` (``E_w`` picks the workspace
+rows of a linear force). **Closing the force loop**: a controller torque affine in the
+measured wrench, ``tau = tau_free + B omega_c`` (eqn 4.24), gives
+``qdd = a_0 + C lambda_R`` with ``a_0 = D^-1 (tau_free + B w_0 - H + tau_0)`` and
+``C = D^-1 (B W - A_R' + J_lin' F)``; the constraint rows then give the linear system
+``(A_R C) lambda_R = rhs_R - A_R a_0`` (Schur complement; not symmetric with friction), which
+is solved exactly.
+
+**Moving surfaces** (:class:`~motionforce.constraints.Moving`): the slip is relative to the
+velocity of the surface point under the end-effector origin, from the outermost motion
+``M_s(t)``; other time-varying constraints slip relative to the world.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+import pinocchio as pin
+
+from .._validation import FloatArray, all_finite, as_choice, as_positive, as_vector
+from ..constraints.base import Constraint
+from ..constraints.moving import Moving
+from ..contact_models import CompliantContact, ContactModel, Friction, RigidContact
+from ..errors import (
+    ContactLostError,
+    ContactWarning,
+    SimulationError,
+    SimulationOptionError,
+)
+from ..manifold import ManifoldState
+from ..robot import Robot, RobotState
+
+__all__ = [
+    "ContactDynamics",
+    "ContactSolution",
+    "PinocchioPlant",
+    "PlantTerms",
+    "rk4_stable",
+]
+
+_OPT = SimulationOptionError
+
+
+def rk4_stable(z: complex) -> bool:
+    """True when ``h lambda = z`` lies in RK4's absolute-stability region, ``|R(z)| <= 1``."""
+    r = 1.0 + z * (1.0 + z * (0.5 + z * (1.0 / 6.0 + z / 24.0)))
+    return abs(r) <= 1.0 + 1e-12
+
+
+# ---------------------------------------------------------------------- records
+@dataclass(slots=True)
+class PlantTerms:
+    """The plant's dynamics and contact terms at one ``(q, v, t)`` (see the module docstring).
+
+    A plain record (treat it as read-only); arrays may be read-only views into the plant's
+    (or the controller's) state, valid until its next update. Shapes: ``nv`` velocities,
+    ``m`` constraint rows (0 without a surface), ``r`` rigid rows, ``k`` workspace axes.
+
+    Attributes:
+        t: time, s.
+        H: Coriolis, centrifugal and gravity torques (nv,).
+        Minv: ``D^-1`` (nv, nv), from Pinocchio's Cholesky factorisation in the plant's Data.
+        position: end-effector origin in the world (3,), m.
+        A: constraint Jacobian ``G J6`` (m, nv).
+        rhs: ``-gamma - 2 a hdot - a^2 h`` (m,).
+        G_w: workspace columns of ``G`` (m, k).
+        h: constraint residual (m,); hdot: its rate (m,).
+        A_R, rhs_R: the rigid rows of ``A`` and ``rhs`` (r, nv), (r,).
+        W: wrench ON the surface per rigid multiplier (k, r) (``G_wR'`` without friction).
+        Abar: ``A_R - F' J_lin`` (r, nv): the KKT's force columns are ``Abar'``.
+        tau0: known generalised contact force on the robot (nv,), or None (zero).
+        w0: known part of the wrench ON the surface (k,), or None (zero).
+        F: friction per rigid multiplier, force on the end-effector (3, r), or None.
+        f0: known friction force on the end-effector (3,), or None.
+        lam_known: multipliers of the compliant rows (m,) (zero on rigid rows), or None.
+        depth: first-order penetration ``-h_i / g_i`` of each row (m,), m (meaningful on
+            surface rows), or None.
+    """
+
+    t: float
+    H: FloatArray
+    Minv: FloatArray
+    position: FloatArray
+    A: FloatArray
+    rhs: FloatArray
+    G_w: FloatArray
+    h: FloatArray
+    hdot: FloatArray
+    A_R: FloatArray
+    rhs_R: FloatArray
+    W: FloatArray
+    Abar: FloatArray
+    tau0: FloatArray | None = None
+    w0: FloatArray | None = None
+    F: FloatArray | None = None
+    f0: FloatArray | None = None
+    lam_known: FloatArray | None = None
+    depth: FloatArray | None = None
+
+
+class ContactSolution(NamedTuple):
+    """The dynamics solved for one torque law (see :meth:`ContactDynamics.solve`).
+
+    Attributes:
+        qdd: joint acceleration (nv,).
+        lam: multipliers of all rows (m,): solved on rigid rows, the spring's on compliant
+            rows (``omega_c = G_w' lambda`` without friction).
+        wrench: contact wrench ON the surface (k,), workspace components, N and N m
+            (friction included).
+        tau: the torque applied, ``tau_free + B omega_c`` (nv,).
+    """
+
+    qdd: FloatArray
+    lam: FloatArray
+    wrench: FloatArray
+    tau: FloatArray
+
+
+class ContactReading(NamedTuple):
+    """The contact's figures at one instant (:meth:`ContactDynamics.reading`).
+
+    Attributes:
+        in_contact: a surface row presses (compliant: its spring force is positive; rigid:
+            it does not pull beyond ``pull_tolerance``); False without a surface.
+        penetration: deepest first-order penetration ``-h_i / g_i`` over surface rows, m
+            (negative: apart; ``-inf`` without a surface row).
+        normal_force: total pressing force over surface rows, N.
+        friction: friction part of the wrench ON the surface (k,), N.
+    """
+
+    in_contact: bool
+    penetration: float
+    normal_force: float
+    friction: FloatArray
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+# ---------------------------------------------------------------------- the law
+class ContactDynamics:
+    """The plant's contact dynamics: terms at ``(q, v, t)`` and their exact solve.
+
+    Owns the plant's :class:`~motionforce.RobotState` (and ``pinocchio.Data``), where it
+    factorises the mass matrix; it never writes a controller's state.
+
+    Args:
+        robot: the plant's arm.
+        constraint: the real surface, or None (free motion).
+        contact: :class:`~motionforce.contact_models.RigidContact` (default) or
+            :class:`~motionforce.contact_models.CompliantContact`.
+        friction: :class:`~motionforce.contact_models.Friction`, or None (frictionless).
+        baumgarte: rate ``a`` (1/s, >= 0) of the rigid rows' stabilisation.
+        pull_tolerance: pull (N) a rigid surface row may carry before :meth:`check` says
+            the contact is lost.
+        residual_limit: largest ``|h|`` of a rigid row before :meth:`check` complains.
+
+    Raises:
+        SimulationOptionError: an option of the wrong type or out of range.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        constraint: Constraint | None = None,
+        *,
+        contact: ContactModel | None = None,
+        friction: Friction | None = None,
+        baumgarte: float = 20.0,
+        pull_tolerance: float = 1e-9,
+        residual_limit: float = 1e-6,
+    ) -> None:
+        if not isinstance(robot, Robot):
+            raise SimulationOptionError(
+                f"robot must be a motionforce Robot, got {type(robot).__name__}. Load it with "
+                "Robot.from_urdf(...)."
+            )
+        if constraint is not None and not isinstance(constraint, Constraint):
+            raise SimulationOptionError(
+                f"constraint must be a motionforce Constraint or None, got {constraint!r} (type "
+                f"{type(constraint).__name__}). Pass e.g. constraints.Plane(point, normal)."
+            )
+        contact = RigidContact() if contact is None else contact
+        if not isinstance(contact, RigidContact | CompliantContact):
+            raise SimulationOptionError(
+                f"contact must be RigidContact() or CompliantContact(stiffness, damping), got "
+                f"{contact!r} (type {type(contact).__name__}). Pass e.g. "
+                "contact=CompliantContact(stiffness=1e5, damping=100.0)."
+            )
+        if friction is not None and not isinstance(friction, Friction):
+            raise SimulationOptionError(
+                f"friction must be Friction(mu, viscous, slip_velocity) or None, got "
+                f"{friction!r} (type {type(friction).__name__}). Pass e.g. "
+                "friction=Friction(mu=0.1)."
+            )
+        self._a = as_positive(
+            baumgarte, "baumgarte", allow_zero=True, what="the constraint stabilisation rate "
+            "in 1/s", hint="Pass e.g. baumgarte=20.0, or 0.0 to disable it.", error=_OPT,
+        )  # fmt: skip
+        self._pull_tol = as_positive(
+            pull_tolerance, "pull_tolerance", allow_zero=True, unit="N",
+            what="the largest admissible pull on the surface", example="1e-9", error=_OPT,
+        )  # fmt: skip
+        self._res_lim = as_positive(
+            residual_limit, "residual_limit", what="the largest admissible max|h|",
+            example="1e-6", error=_OPT,
+        )  # fmt: skip
+        self._robot = robot
+        self._model = robot.model
+        self._state = robot.create_state()
+        self._data = self._state.data
+        self._contact = contact
+        self._friction = friction if friction is not None and friction.active else None
+        self._k = robot.workspace_dim
+        self._rows = robot.workspace_rows.astype(int)
+        lin = [j for j, r in enumerate(self._rows) if r < 3]
+        self._lin_ws = np.array(lin, dtype=int)  # workspace indices of linear axes
+        self._lin_ax = self._rows[self._lin_ws]  # their axes 0..2
+        self._zero_k = np.zeros(self._k)
+        self._zero_k.flags.writeable = False
+        self._E_w = np.zeros((self._k, 3))  # picks the workspace rows of a linear force
+        self._E_w[self._lin_ws, self._lin_ax] = 1.0
+        self._set_constraint(constraint)
+
+    def _set_constraint(self, constraint: Constraint | None) -> None:
+        self._constraint = constraint
+        m = 0 if constraint is None else int(constraint.dim)
+        self._m = m
+        uni = np.array(constraint.unilateral if constraint else (), dtype=bool).reshape(m)
+        self._unilateral = uni
+        compliant = self._contact.compliant
+        self._rigid = np.flatnonzero(~uni) if compliant else np.arange(m)
+        self._soft = np.flatnonzero(uni) if compliant else np.zeros(0, dtype=int)
+        self._all_rigid = not compliant or not np.any(uni)
+        self._rigid_uni = uni[self._rigid]
+        self._plain = self._all_rigid and self._friction is None
+        self._moving = constraint if isinstance(constraint, Moving) else None
+        nv = self._model.nv
+        self._no_rows = (np.zeros(0), np.zeros((0, nv)), np.zeros((0, self._k)))
+        self._empty_rows = (np.zeros((0, nv)), np.zeros(0), np.zeros((self._k, 0)))
+        self._uni_f = uni.astype(float)
+        self._mu_uni = self._uni_f * (self._friction.mu if self._friction else 0.0)
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def robot(self) -> Robot:
+        """The plant's arm."""
+        return self._robot
+
+    @property
+    def constraint(self) -> Constraint | None:
+        """The surface now (None after :meth:`remove_surface`)."""
+        return self._constraint
+
+    @property
+    def contact(self) -> ContactModel:
+        """The normal-contact model."""
+        return self._contact
+
+    @property
+    def friction(self) -> Friction | None:
+        """The friction model (None: frictionless, or both coefficients zero)."""
+        return self._friction
+
+    @property
+    def m(self) -> int:
+        """Number of constraint rows now."""
+        return self._m
+
+    @property
+    def compliant(self) -> bool:
+        """True when the surface rows are Kelvin-Voigt springs."""
+        return bool(self._contact.compliant)
+
+    @property
+    def rigid_rows(self) -> npt.NDArray[np.intp]:
+        """Indices of the rows held rigidly by multipliers."""
+        return self._rigid
+
+    @property
+    def state(self) -> RobotState:
+        """The plant's own RobotState (updated by :meth:`terms`)."""
+        return self._state
+
+    def remove_surface(self) -> None:
+        """No surface from now on (the table disappears)."""
+        self._set_constraint(None)
+
+    # ------------------------------------------------------------------ terms
+    def terms(
+        self,
+        q: FloatArray,
+        v: FloatArray,
+        t: float,
+        shared: tuple[RobotState, ManifoldState | None] | None = None,
+    ) -> PlantTerms:
+        """The plant's terms at ``(q, v, t)``.
+
+        ``shared`` is ``(state, manifold_state)`` a controller has just computed at this
+        very ``(q, v, t)`` for this robot and this constraint: the Pinocchio and constraint
+        terms are then read from them (read-only) instead of computed twice; the mass
+        matrix is copied into the plant's own Data for the factorisation.
+        """
+        model, data = self._model, self._data
+        ms = None if shared is None else shared[1]
+        if shared is not None and (ms is not None or not self._m):
+            st = shared[0]
+            data.M[:, :] = st.D
+        else:
+            st = self._state.update(q, v)
+            ms = None
+        pin.cholesky.decompose(model, data)
+        Minv = pin.cholesky.computeMinv(model, data)
+        if not self._m:
+            h0, A0, G0 = self._no_rows
+            return PlantTerms(t, st.H, Minv, st.position, A0, h0, G0, h0, h0, A0, h0, G0.T, A0)
+        if ms is not None:
+            G, A, G_w, h, h_t, gamma = ms.G, ms.A, ms.G_w, ms.h, ms.h_t, ms.gamma
+        else:
+            c = self._constraint
+            if c is None:  # pragma: no cover - _m > 0 implies a constraint
+                raise SimulationError("internal: constraint rows without a constraint")
+            ct = c.evaluate(st.placement, t, st.twist6)
+            G, h, h_t = ct.G, ct.h, ct.h_t
+            A = G @ st.J6
+            gamma = G @ st.drift6 + ct.drift
+            G_w = G if self._k == 6 else G[:, self._rows]
+        hdot = A @ v + h_t
+        rhs = -gamma - 2 * self._a * hdot - self._a**2 * h
+        if self._plain:
+            return PlantTerms(t, st.H, Minv, st.position, A, rhs, G_w, h, hdot, A, rhs, G_w.T, A)
+        return self._contact_terms(t, st, Minv, G, A, rhs, G_w, h, hdot)
+
+    def _contact_terms(
+        self,
+        t: float,
+        st: RobotState,
+        Minv: FloatArray,
+        G: FloatArray,
+        A: FloatArray,
+        rhs: FloatArray,
+        G_w: FloatArray,
+        h: FloatArray,
+        hdot: FloatArray,
+    ) -> PlantTerms:
+        """Terms with compliant rows and/or friction (see the module docstring).
+
+        Written with whole-row arrays weighted by precomputed row masks (few small numpy
+        operations per call): with a rigid contact every row is rigid; with a compliant one
+        the surface rows are springs and the (bilateral) rigid rows carry no friction.
+        """
+        J_lin = st.J6[:3]
+        Gl = G[:, :3]
+        g = np.sqrt(np.einsum("ij,ij->i", Gl, Gl))
+        inv_g = 1.0 / np.maximum(g, 1e-12)
+        depth = -h * inv_g
+        fr = self._friction
+        if fr is not None:
+            v_rel = st.twist6[:3]
+            mv = self._moving
+            if mv is not None:
+                Ms, vel, _ = mv.motion.state(t)
+                v_rel = v_rel - vel[:3] - _cross(vel[3:], st.position - Ms.translation)
+            n = Gl * inv_g[:, None]
+            vt = v_rel - np.outer(n @ v_rel, n)  # (m, 3) sliding velocity per row
+            inv_nrm = 1.0 / np.sqrt(np.einsum("ij,ij->i", vt, vt) + fr.slip_velocity**2)
+        if not self._contact.compliant:
+            if fr is None:  # pragma: no cover - the plain path handles it
+                return PlantTerms(t, st.H, Minv, st.position, A, rhs, G_w, h, hdot, A, rhs,
+                                  G_w.T, A, depth=depth)  # fmt: skip
+            # F[:, j] = mu g_j s_j on surface rows; f_0 = -b sum_j v_t,j
+            F = (vt * (self._mu_uni * g * inv_nrm)[:, None]).T
+            f0 = -fr.viscous * (self._uni_f @ vt)
+            W = G_w.T - self._E_w @ F
+            Abar = A - F.T @ J_lin
+            return PlantTerms(
+                t, st.H, Minv, st.position, A, rhs, G_w, h, hdot, A, rhs, W, Abar,
+                tau0=J_lin.T @ f0, w0=-(self._E_w @ f0), F=F, f0=f0, depth=depth,
+            )  # fmt: skip
+        cm = self._contact
+        assert isinstance(cm, CompliantContact)
+        # Kelvin-Voigt on surface rows: F_i = max(0, k d_i + c d_i'), d_i = -h_i / g_i
+        force = self._uni_f * np.maximum(0.0, (cm.stiffness * depth - cm.damping * hdot * inv_g))
+        lam_known = -force * inv_g
+        f0 = np.zeros(3)
+        if fr is not None:
+            touching = (force > 0.0).astype(float)
+            f0 = -(fr.mu * force * inv_nrm) @ vt - fr.viscous * (touching @ vt)
+        R = self._rigid
+        tau0 = J_lin.T @ f0 - A.T @ lam_known
+        w0 = G_w.T @ lam_known - self._E_w @ f0
+        if R.size:
+            A_R, rhs_R = A[R], rhs[R]
+            W = G_w[R].T
+        else:
+            A_R, rhs_R, W = self._empty_rows
+        return PlantTerms(
+            t, st.H, Minv, st.position, A, rhs, G_w, h, hdot, A_R, rhs_R, W, A_R,
+            tau0=tau0, w0=w0, F=None, f0=f0, lam_known=lam_known, depth=depth,
+        )  # fmt: skip
+
+    # ------------------------------------------------------------------ solve
+    def solve(
+        self, P: PlantTerms, tau_free: FloatArray, B: FloatArray | None = None
+    ) -> ContactSolution:
+        """``qdd``, ``lambda`` and the wrench for ``tau = tau_free + B omega_c`` (exact loop).
+
+        ``B`` (nv, k) is the controller's wrench gain (None: the torque is ``tau_free``).
+        See the module docstring for the system solved.
+
+        Raises:
+            SimulationError: the constrained dynamics are singular.
+        """
+        Minv = P.Minv
+        u = tau_free - P.H
+        if P.tau0 is not None:
+            u = u + P.tau0
+            if B is not None and P.w0 is not None:
+                u = u + B @ P.w0
+        a0 = Minv @ u
+        r_ = P.A_R.shape[0]
+        if not r_:
+            w = self._zero_k if P.w0 is None else P.w0
+            tau = tau_free if B is None else tau_free + B @ w
+            lam = np.zeros(self._m) if P.lam_known is None else P.lam_known
+            return ContactSolution(a0, lam, np.asarray(w, dtype=float), tau)
+        A, W = P.A_R, P.W
+        MA = Minv @ P.Abar.T
+        C = Minv @ (B @ W) - MA if B is not None else -MA
+        S = A @ C
+        r = P.rhs_R - A @ a0
+        if r_ == 1:
+            s00 = float(S[0, 0])
+            if not abs(s00) > 1e-300:
+                raise SimulationError(self.singular_message(P, f"A D^-1 A' = {s00!r}"))
+            lam_R = r / s00
+        else:
+            try:
+                lam_R = np.linalg.solve(S, r)
+            except np.linalg.LinAlgError:
+                raise SimulationError(
+                    self.singular_message(P, f"A D^-1 A' = {np.round(S, 6).tolist()} is singular")
+                ) from None
+        qdd: FloatArray = a0 + C @ lam_R
+        wrench = W @ lam_R
+        if P.w0 is not None:
+            wrench = wrench + P.w0
+        if P.lam_known is None:
+            lam = lam_R
+        else:
+            lam = P.lam_known.copy()
+            lam[self._rigid] = lam_R
+        tau = tau_free if B is None else tau_free + B @ wrench
+        return ContactSolution(qdd, lam, np.asarray(wrench, dtype=float), tau)
+
+    def singular_message(self, P: PlantTerms, what: str) -> str:
+        """The message of a singular constrained dynamics at ``P``."""
+        return (
+            f"the constrained dynamics are singular at t = {P.t:.6g} s, end-effector at "
+            f"{np.round(P.position, 6).tolist()} m: {what} (the constraint gradients are zero "
+            "or dependent in joint space at this configuration, e.g. the arm is stretched "
+            "along the surface normal or two surface rows are parallel). Start the arm away "
+            "from this configuration, or remove the dependent constraint rows."
+        )
+
+    # ------------------------------------------------------------------ contact figures
+    def reading(self, P: PlantTerms, sol: ContactSolution) -> ContactReading:
+        """In contact, penetration, normal force and friction wrench at ``P`` (logging)."""
+        uni = self._unilateral
+        if not self._m or not np.any(uni):
+            return ContactReading(bool(self._m), -math.inf, 0.0, self._zero_k)
+        depth = P.depth
+        if depth is None:
+            g = np.linalg.norm(P.G_w[:, self._lin_ws], axis=1)
+            depth = -P.h / np.where(g > 1e-12, g, 1.0)
+        press = -sol.lam * np.linalg.norm(P.G_w, axis=1)
+        press_u = press[uni]
+        if self._all_rigid:
+            touching = bool(np.any(press_u >= -self._pull_tol))
+        else:
+            touching = bool(np.any(press_u > 0.0))
+        friction = self._zero_k
+        if P.f0 is not None:
+            f = P.f0 if P.F is None else P.F @ sol.lam[self._rigid] + P.f0
+            friction = -(self._E_w @ f)
+        return ContactReading(
+            touching, float(np.max(depth[uni])), float(np.sum(np.maximum(press_u, 0.0))), friction
+        )
+
+    def row_contact(self, P: PlantTerms) -> FloatArray | None:
+        """Per compliant row, True where its spring presses (None for a rigid contact)."""
+        if self._all_rigid or P.lam_known is None:
+            return None
+        return np.asarray(P.lam_known[self._soft] < 0.0)
+
+    def check(self, P: PlantTerms, sol: ContactSolution, step_hint: str) -> str | None:
+        """The message of a lost rigid contact (a pull, a residual), or None.
+
+        ``step_hint`` names the integration step(s) for the residual's fix.
+        """
+        R = self._rigid
+        if not R.size:
+            return None
+        lam = sol.lam[R]
+        press = -lam * np.linalg.norm(P.G_w[R], axis=1)
+        pulling = self._rigid_uni & (press < -self._pull_tol)
+        t = P.t
+        if np.any(pulling):
+            i = int(R[np.argmax(pulling)])
+            j = int(np.argmax(pulling))
+            return (
+                f"contact lost at t = {t:.6g} s: constraint row {i} would need a pull of "
+                f"{-press[j]:.3g} N on the surface (a real contact can only push; "
+                f"pull_tolerance = {self._pull_tol:.3g} N). Raise the desired normal force, "
+                "slow the motion, ramp the force in, or use a CompliantContact (it lifts off)."
+            )
+        hR = np.abs(P.h[R])
+        if float(np.max(hR)) > self._res_lim:
+            return (
+                f"the end-effector left the surface at t = {t:.6g} s: constraint residual "
+                f"max|h| = {float(np.max(hR)):.3g} > residual_limit = "
+                f"{self._res_lim:.3g}. Reduce the step ({step_hint}) or raise the Baumgarte "
+                f"rate (baumgarte = {self._a:.3g})."
+            )
+        return None
+
+    def check_step(self, P: PlantTerms, step: float, fix: Callable[[float], str]) -> None:
+        """Raise if RK4 at ``step`` (s) is unstable on the compliant contact's spring at ``P``.
+
+        The spring ``m_eff d'' + c d' + k d = 0`` with ``1 / m_eff = A_i D^-1 A_i' / g_i^2``
+        (the arm without its other constraints: the lightest, hence fastest, estimate) has
+        the eigenvalues ``lambda``; RK4 is stable when ``|R(h lambda)| <= 1``.
+
+        Raises:
+            SimulationOptionError: the step is beyond RK4's stability; the message gives
+                the largest stable step and ``fix(largest_stable_step)``.
+        """
+        S = self._soft
+        if not S.size:
+            return
+        cm = self._contact
+        assert isinstance(cm, CompliantContact)
+        A_S = P.A[S]
+        g2 = np.einsum("ij,ij->i", P.G_w[S][:, : min(3, self._k)], P.G_w[S][:, : min(3, self._k)])
+        inv_m = np.einsum("ij,jk,ik->i", A_S, P.Minv, A_S) / np.where(g2 > 1e-24, g2, 1.0)
+        m_eff = 1.0 / float(np.max(inv_m))
+        lams = np.roots([m_eff, cm.damping, cm.stiffness])
+
+        def stable(hh: float) -> bool:
+            return all(rk4_stable(complex(hh * lam)) for lam in lams)
+
+        if stable(step):
+            return
+        lo, hi = 0.0, step
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+        wn = math.sqrt(cm.stiffness / m_eff)
+        raise SimulationOptionError(
+            f"the integration step {step:.3g} s is beyond RK4's stability on the compliant "
+            f"contact (stiffness {cm.stiffness:.3g} N/m, damping {cm.damping:.3g} N s/m, "
+            f"effective mass {m_eff:.3g} kg: natural frequency sqrt(k/m_eff) = {wn:.3g} rad/s, "
+            f"sqrt(k/m_eff) h = {wn * step:.3g}); the largest stable step is {lo:.3g} s. "
+            f"{fix(lo)} (or a softer contact)."
+        )
+
+
+# ---------------------------------------------------------------------- the plant
+class PinocchioPlant:
+    """The package's plant behind the :class:`~motionforce.plants.base.Plant` interface.
+
+    Rigid or compliant contact, friction, effort-limit clipping (see the module docstring);
+    :meth:`advance` integrates with fixed-step RK4, the torque held constant.
+
+    Args:
+        robot: the plant's arm (it may differ from a controller's by its inertias).
+        constraint: the surface, or None.
+        contact: :class:`~motionforce.contact_models.RigidContact` (default) or
+            :class:`~motionforce.contact_models.CompliantContact`.
+        friction: :class:`~motionforce.contact_models.Friction` or None.
+        step: largest RK4 step, s, > 0: :meth:`advance` takes ``ceil(duration / step)``
+            equal steps. With a compliant contact it must resolve the spring (checked).
+        baumgarte: stabilisation rate of the rigid rows, 1/s, >= 0.
+        torque_limits: ``"clip"`` (default): the torque is clipped to the URDF's effort
+            limits; ``"ignore"``: applied as given.
+        contact_check: ``"raise"`` (default), ``"warn"`` or ``"ignore"``: what a lost rigid
+            contact (a pull, a residual beyond ``residual_limit``) or a lift-off of a
+            compliant contact does, checked at every RK4 step.
+        residual_limit: largest admissible ``max |h|`` of a rigid row, > 0.
+        pull_tolerance: largest admissible pull on a rigid surface row, N, >= 0.
+
+    Raises:
+        SimulationOptionError: an option of the wrong type or out of range.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        constraint: Constraint | None = None,
+        *,
+        contact: ContactModel | None = None,
+        friction: Friction | None = None,
+        step: float = 2.5e-4,
+        baumgarte: float = 20.0,
+        torque_limits: Literal["clip", "ignore"] = "clip",
+        contact_check: Literal["raise", "warn", "ignore"] = "raise",
+        residual_limit: float = 1e-6,
+        pull_tolerance: float = 1e-9,
+    ) -> None:
+        self._step = as_positive(
+            step, "step", what="the largest RK4 step in seconds", example="2.5e-4", error=_OPT
+        )
+        limits = as_choice(torque_limits, "torque_limits", ("clip", "ignore"), error=_OPT)
+        self._check = as_choice(
+            contact_check, "contact_check", ("raise", "warn", "ignore"), error=_OPT
+        )
+        self._dyn = ContactDynamics(
+            robot, constraint, contact=contact, friction=friction, baumgarte=baumgarte,
+            pull_tolerance=pull_tolerance, residual_limit=residual_limit,
+        )  # fmt: skip
+        self._robot = robot
+        self._model = robot.model
+        eff = np.array(robot.model.effortLimit, dtype=float)
+        self._effort = np.where(eff > 0, eff, np.inf)
+        self._clip = limits == "clip"
+        self._q = np.array(robot.q_ref, dtype=float)
+        self._v = np.zeros(robot.nv)
+        self._t = 0.0
+        self._tau = np.zeros(robot.nv)
+        self._cache: tuple[PlantTerms, ContactSolution] | None = None
+        self._terms: PlantTerms | None = None
+        self._contact_rows: FloatArray | None = None
+        self._lift_offs = 0
+        self._checked_step: float | None = None
+
+    # ------------------------------------------------------------------ Plant protocol
+    @property
+    def robot(self) -> Robot:
+        return self._robot
+
+    @property
+    def time(self) -> float:
+        return self._t
+
+    @property
+    def dynamics(self) -> ContactDynamics:
+        """The contact law this plant integrates (shared with the Simulator)."""
+        return self._dyn
+
+    @property
+    def step(self) -> float:
+        """The largest RK4 step, s."""
+        return self._step
+
+    @property
+    def lift_offs(self) -> int:
+        """Compliant surface rows that lost contact (pressing, then not) since :meth:`reset`."""
+        return self._lift_offs
+
+    @property
+    def effort_limits(self) -> FloatArray:
+        """The effort limits used for clipping (nv,) (inf where the URDF has none)."""
+        return self._effort.copy()
+
+    def reset(self, q: npt.ArrayLike, v: npt.ArrayLike, t: float = 0.0) -> None:
+        """Put the arm at ``(q, v)`` at time ``t``, no torque applied until :meth:`advance`.
+
+        Raises:
+            ShapeError / NonFiniteError: a bad ``q`` or ``v``.
+            SimulationOptionError: a non-finite ``t``.
+        """
+        r = self._robot
+        qq = as_vector(q, r.nq, "q", hint=f"The plant {r.name!r} has nq={r.nq}.").copy()
+        vv = as_vector(v, r.nv, "v", hint=f"The plant {r.name!r} has nv={r.nv}.").copy()
+        if not (isinstance(t, int | float) and math.isfinite(t)) or isinstance(t, bool):
+            raise SimulationOptionError(f"t must be a finite time in seconds, got {t!r}.")
+        self._q, self._v, self._t = qq, vv, float(t)
+        self._tau = np.zeros(r.nv)
+        self._cache = None
+        self._terms = None
+        self._lift_offs = 0
+        self._checked_step = None
+        P, _ = self.evaluate(self._tau)
+        self._contact_rows = self._dyn.row_contact(P)
+
+    def state(self) -> tuple[FloatArray, FloatArray]:
+        return self._q.copy(), self._v.copy()
+
+    def terms(self) -> PlantTerms:
+        """The plant's terms at the current state (cached until the state changes)."""
+        if self._terms is None:
+            self._terms = self._dyn.terms(self._q, self._v, self._t)
+        return self._terms
+
+    def evaluate(self, tau: FloatArray) -> tuple[PlantTerms, ContactSolution]:
+        """Terms and solution at the current state for the torque ``tau`` (nv,), as given
+        (not clipped); cached until the state changes."""
+        if self._cache is not None and tau is self._cache[1].tau:
+            return self._cache
+        P = self.terms()
+        sol = self._dyn.solve(P, tau)
+        self._cache = (P, sol)
+        return P, sol
+
+    def contact_wrench(self) -> FloatArray:
+        return self.evaluate(self._tau)[1].wrench.copy()
+
+    def in_contact(self) -> bool:
+        P, sol = self.evaluate(self._tau)
+        return self._dyn.reading(P, sol).in_contact
+
+    def reading(self) -> ContactReading:
+        """In contact, penetration, normal force and friction now (with the applied torque)."""
+        return self._dyn.reading(*self.evaluate(self._tau))
+
+    def remove_surface(self) -> None:
+        self._dyn.remove_surface()
+        self._cache = None
+        self._terms = None
+        self._contact_rows = None
+
+    def clip(self, tau: FloatArray) -> FloatArray:
+        """``tau`` clipped to the effort limits (as given with ``torque_limits="ignore"``)."""
+        return np.clip(tau, -self._effort, self._effort) if self._clip else tau
+
+    def advance(self, tau: npt.ArrayLike, duration: float) -> None:
+        """Hold ``tau`` (nv,), N m, for ``duration`` s: ``ceil(duration / step)`` RK4 steps.
+
+        Raises:
+            ShapeError / NonFiniteError: a bad ``tau``.
+            SimulationOptionError: a non-positive ``duration``; a step beyond RK4's
+                stability on a compliant contact.
+            ContactLostError: a lost contact, with ``contact_check="raise"``.
+            SimulationError: singular dynamics, a diverging state.
+        """
+        r = self._robot
+        tau_ = self.clip(
+            as_vector(tau, r.nv, "tau", hint=f"Pass {r.nv} joint torques in N m.").copy()
+        )
+        T = as_positive(duration, "duration", what="the time to hold the torque in seconds",
+                        example="1e-3", error=_OPT)  # fmt: skip
+        n = max(1, math.ceil(T / self._step - 1e-9))
+        self.integrate(tau_, T / n, n)
+
+    def integrate(self, tau: FloatArray, h: float, n: int) -> None:
+        """``n`` RK4 steps of ``h`` seconds with the torque ``tau`` (already clipped)."""
+        model, dyn = self._model, self._dyn
+        q, v, t = self._q, self._v, self._t
+        self._tau = tau
+        P1, s1 = self.evaluate(tau)
+        if self._checked_step != h and dyn.compliant:
+            dyn.check_step(P1, h, lambda hs: f"Build the plant with step <= {hs:.3g} s")
+            self._checked_step = h
+        for i in range(n):
+            if i:
+                P1 = dyn.terms(q, v, t)
+                s1 = dyn.solve(P1, tau)
+            self._watch(P1, s1)
+            a1 = s1.qdd
+            q2 = pin.integrate(model, q, 0.5 * h * v)
+            v2 = v + 0.5 * h * a1
+            a2 = dyn.solve(dyn.terms(q2, v2, t + 0.5 * h), tau).qdd
+            q3 = pin.integrate(model, q, 0.5 * h * v2)
+            v3 = v + 0.5 * h * a2
+            a3 = dyn.solve(dyn.terms(q3, v3, t + 0.5 * h), tau).qdd
+            q4 = pin.integrate(model, q, h * v3)
+            v4 = v + h * a3
+            a4 = dyn.solve(dyn.terms(q4, v4, t + h), tau).qdd
+            q = pin.integrate(model, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
+            v = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+            t = t + h
+        if not (all_finite(q) and all_finite(v)):
+            raise SimulationError(
+                f"the plant diverged before t = {t:.6g} s (non-finite state). Reduce the step "
+                f"(now {h:.3g} s), or check the torque and the contact stiffness."
+            )
+        self._q, self._v, self._t = np.asarray(q, dtype=float), v, t
+        self._cache = None
+        self._terms = None
+
+    def _watch(self, P: PlantTerms, sol: ContactSolution) -> None:
+        """Count lift-offs and report a lost contact per ``contact_check``."""
+        dyn = self._dyn
+        msg = None
+        rows = dyn.row_contact(P)
+        if rows is not None:
+            prev = self._contact_rows
+            if prev is not None and prev.shape == rows.shape:
+                lost = int(np.count_nonzero(prev & ~rows))
+                if lost:
+                    self._lift_offs += lost
+                    msg = (
+                        f"the tool lifted off the surface at t = {P.t:.6g} s (compliant "
+                        f"contact, {self._lift_offs} lift-off(s) so far). Raise the desired "
+                        "normal force or slow the motion, or pass contact_check='warn' or "
+                        "'ignore' where lift-off is expected."
+                    )
+            self._contact_rows = rows
+        if msg is None and self._check != "ignore":
+            msg = dyn.check(P, sol, f"step = {self._step:.3g} s")
+        if msg is not None and self._check != "ignore":
+            if self._check == "raise":
+                raise ContactLostError(msg)
+            warnings.warn(msg, ContactWarning, stacklevel=4)
