@@ -44,7 +44,7 @@ import inspect
 import math
 import sys
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 import pinocchio as pin
@@ -60,8 +60,8 @@ from ._validation import (
     as_vector,
 )
 from .constraints.base import Constraint
-from .control_output import ControlOutput
 from .contact_models import CompliantContact, ContactModel, Friction
+from .control_output import ControlOutput
 from .controller import MotionForceController
 from .errors import (
     ContactLostError,
@@ -72,7 +72,7 @@ from .errors import (
 )
 from .log import LogBuffer, SimulationLog, logged_rows
 from .manifold import ConstraintManifold
-from .plants.pinocchio import ContactSolution, PinocchioPlant, PlantTerms
+from .plants.pinocchio import ContactSolution, LiftOffCounter, PinocchioPlant, PlantTerms
 from .robot import Robot
 
 __all__ = ["Simulator"]
@@ -270,15 +270,14 @@ class Simulator:
         compliant = contact is not None and bool(getattr(contact, "compliant", False))
         self._pp = PinocchioPlant(
             p, self._constraint, contact=contact, friction=friction,
-            step=self._Tc / self._sub, baumgarte=self._a, torque_limits=limits,
-            contact_check=check if compliant else "ignore",
+            step=self._Tc / self._sub, baumgarte=self._a, torque_limits=cast(Any, limits),
+            contact_check=cast(Any, check if compliant else "ignore"),
             residual_limit=self._res_lim, pull_tolerance=self._pull_tol,
         )  # fmt: skip
         self._dyn = self._pp.dynamics
         # the plant reports a compliant contact's lift-offs (and its rigid rows) itself
         self._guard_sampled = not self._dyn.compliant
-        self._lift_offs = 0
-        self._rows_in_contact: FloatArray | None = None
+        self._lift = LiftOffCounter()  # continuous mode (the plant counts in sampled mode)
         # same robot and surface as the controller: share the terms it computes (read-only)
         self._shared = p is r and (man is None or self._constraint is man.constraint)
         self._mode = mode_
@@ -289,9 +288,9 @@ class Simulator:
         eff = np.array(p.model.effortLimit, dtype=float)
         self._effort = np.where(eff > 0, eff, np.inf)
         self._clip = limits == "clip"
-        self._stiffness_check = "stiffness" in inspect.signature(
-            controller.check_sampled_stability
-        ).parameters
+        self._stiffness_check = (
+            "stiffness" in inspect.signature(controller.check_sampled_stability).parameters
+        )
         if mode_ == "sampled" and not (self._dyn.compliant and self._stiffness_check):
             controller.check_sampled_stability(self._Tc)
 
@@ -356,21 +355,7 @@ class Simulator:
 
     def _watch_lift_off(self, P: PlantTerms) -> None:
         """Continuous mode: count (and report) compliant rows that stop pressing."""
-        rows = self._dyn.row_contact(P)
-        if rows is None:
-            return
-        prev, self._rows_in_contact = self._rows_in_contact, rows
-        if prev is None:
-            return
-        lost = int(np.count_nonzero(prev & ~rows))
-        if lost:
-            self._lift_offs += lost
-            self._report(
-                f"the tool lifted off the surface at t = {P.t:.6g} s (compliant contact, "
-                f"{self._lift_offs} lift-off(s) so far). Raise the desired normal force or "
-                "slow the motion, or pass contact_check='warn' or 'ignore' where lift-off is "
-                "expected."
-            )
+        self._report(self._lift.update(self._dyn, P))
 
     def _check_compliant_step(self, P: PlantTerms) -> None:
         if not self._dyn.compliant:
@@ -387,7 +372,6 @@ class Simulator:
                 )
 
             self._dyn.check_step(P, self._Tc / sub, fix)
-
 
     # ------------------------------------------------------------------ run
     def run(
@@ -494,8 +478,7 @@ class Simulator:
             ctrl.check_sampled_stability(  # type: ignore[call-arg,unused-ignore]
                 self._Tc, stiffness=cm.stiffness, damping=cm.damping, q=q
             )
-        self._lift_offs = 0
-        self._rows_in_contact = None
+        self._lift.reset()
         ctrl.reset()
         m_dep = self._m if ctrl.manifold is None else ctrl.robot.nv - ctrl.l
         buf = LogBuffer(
@@ -518,7 +501,8 @@ class Simulator:
             if bar is not None:
                 bar.close()
         log = buf.to_log(
-            r.workspace, tuple(r.joint_names), lift_offs=self._lift_offs,
+            r.workspace, tuple(r.joint_names),
+            lift_offs=self._pp.lift_offs if self._mode == "sampled" else self._lift.count,
             compliant=self._dyn.compliant,
         )  # fmt: skip
         if log.saturation_count:
@@ -688,4 +672,3 @@ class Simulator:
             measured = plant.contact_wrench()
             if bar is not None:
                 bar.update(1)
-        self._lift_offs = plant.lift_offs

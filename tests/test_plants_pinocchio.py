@@ -22,6 +22,7 @@ import warnings
 import numpy as np
 import pinocchio as pin
 import pytest
+from _block import M2, MX, G, block
 
 from motionforce import Robot, planar_arm_urdf
 from motionforce.constraints import Moving, Oscillation, Plane
@@ -35,8 +36,6 @@ from motionforce.errors import (
 from motionforce.plants.base import Plant
 from motionforce.plants.pinocchio import PinocchioPlant
 
-from _block import MX, G, M2, block
-
 FLOOR = Plane((0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
 
 
@@ -44,7 +43,7 @@ def test_plant_implements_the_protocol() -> None:
     plant = PinocchioPlant(block(), FLOOR)
     assert isinstance(plant, Plant)
     plant.reset([0.1, 0.0], [0.0, 0.0], t=0.5)
-    q, v = plant.state()
+    q, _v = plant.state()
     q[0] = 9.0  # a copy
     assert plant.state()[0][0] == 0.1 and plant.time == 0.5
 
@@ -140,9 +139,7 @@ def _m_eff(arm: Robot, q: np.ndarray, n: np.ndarray) -> float:
 def test_bounce_lasts_half_a_spring_period_and_keeps_the_speed() -> None:
     k, speed, gap, h = 1e5, 0.05, 5e-4, 1e-4
     arm, plane, q0, v0 = _arm_over_plane(gap, speed)
-    plant = PinocchioPlant(
-        arm, plane, contact=CompliantContact(k), step=h, contact_check="ignore"
-    )
+    plant = PinocchioPlant(arm, plane, contact=CompliantContact(k), step=h, contact_check="ignore")
     plant.reset(q0, v0)
     times, depth = [], []
     q_touch = None

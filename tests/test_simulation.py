@@ -804,9 +804,7 @@ def test_friction_drives_the_motion_error_as_a_forced_lti() -> None:
 def test_zero_friction_changes_nothing(planar: Robot) -> None:
     q0, v0, _ = _paper_ref(0.0)
     runs = [
-        Simulator(_planar_ctrl(planar, ConstraintForce(5.0)), dt=1e-3, friction=f).run(
-            q0, v0, 0.02
-        )
+        Simulator(_planar_ctrl(planar, ConstraintForce(5.0)), dt=1e-3, friction=f).run(q0, v0, 0.02)
         for f in (None, Friction(0.0))
     ]
     np.testing.assert_array_equal(runs[0].q, runs[1].q)
@@ -874,7 +872,10 @@ def test_compliant_lift_off_is_reported_and_counted(planar: Robot) -> None:
 )
 def test_compliant_step_beyond_rk4_stability_is_rejected(mode: str, match: str) -> None:
     sim = Simulator(
-        _block_ctrl(), contact=CompliantContact(1e9), mode=mode, dt=1e-3  # type: ignore[arg-type]
+        _block_ctrl(),
+        contact=CompliantContact(1e9),
+        mode=mode,
+        dt=1e-3,  # type: ignore[arg-type]
     )
     with pytest.raises(SimulationOptionError, match=match):
         sim.run(np.zeros(2), np.zeros(2), 0.01)

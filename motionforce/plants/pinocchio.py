@@ -80,13 +80,16 @@ from ..robot import Robot, RobotState
 
 __all__ = [
     "ContactDynamics",
+    "ContactReading",
     "ContactSolution",
+    "LiftOffCounter",
     "PinocchioPlant",
     "PlantTerms",
     "rk4_stable",
 ]
 
 _OPT = SimulationOptionError
+BoolArray = npt.NDArray[np.bool_]
 
 
 def rk4_stable(z: complex) -> bool:
@@ -538,11 +541,11 @@ class ContactDynamics:
             touching, float(np.max(depth[uni])), float(np.sum(np.maximum(press_u, 0.0))), friction
         )
 
-    def row_contact(self, P: PlantTerms) -> FloatArray | None:
+    def row_contact(self, P: PlantTerms) -> BoolArray | None:
         """Per compliant row, True where its spring presses (None for a rigid contact)."""
         if self._all_rigid or P.lam_known is None:
             return None
-        return np.asarray(P.lam_known[self._soft] < 0.0)
+        return np.asarray(P.lam_known[self._soft] < 0.0, dtype=bool)
 
     def check(self, P: PlantTerms, sol: ContactSolution, step_hint: str) -> str | None:
         """The message of a lost rigid contact (a pull, a residual), or None.
@@ -616,6 +619,41 @@ class ContactDynamics:
         )
 
 
+class LiftOffCounter:
+    """Counts the compliant surface rows that stop pressing (a lift-off), step by step.
+
+    Feed it the terms of every integration step (:meth:`update`); the first call only
+    records the rows in contact (an approach from above is not a lift-off).
+    """
+
+    __slots__ = ("_prev", "count")
+
+    def __init__(self) -> None:
+        self._prev: BoolArray | None = None
+        self.count = 0
+
+    def reset(self) -> None:
+        """Forget the previous step and the count."""
+        self._prev = None
+        self.count = 0
+
+    def update(self, dyn: ContactDynamics, P: PlantTerms) -> str | None:
+        """The message of a lift-off at ``P`` (None if none), counting it."""
+        rows = dyn.row_contact(P)
+        prev, self._prev = self._prev, rows
+        if rows is None or prev is None or prev.shape != rows.shape:
+            return None
+        lost = int(np.count_nonzero(prev & ~rows))
+        if not lost:
+            return None
+        self.count += lost
+        return (
+            f"the tool lifted off the surface at t = {P.t:.6g} s (compliant contact, "
+            f"{self.count} lift-off(s) so far). Raise the desired normal force or slow the "
+            "motion, or pass contact_check='warn' or 'ignore' where lift-off is expected."
+        )
+
+
 # ---------------------------------------------------------------------- the plant
 class PinocchioPlant:
     """The package's plant behind the :class:`~motionforce.plants.base.Plant` interface.
@@ -680,8 +718,7 @@ class PinocchioPlant:
         self._tau = np.zeros(robot.nv)
         self._cache: tuple[PlantTerms, ContactSolution] | None = None
         self._terms: PlantTerms | None = None
-        self._contact_rows: FloatArray | None = None
-        self._lift_offs = 0
+        self._lift = LiftOffCounter()
         self._checked_step: float | None = None
 
     # ------------------------------------------------------------------ Plant protocol
@@ -706,7 +743,7 @@ class PinocchioPlant:
     @property
     def lift_offs(self) -> int:
         """Compliant surface rows that lost contact (pressing, then not) since :meth:`reset`."""
-        return self._lift_offs
+        return self._lift.count
 
     @property
     def effort_limits(self) -> FloatArray:
@@ -729,10 +766,9 @@ class PinocchioPlant:
         self._tau = np.zeros(r.nv)
         self._cache = None
         self._terms = None
-        self._lift_offs = 0
         self._checked_step = None
-        P, _ = self.evaluate(self._tau)
-        self._contact_rows = self._dyn.row_contact(P)
+        self._lift.reset()
+        self._lift.update(self._dyn, self.terms())
 
     def state(self) -> tuple[FloatArray, FloatArray]:
         return self._q.copy(), self._v.copy()
@@ -768,7 +804,7 @@ class PinocchioPlant:
         self._dyn.remove_surface()
         self._cache = None
         self._terms = None
-        self._contact_rows = None
+        self._lift.reset()
 
     def clip(self, tau: FloatArray) -> FloatArray:
         """``tau`` clipped to the effort limits (as given with ``torque_limits="ignore"``)."""
@@ -831,24 +867,9 @@ class PinocchioPlant:
 
     def _watch(self, P: PlantTerms, sol: ContactSolution) -> None:
         """Count lift-offs and report a lost contact per ``contact_check``."""
-        dyn = self._dyn
-        msg = None
-        rows = dyn.row_contact(P)
-        if rows is not None:
-            prev = self._contact_rows
-            if prev is not None and prev.shape == rows.shape:
-                lost = int(np.count_nonzero(prev & ~rows))
-                if lost:
-                    self._lift_offs += lost
-                    msg = (
-                        f"the tool lifted off the surface at t = {P.t:.6g} s (compliant "
-                        f"contact, {self._lift_offs} lift-off(s) so far). Raise the desired "
-                        "normal force or slow the motion, or pass contact_check='warn' or "
-                        "'ignore' where lift-off is expected."
-                    )
-            self._contact_rows = rows
+        msg = self._lift.update(self._dyn, P)
         if msg is None and self._check != "ignore":
-            msg = dyn.check(P, sol, f"step = {self._step:.3g} s")
+            msg = self._dyn.check(P, sol, f"step = {self._step:.3g} s")
         if msg is not None and self._check != "ignore":
             if self._check == "raise":
                 raise ContactLostError(msg)
