@@ -578,19 +578,19 @@ class Simulator:
         if ms is not None:
             buf.dependent[i] = ms.partition.dependent
         buf.saturated[i] = np.abs(tau) >= self._effort
-        reading = self._dyn.reading(P, sol)
-        buf.in_contact[i] = reading.in_contact
-        buf.penetration[i] = reading.penetration
-        buf.normal_force[i] = reading.normal_force
+        summary = self._dyn.summary(P, sol)
+        buf.in_contact[i] = summary.in_contact
+        buf.penetration[i] = summary.penetration
+        buf.normal_force[i] = summary.normal_force
         if buf.friction is not None:
-            buf.friction[i] = reading.friction
+            buf.friction[i] = summary.friction
 
     def _rhs(self, t: float, q: FloatArray, v: FloatArray, Z: FloatArray, W: FloatArray) -> _Stage:
         out = self._ctrl.evaluate(t, q, v, Z, W)
         P = self._plant_terms(q, v, t, out)
         sol = self._dyn.solve(P, out.tau_free, out.wrench_gain)
         tau = out.torque(sol.wrench)
-        if tau is not sol.tau and not np.array_equal(tau, sol.tau):
+        if tau is not sol.tau and (tau != sol.tau).any():
             # the controller's torque is not its affine law here (e.g. its own saturation
             # rule): the plant gets that torque, held fixed
             sol = self._dyn.solve(P, tau, None)

@@ -53,8 +53,8 @@ def test_coulomb_deceleration_and_work_energy() -> None:
     plant = PinocchioPlant(block(), FLOOR, friction=Friction(mu, slip_velocity=1e-5), step=1e-3)
     plant.reset([0.0, 0.0], [v0, 0.0])
     fn = M2 * G
-    reading = plant.reading()
-    assert reading.normal_force == pytest.approx(fn, rel=1e-12)
+    summary = plant.summary()
+    assert summary.normal_force == pytest.approx(fn, rel=1e-12)
     # the surface is dragged along the motion (+x) by mu F_n, pressed down by F_n
     np.testing.assert_allclose(plant.contact_wrench(), [mu * fn, -fn], rtol=1e-8)
     plant.advance(np.zeros(2), T)
@@ -85,7 +85,7 @@ def test_push_balancing_friction_keeps_the_speed() -> None:
     plant.advance(tau, 0.2)
     assert plant.state()[1][0] == pytest.approx(v0, rel=1e-10)
     np.testing.assert_allclose(plant.contact_wrench(), [push, -fn], rtol=1e-10)
-    np.testing.assert_allclose(plant.reading().friction, [push, 0.0], rtol=1e-10)
+    np.testing.assert_allclose(plant.summary().friction, [push, 0.0], rtol=1e-10)
 
 
 def test_moving_plane_drags_the_block() -> None:
@@ -109,7 +109,7 @@ def test_compliant_static_penetration_is_force_over_stiffness() -> None:
     plant = PinocchioPlant(block(), FLOOR, contact=contact, step=1e-3)
     plant.reset([0.0, 0.0], [0.0, 0.0])
     plant.advance([0.0, -press], 0.4)
-    r = plant.reading()
+    r = plant.summary()
     fn = M2 * G + press
     assert r.in_contact and plant.in_contact()
     assert r.penetration == pytest.approx(fn / k, rel=1e-8)
@@ -145,7 +145,7 @@ def test_bounce_lasts_half_a_spring_period_and_keeps_the_speed() -> None:
     q_touch = None
     for _ in range(int(0.03 / h)):
         plant.advance([0.0, 0.0], h)
-        r = plant.reading()
+        r = plant.summary()
         times.append(plant.time)
         depth.append(r.penetration)
         if q_touch is None and r.penetration > 0:
@@ -179,7 +179,7 @@ def test_lift_off_raises_by_default_and_warns_on_request() -> None:
         else:
             with pytest.warns(ContactWarning, match="lifted off"):
                 plant.advance(pull, 0.1)
-            r = plant.reading()
+            r = plant.summary()
             assert plant.lift_offs == 1 and not r.in_contact and r.penetration < 0
 
 
@@ -236,7 +236,7 @@ def test_approach_from_above_touches_without_a_report() -> None:
     contact = CompliantContact(k, damping=2.0 * math.sqrt(k * M2))
     plant = PinocchioPlant(block(), FLOOR, contact=contact, step=1e-3)  # contact_check="raise"
     plant.reset([0.0, 0.05], [0.0, 0.0])  # 5 cm above the table
-    assert not plant.in_contact() and plant.reading().penetration == pytest.approx(-0.05)
+    assert not plant.in_contact() and plant.summary().penetration == pytest.approx(-0.05)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         plant.advance([0.0, 0.0], 0.4)  # falls, lands (no lift-off: critically damped)

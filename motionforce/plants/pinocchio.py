@@ -80,7 +80,7 @@ from ..robot import Robot, RobotState
 
 __all__ = [
     "ContactDynamics",
-    "ContactReading",
+    "ContactSummary",
     "ContactSolution",
     "LiftOffCounter",
     "PinocchioPlant",
@@ -152,13 +152,14 @@ class PlantTerms:
 class ContactSolution(NamedTuple):
     """The dynamics solved for one torque law (see :meth:`ContactDynamics.solve`).
 
-    Attributes:
-        qdd: joint acceleration (nv,).
-        lam: multipliers of all rows (m,): solved on rigid rows, the spring's on compliant
-            rows (``omega_c = G_w' lambda`` without friction).
-        wrench: contact wrench ON the surface (k,), workspace components, N and N m
-            (friction included).
-        tau: the torque applied, ``tau_free + B omega_c`` (nv,).
+    Fields:
+
+    - ``qdd``: joint acceleration (nv,).
+    - ``lam``: multipliers of all rows (m,): solved on rigid rows, the spring's on compliant
+      rows (``omega_c = G_w' lambda`` without friction).
+    - ``wrench``: contact wrench ON the surface (k,), workspace components, N and N m
+      (friction included).
+    - ``tau``: the torque applied, ``tau_free + B omega_c`` (nv,).
     """
 
     qdd: FloatArray
@@ -167,16 +168,17 @@ class ContactSolution(NamedTuple):
     tau: FloatArray
 
 
-class ContactReading(NamedTuple):
-    """The contact's figures at one instant (:meth:`ContactDynamics.reading`).
+class ContactSummary(NamedTuple):
+    """The contact's figures at one instant (:meth:`ContactDynamics.summary`).
 
-    Attributes:
-        in_contact: a surface row presses (compliant: its spring force is positive; rigid:
-            it does not pull beyond ``pull_tolerance``); False without a surface.
-        penetration: deepest first-order penetration ``-h_i / g_i`` over surface rows, m
-            (negative: apart; ``-inf`` without a surface row).
-        normal_force: total pressing force over surface rows, N.
-        friction: friction part of the wrench ON the surface (k,), N.
+    Fields:
+
+    - ``in_contact``: a surface row presses (compliant: its spring force is positive;
+      rigid: it does not pull beyond ``pull_tolerance``); False without a surface.
+    - ``penetration``: deepest first-order penetration ``-h_i / g_i`` over surface rows, m
+      (negative: apart; ``-inf`` without a surface row).
+    - ``normal_force``: total pressing force over surface rows, N.
+    - ``friction``: friction part of the wrench ON the surface (k,), N.
     """
 
     in_contact: bool
@@ -270,6 +272,11 @@ class ContactDynamics:
         lin = [j for j, r in enumerate(self._rows) if r < 3]
         self._lin_ws = np.array(lin, dtype=int)  # workspace indices of linear axes
         self._lin_ax = self._rows[self._lin_ws]  # their axes 0..2
+        n_lin = len(lin)
+        contiguous = lin == list(range(n_lin))
+        self._lin_cols: slice | npt.NDArray[np.intp] = (
+            slice(0, n_lin) if contiguous else self._lin_ws
+        )
         self._zero_k = np.zeros(self._k)
         self._zero_k.flags.writeable = False
         self._E_w = np.zeros((self._k, 3))  # picks the workspace rows of a linear force
@@ -282,6 +289,8 @@ class ContactDynamics:
         self._m = m
         uni = np.array(constraint.unilateral if constraint else (), dtype=bool).reshape(m)
         self._unilateral = uni
+        self._has_uni = bool(np.any(uni))
+        self._all_uni = bool(np.all(uni))
         compliant = self._contact.compliant
         self._rigid = np.flatnonzero(~uni) if compliant else np.arange(m)
         self._soft = np.flatnonzero(uni) if compliant else np.zeros(0, dtype=int)
@@ -518,27 +527,28 @@ class ContactDynamics:
         )
 
     # ------------------------------------------------------------------ contact figures
-    def reading(self, P: PlantTerms, sol: ContactSolution) -> ContactReading:
-        """In contact, penetration, normal force and friction wrench at ``P`` (logging)."""
-        uni = self._unilateral
-        if not self._m or not np.any(uni):
-            return ContactReading(bool(self._m), -math.inf, 0.0, self._zero_k)
-        depth = P.depth
-        if depth is None:
-            g = np.linalg.norm(P.G_w[:, self._lin_ws], axis=1)
-            depth = -P.h / np.where(g > 1e-12, g, 1.0)
-        press = -sol.lam * np.linalg.norm(P.G_w, axis=1)
-        press_u = press[uni]
-        if self._all_rigid:
-            touching = bool(np.any(press_u >= -self._pull_tol))
-        else:
-            touching = bool(np.any(press_u > 0.0))
+    def summary(self, P: PlantTerms, sol: ContactSolution) -> ContactSummary:
+        """In contact, penetration, normal force and friction wrench at ``P`` (logging).
+
+        The pressing force of a surface row is ``-lambda_i g_i`` (``g_i = |dh_i/dp|``).
+        """
+        if not self._has_uni:
+            return ContactSummary(bool(self._m), -math.inf, 0.0, self._zero_k)
+        Gl = P.G_w[:, self._lin_cols]
+        g = np.sqrt(np.einsum("ij,ij->i", Gl, Gl))
+        depth = -P.h / np.maximum(g, 1e-12) if P.depth is None else P.depth
+        press = -sol.lam * g
+        if not self._all_uni:
+            uni = self._unilateral
+            press, depth = press[uni], depth[uni]
+        top = float(press.max())
+        touching = top >= -self._pull_tol if self._all_rigid else top > 0.0
         friction = self._zero_k
         if P.f0 is not None:
             f = P.f0 if P.F is None else P.F @ sol.lam[self._rigid] + P.f0
             friction = -(self._E_w @ f)
-        return ContactReading(
-            touching, float(np.max(depth[uni])), float(np.sum(np.maximum(press_u, 0.0))), friction
+        return ContactSummary(
+            bool(touching), float(depth.max()), float(np.maximum(press, 0.0).sum()), friction
         )
 
     def row_contact(self, P: PlantTerms) -> BoolArray | None:
@@ -555,24 +565,26 @@ class ContactDynamics:
         R = self._rigid
         if not R.size:
             return None
-        lam = sol.lam[R]
-        press = -lam * np.linalg.norm(P.G_w[R], axis=1)
+        if self._all_rigid:  # every row rigid: no row selection (the default plant)
+            G_w, lam, h = P.G_w, sol.lam, P.h
+        else:
+            G_w, lam, h = P.G_w[R], sol.lam[R], P.h[R]
+        press = -lam * np.sqrt(np.einsum("ij,ij->i", G_w, G_w))
         pulling = self._rigid_uni & (press < -self._pull_tol)
         t = P.t
-        if np.any(pulling):
-            i = int(R[np.argmax(pulling)])
+        if pulling.any():
             j = int(np.argmax(pulling))
             return (
-                f"contact lost at t = {t:.6g} s: constraint row {i} would need a pull of "
-                f"{-press[j]:.3g} N on the surface (a real contact can only push; "
+                f"contact lost at t = {t:.6g} s: constraint row {int(R[j])} would need a pull "
+                f"of {-press[j]:.3g} N on the surface (a real contact can only push; "
                 f"pull_tolerance = {self._pull_tol:.3g} N). Raise the desired normal force, "
                 "slow the motion, ramp the force in, or use a CompliantContact (it lifts off)."
             )
-        hR = np.abs(P.h[R])
-        if float(np.max(hR)) > self._res_lim:
+        worst = float(np.abs(h).max())
+        if worst > self._res_lim:
             return (
                 f"the end-effector left the surface at t = {t:.6g} s: constraint residual "
-                f"max|h| = {float(np.max(hR)):.3g} > residual_limit = "
+                f"max|h| = {worst:.3g} > residual_limit = "
                 f"{self._res_lim:.3g}. Reduce the step ({step_hint}) or raise the Baumgarte "
                 f"rate (baumgarte = {self._a:.3g})."
             )
@@ -794,11 +806,11 @@ class PinocchioPlant:
 
     def in_contact(self) -> bool:
         P, sol = self.evaluate(self._tau)
-        return self._dyn.reading(P, sol).in_contact
+        return self._dyn.summary(P, sol).in_contact
 
-    def reading(self) -> ContactReading:
+    def summary(self) -> ContactSummary:
         """In contact, penetration, normal force and friction now (with the applied torque)."""
-        return self._dyn.reading(*self.evaluate(self._tau))
+        return self._dyn.summary(*self.evaluate(self._tau))
 
     def remove_surface(self) -> None:
         self._dyn.remove_surface()
