@@ -473,8 +473,7 @@ class Simulator:
         self._check_compliant_step(P)
         ctrl = self._ctrl
         if self._mode == "sampled" and self._dyn.compliant and self._stiffness_check:
-            cm = self._dyn.contact
-            assert isinstance(cm, CompliantContact)
+            cm = cast(CompliantContact, self._dyn.contact)
             ctrl.check_sampled_stability(  # type: ignore[call-arg,unused-ignore]
                 self._Tc, stiffness=cm.stiffness, damping=cm.damping, q=q
             )

@@ -48,6 +48,9 @@ measured wrench, ``tau = tau_free + B omega_c`` (eqn 4.24), gives
 ``(A_R C) lambda_R = rhs_R - A_R a_0`` (Schur complement; not symmetric with friction), which
 is solved exactly.
 
+A rigid surface row that pulls (``lambda_i > 0``, reported by the contact check) would get
+a friction of the opposite sign from this linear law; the check reports it first.
+
 **Moving surfaces** (:class:`~motionforce.constraints.Moving`): the slip is relative to the
 velocity of the surface point under the end-effector origin, from the outermost motion
 ``M_s(t)``; other time-varying constraints slip relative to the world.
@@ -59,7 +62,7 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal, NamedTuple
+from typing import Literal, NamedTuple, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -418,6 +421,7 @@ class ContactDynamics:
         inv_g = 1.0 / np.maximum(g, 1e-12)
         depth = -h * inv_g
         fr = self._friction
+        vt = inv_nrm = None
         if fr is not None:
             v_rel = st.twist6[:3]
             mv = self._moving
@@ -427,10 +431,8 @@ class ContactDynamics:
             n = Gl * inv_g[:, None]
             vt = v_rel - np.outer(n @ v_rel, n)  # (m, 3) sliding velocity per row
             inv_nrm = 1.0 / np.sqrt(np.einsum("ij,ij->i", vt, vt) + fr.slip_velocity**2)
-        if not self._contact.compliant:
-            if fr is None:  # pragma: no cover - the plain path handles it
-                return PlantTerms(t, st.H, Minv, st.position, A, rhs, G_w, h, hdot, A, rhs,
-                                  G_w.T, A, depth=depth)  # fmt: skip
+        if not self._contact.compliant and fr is not None and vt is not None:
+            # (a rigid contact comes here only with friction: the plain path has none)
             # F[:, j] = mu g_j s_j on surface rows; f_0 = -b sum_j v_t,j
             F = (vt * (self._mu_uni * g * inv_nrm)[:, None]).T
             f0 = -fr.viscous * (self._uni_f @ vt)
@@ -440,13 +442,12 @@ class ContactDynamics:
                 t, st.H, Minv, st.position, A, rhs, G_w, h, hdot, A, rhs, W, Abar,
                 tau0=J_lin.T @ f0, w0=-(self._E_w @ f0), F=F, f0=f0, depth=depth,
             )  # fmt: skip
-        cm = self._contact
-        assert isinstance(cm, CompliantContact)
+        cm = cast(CompliantContact, self._contact)
         # Kelvin-Voigt on surface rows: F_i = max(0, k d_i + c d_i'), d_i = -h_i / g_i
         force = self._uni_f * np.maximum(0.0, (cm.stiffness * depth - cm.damping * hdot * inv_g))
         lam_known = -force * inv_g
         f0 = np.zeros(3)
-        if fr is not None:
+        if fr is not None and vt is not None:
             touching = (force > 0.0).astype(float)
             f0 = -(fr.mu * force * inv_nrm) @ vt - fr.viscous * (touching @ vt)
         R = self._rigid
@@ -604,8 +605,7 @@ class ContactDynamics:
         S = self._soft
         if not S.size:
             return
-        cm = self._contact
-        assert isinstance(cm, CompliantContact)
+        cm = cast(CompliantContact, self._contact)
         A_S = P.A[S]
         g2 = np.einsum("ij,ij->i", P.G_w[S][:, : min(3, self._k)], P.G_w[S][:, : min(3, self._k)])
         inv_m = np.einsum("ij,jk,ik->i", A_S, P.Minv, A_S) / np.where(g2 > 1e-24, g2, 1.0)
@@ -680,7 +680,9 @@ class PinocchioPlant:
             :class:`~motionforce.contact_models.CompliantContact`.
         friction: :class:`~motionforce.contact_models.Friction` or None.
         step: largest RK4 step, s, > 0: :meth:`advance` takes ``ceil(duration / step)``
-            equal steps. With a compliant contact it must resolve the spring (checked).
+            equal steps. With a compliant contact it must keep RK4 stable on the spring:
+            checked at the first :meth:`advance` with each step length (after a
+            :meth:`reset`), at the configuration then.
         baumgarte: stabilisation rate of the rigid rows, 1/s, >= 0.
         torque_limits: ``"clip"`` (default): the torque is clipped to the URDF's effort
             limits; ``"ignore"``: applied as given.
