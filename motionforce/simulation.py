@@ -130,8 +130,9 @@ _OPT = SimulationOptionError
 class Simulator:
     """Simulate a controller against the constrained plant (see the module docstring).
 
-    The simulator owns the plant: its own :class:`~motionforce.RobotState` (and
-    ``pinocchio.Data``) of the plant robot, where it factorises the mass matrix. It reads the
+    The simulator owns the plant, a :class:`~motionforce.plants.pinocchio.PinocchioPlant`
+    with its own :class:`~motionforce.RobotState` (and ``pinocchio.Data``) of the plant robot,
+    where it factorises the mass matrix. It reads the
     controller only through its public API and never writes the controller's state or Data.
     When the plant is the controller's robot and the surface the controller's, the terms the
     controller has just computed at the same ``(q, v, t)`` are read instead of computed
