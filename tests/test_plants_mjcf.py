@@ -184,6 +184,25 @@ def test_the_height_field_is_the_rolling_ball_offset_of_a_tilted_floor() -> None
         assert 2.0 - dist == pytest.approx(expected, abs=5e-6)
 
 
+def test_a_symbolic_height_surface_gives_the_same_height_field_as_the_function_one() -> None:
+    # the same floor written as a CasADi expression: the generated MJCF is identical
+    pytest.importorskip("casadi")
+    from motionforce.constraints import SymbolicConstraint
+
+    a, b, c0 = 0.2, -0.1, 0.3
+    hf = HeightField(lambda x, y: a * x + b * y + c0, (0.2, 0.6), (-0.2, 0.1), 2e-3)
+    numeric = FunctionConstraint(
+        lambda pl, t: pl.translation[2] - (a * pl.translation[0] + b * pl.translation[1] + c0),
+        1,
+        stationary=True,
+    )
+    symbolic = SymbolicConstraint(lambda p, R, t: p[2] - (a * p[0] + b * p[1] + c0))
+    robot = _robot("panda")
+    xml_numeric = build_mjcf(robot, numeric, ToolSphere(0.015), heightfield=hf).xml
+    xml_symbolic = build_mjcf(robot, symbolic, ToolSphere(0.015), heightfield=hf).xml
+    assert xml_symbolic == xml_numeric
+
+
 def test_a_height_field_that_is_not_the_constraint_is_refused() -> None:
     floor = FunctionConstraint(lambda pl, t: pl.translation[2] - 0.3, 1, stationary=True)
     hf = HeightField(lambda x, y: 0.31 + 0 * x, (0.0, 0.1), (0.0, 0.1), 1e-2)

@@ -53,6 +53,7 @@ from ..constraints import (
     Plane,
     Sphere,
     Stack,
+    SymbolicConstraint,
 )
 from ..constraints.motion import RigidMotion
 from ..errors import PlantModelError, PlantOptionError
@@ -256,7 +257,7 @@ def _surface_of(
             ],
             [],
         )
-    if isinstance(c, FunctionConstraint):
+    if isinstance(c, (FunctionConstraint, SymbolicConstraint)):
         if heightfield is None:
             raise PlantModelError(
                 f"{c!r} is a user function: MuJoCo needs its geometry. If it is a height "
@@ -267,11 +268,14 @@ def _surface_of(
     raise PlantModelError(
         f"the MuJoCo plant has no geometry for {type(c).__name__} ({c!r}); supported: Plane, "
         "Sphere, Cylinder and Circle (outside), FlatFaceOnPlane and Stacks of one surface with "
-        "orientation rows, Moving of those, and FunctionConstraint with a HeightField."
+        "orientation rows, Moving of those, and FunctionConstraint or SymbolicConstraint with a "
+        "HeightField."
     )
 
 
-def _heightfield_surface(c: FunctionConstraint, hf: HeightField, d: float) -> _Surface:
+def _heightfield_surface(
+    c: FunctionConstraint | SymbolicConstraint, hf: HeightField, d: float
+) -> _Surface:
     x, y = hf.grid()
     Z = hf.sample(x, y)
     # the constraint must be this height function: check a sub-grid of points
@@ -391,7 +395,7 @@ def build_mjcf(
       acceleration applied as a force, so that the body keeps to it within the step; not a
       mocap body, which makes a moving contact chatter); a moving plane is a box (MuJoCo
       allows planes only in static bodies);
-    * ``FunctionConstraint`` with ``heightfield``: a MuJoCo height field
+    * ``FunctionConstraint`` or ``SymbolicConstraint`` with ``heightfield``: a MuJoCo height field
       (:class:`HeightField`); any other user function raises.
 
     Args:
