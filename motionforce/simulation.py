@@ -396,7 +396,9 @@ class Simulator:
             q0, v0: the initial state (nq,), (nv,); it must satisfy the constraint
                 (``ConstraintManifold.project`` gives one). Omit both to start from the motion
                 reference at ``t0`` projected onto the surface (``controller.manifold.project``),
-                or the reference itself without a surface.
+                or the reference itself without a surface. With a ``CompliantContact`` only
+                the rigid (bilateral) rows must hold: the tool may start above the surface
+                (or in it, on the spring).
             t_final: the end time, s (required; after ``t0`` by at least one step).
             t0: the start time, s.
             progress: show a tqdm progress bar; ``None`` (default): only for long runs
@@ -408,7 +410,11 @@ class Simulator:
             SimulationOptionError: a missing or bad ``t_final``, ``t0``, ``log_every`` or
                 ``progress``; a span shorter than one step; only one of ``q0``, ``v0``.
             ShapeError / NonFiniteError: a bad ``q0`` or ``v0``.
-            ContactLostError: an initial state off the surface; see ``contact_check``.
+            ContactLostError: an initial state off the surface (rigid rows); see
+                ``contact_check`` (a lost rigid contact, a compliant contact's lift-off).
+            SimulationOptionError: also a step beyond RK4's stability on a compliant
+                contact's spring at the start state (the message gives the largest stable
+                step).
             SimulationError: singular constrained dynamics, a diverging simulation.
         """
         r = self._plant
