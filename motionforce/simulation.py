@@ -16,8 +16,8 @@ state), so the KKT system keeps its size with friction columns added to ``A'`` a
 solved exactly. ``contact=CompliantContact(stiffness, damping)`` replaces the surface rows
 by unilateral Kelvin-Voigt springs (lift-off, re-contact, an approach from above); the
 bilateral rows stay rigid. The law and its derivation are in
-:mod:`motionforce.plants.pinocchio` (:class:`~motionforce.plants.pinocchio.ContactDynamics`),
-written once for both modes.
+:mod:`motionforce.plants.contact_dynamics` (``ContactDynamics``), written once for both
+modes.
 
 Two modes:
 
@@ -72,7 +72,8 @@ from .errors import (
 )
 from .log import LogBuffer, SimulationLog, logged_rows
 from .manifold import ConstraintManifold
-from .plants.pinocchio import ContactSolution, LiftOffCounter, PinocchioPlant, PlantTerms
+from .plants.contact_dynamics import ContactSolution, LiftOffCounter, PlantTerms
+from .plants.pinocchio import PinocchioPlant
 from .robot import Robot
 
 __all__ = ["Simulator"]
