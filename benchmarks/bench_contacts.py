@@ -40,8 +40,8 @@ def _robots() -> dict[str, tuple[Robot, np.ndarray]]:
 
 
 def _per_eval(robot: Robot, q: np.ndarray, kwargs: dict[str, object], n: int) -> float:
-    n = np.array([0.0, 1.0, 0.0]) if robot.workspace == ("x", "y") else np.array([0.0, 0.0, 1.0])
-    plane = Plane(robot.state_at(q).position - 1e-5 * n, n)  # the tool 10 um into it
+    up = np.array([0.0, 1.0, 0.0]) if robot.workspace == ("x", "y") else np.array([0.0, 0.0, 1.0])
+    plane = Plane(robot.state_at(q).position - 1e-5 * up, up)  # the tool 10 um above it
     plant = PinocchioPlant(robot, plane, step=1e-4, contact_check="ignore", **kwargs)  # type: ignore[arg-type]
     v = np.full(robot.nv, 0.01)
     best = np.inf
