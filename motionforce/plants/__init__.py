@@ -1,4 +1,8 @@
-"""Plants other than the package's own constrained-dynamics Simulator.
+"""The plants a controller runs against: the package's own and an independent engine.
+
+:class:`PinocchioPlant` (:mod:`motionforce.plants.pinocchio`) is the package's own plant:
+rigid or compliant contact, friction (:mod:`motionforce.contact_models`), the law in
+:mod:`motionforce.plants.contact_dynamics`; the :class:`~motionforce.Simulator` steps it.
 
 :mod:`motionforce.plants.mujoco` runs a controller against MuJoCo, an independent physics
 engine with compliant contact, friction and sensors (install ``motionforce[mujoco]``). Its
@@ -22,6 +26,7 @@ __all__ = [
     "MjcfModel",
     "MujocoLog",
     "MujocoPlant",
+    "PinocchioPlant",
     "Plant",
     "ToolFace",
     "ToolSphere",
@@ -31,6 +36,7 @@ __all__ = [
 ]
 
 _LAZY = {
+    "PinocchioPlant": "pinocchio",
     "MujocoLog": "mujoco",
     "MujocoPlant": "mujoco",
     "run_on_mujoco": "mujoco",
