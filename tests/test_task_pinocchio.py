@@ -11,11 +11,10 @@ import numpy as np
 import pytest
 from test_task import FORCE, SPEED, small_task
 
+from motionforce.contact_models import CompliantContact
 from motionforce.errors import ContactLossWarning
+from motionforce.plants.pinocchio import PinocchioPlant
 from motionforce.task import ContactTask, Phase, run_task
-
-PinocchioPlant = pytest.importorskip("motionforce.plants.pinocchio").PinocchioPlant
-CompliantContact = pytest.importorskip("motionforce.contact_models").CompliantContact
 
 K = 1e5  # N/m
 
