@@ -10,7 +10,7 @@ applications (the paper reproduction, the worked examples' runner, the command l
 :mod:`motionforce.apps`, which this library never imports.
 """
 
-from . import constraints, conventions, errors, paths, timing
+from . import constraints, conventions, errors, force_loop, friction, paths, timing
 from ._version import __version__
 from .control_output import ControlOutput
 from .controller import MotionForceController
@@ -21,6 +21,8 @@ from .errors import (
     SampledForceLoopWarning,
 )
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
+from .force_loop import SampledForceLoop, largest_stable_kf, sampled_force_loop
+from .friction import CoulombViscous, FrictionEstimator
 from .gains import Gains
 from .log import SimulationLog
 from .lti import lti_error_solution
@@ -44,9 +46,11 @@ __all__ = [
     "ConstraintForce",
     "ConstraintManifold",
     "ControlOutput",
+    "CoulombViscous",
     "FixedJoint",
     "ForceReference",
     "ForceReferenceWarning",
+    "FrictionEstimator",
     "Gains",
     "JointFunction",
     "JointSample",
@@ -59,6 +63,7 @@ __all__ = [
     "Partition",
     "Robot",
     "RobotState",
+    "SampledForceLoop",
     "SampledForceLoopWarning",
     "SimulationLog",
     "Simulator",
@@ -70,9 +75,13 @@ __all__ = [
     "constraints",
     "conventions",
     "errors",
+    "force_loop",
+    "friction",
+    "largest_stable_kf",
     "lti_error_solution",
     "paths",
     "planar_arm_urdf",
+    "sampled_force_loop",
     "sampled_force_loop_pole",
     "timing",
 ]

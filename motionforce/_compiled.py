@@ -2,7 +2,8 @@
 
 The extension is built at install time when a C++ compiler is available (``setup.py``) and
 used by :meth:`MotionForceController.compute` for the case it covers (a :class:`Plane`,
-6-D workspace, ``nq == nv``, :class:`ConstraintForce`, scalar ``K_F``, no force integral).
+6-D workspace, ``nq == nv``, :class:`ConstraintForce`, scalar ``K_F``, no force integral,
+no torque limits, ``friction`` ``"measured"`` or None; it declines every other option).
 It is used only when it was compiled against the ``pin`` release imported now (the
 libraries carry no ABI version). Set ``MOTIONFORCE_NO_COMPILED=1`` to always use the Python
 step, which is the reference implementation.

@@ -5,6 +5,18 @@ one, and :attr:`~motionforce.MotionForceController.last_output` keeps the last o
 :meth:`~motionforce.MotionForceController.compute`. The torque is affine in the measured
 wrench (eqn 4.24), so a simulator can close the force loop exactly. Shapes and frames per
 :mod:`motionforce.conventions`.
+
+**Torque limits** (controller option ``torque_limits``). When the affine torque
+``tau_free + wrench_gain @ omega_c`` exceeds the effort limits ``L``, :meth:`ControlOutput.torque`
+applies the saturation rule: the torque is split into the motion part ``tau_m = D J_g u``
+(the feedback-and-feed-forward acceleration of the independent coordinates) and the rest
+(``H``, the drift ``D (Jdot_g qd1 + d gbar/dt)``, the force loop and the friction
+compensation), and the motion part is scaled by the largest ``s`` in ``[0, 1]`` with
+``|tau - (1 - s) tau_m| <= L`` in every joint. If even ``s = 0`` does not fit in a joint,
+``s`` is the largest value that fits in the other joints and the result is clipped to
+``L`` (``clipped``). The force loop therefore keeps its authority as long as it can. The
+torque is then no longer affine in the wrench: a simulator that closes the force loop
+through ``wrench_gain`` must re-solve with :meth:`torque`'s result (``saturated``).
 """
 
 from __future__ import annotations
@@ -40,6 +52,12 @@ class ControlOutput:
         wrench_desired: ``Pi_f omega_cD`` (k,).
         wrench_desired_raw: ``omega_cD`` as the reference gave it (k,).
         manifold: the manifold terms (None in free motion).
+        tau_motion: ``D J_g u`` (nv,), the part the saturation rule scales (None without
+            torque limits).
+        limits: the effort limits (nv,), N m / N (inf: none), or None.
+        saturation: the motion scale ``s`` of the last :meth:`torque` call (1: not saturated).
+        saturated: the last :meth:`torque` call hit the limits (``s < 1`` or clipped).
+        clipped: the last :meth:`torque` call had to clip (even ``s = 0`` did not fit).
     """
 
     t: float
@@ -54,10 +72,39 @@ class ControlOutput:
     wrench_desired: FloatArray
     wrench_desired_raw: FloatArray
     manifold: ManifoldState | None
+    tau_motion: FloatArray | None = None
+    limits: FloatArray | None = None
+    saturation: float = 1.0
+    saturated: bool = False
+    clipped: bool = False
 
     def torque(self, wrench: FloatArray) -> FloatArray:
-        """``tau`` for the measured wrench ``omega_c`` (k,)."""
-        return np.asarray(self.tau_free + self.wrench_gain @ wrench, dtype=float)
+        """``tau`` for the measured wrench ``omega_c`` (k,), with the saturation rule of the
+        module docstring when the controller has torque limits (sets :attr:`saturation`,
+        :attr:`saturated`, :attr:`clipped`)."""
+        tau = np.asarray(self.tau_free + self.wrench_gain @ wrench, dtype=float)
+        L = self.limits
+        if L is None:
+            return tau
+        if bool(np.all(np.abs(tau) <= L)):
+            self.saturation, self.saturated, self.clipped = 1.0, False, False
+            return tau
+        b = self.tau_motion if self.tau_motion is not None else np.zeros_like(tau)
+        a = tau - b  # the part kept whole
+        fits = np.abs(a) <= L
+        s = 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            hi = np.where(b > 0, (L - a) / b, np.where(b < 0, (-L - a) / b, np.inf))
+        if np.any(fits):
+            s = float(min(1.0, max(0.0, float(np.min(hi[fits])))))
+        else:
+            s = 0.0
+        out = a + s * b
+        clipped = not bool(np.all(fits))
+        if clipped:
+            out = np.clip(out, -L, L)
+        self.saturation, self.saturated, self.clipped = s, True, clipped
+        return out
 
     def force_error(self, wrench: FloatArray) -> FloatArray:
         """``Pi_f omega_cD - Pi_f omega_c`` (k,)."""

@@ -5,7 +5,8 @@ For ``n`` joints, ``m`` constraint equations and ``l = n - m`` independent coord
 
     u   = q1D_dd + K_P e + K_D e_d + K_I int e,       e = q1D - q1          (eqn 4.17)
     tau = D (J_g u + Jdot_g qd1 + d gbar/dt) + H
-          + J_E' Pi_f { omega_cD + K_F (omega_cD - Pi_f omega_c) }          (eqns 4.24, 16')
+          + J_E' Pi_f { omega_cD + K_F (omega_cD - Pi_f omega_c) + K_FI int (...) }
+          + J_E' Pi_m omega_c                                     (eqns 4.24, 16'; issue 13)
 
 With an exact model and a stiff contact, ``e'' + K_D e' + K_P e + K_I int e = 0``
 (eqn 4.20, decoupled, LTI, poles assignable: :meth:`Gains.from_poles`) and the contact
@@ -16,7 +17,13 @@ wrench tracks ``omega_cD`` with error ``(omega_cD - omega_c)`` decaying through 
 The measured wrench ``omega_c`` is the wrench the end-effector exerts ON the surface,
 workspace components, ``LOCAL_WORLD_ALIGNED`` axes (:mod:`motionforce.conventions`). It is
 projected on the force subspace before use, so friction and noise in motion directions do
-not enter the force loop (eqn 4.6).
+not enter the force loop (eqn 4.6). Its motion-subspace part ``Pi_m omega_c`` (friction,
+any tangential wrench) is compensated by the last term (``friction="measured"``, the
+default; :mod:`motionforce.friction` for the derivation and the model-based alternative).
+On a frictionless rigid contact ``Pi_m omega_c = 0`` and the law is the paper's.
+
+**Torque limits** (``torque_limits``): the motion part ``D J_g u`` is scaled down until
+the torque fits (:mod:`motionforce.control_output`); the integrals stop while saturated.
 
 **Sampled time.** With the wrench measured at each sample of a digital loop (period
 ``T``), the force error is multiplied by ``-K_F`` every period: ``K_F >= 1`` is unstable
@@ -44,11 +51,15 @@ from .control_output import ControlOutput
 from .errors import (
     ConstraintError,
     ForceReferenceWarning,
+    FrictionModelError,
     GainError,
     InvalidReferenceError,
     SampledForceLoopWarning,
+    TorqueLimitError,
 )
-from .filters import LowPassWrenchFilter, sampled_force_loop_pole
+from .filters import LowPassWrenchFilter
+from .force_loop import SampledForceLoop, sampled_force_loop
+from .friction import CoulombViscous, FrictionEstimator
 from .gains import Gains
 from .manifold import ConstraintManifold, ManifoldState
 from .references import (
@@ -93,10 +104,21 @@ class MotionForceController:
         control_period: the sampling period (s) you will call :meth:`compute` at, if any;
             with ``K_F >= 1`` and no filter this warns (see the module docstring).
         manifold_options: keyword arguments for :class:`ConstraintManifold`.
+        friction: compensation of the motion-subspace part of the contact wrench
+            (:mod:`motionforce.friction`): ``"measured"`` (default) adds
+            ``J_E' Pi_m omega_c`` with the measured wrench; a
+            :class:`~motionforce.friction.CoulombViscous` (coefficients given) or a
+            :class:`~motionforce.friction.FrictionEstimator` (estimated online in
+            :meth:`compute`) adds the model's friction feed-forward instead; ``None``:
+            none (the paper's law).
+        torque_limits: effort limits of the saturation rule (:mod:`motionforce.control_output`):
+            ``None`` (default: no limits), ``"urdf"`` (the model's ``effortLimit``; entries
+            <= 0 mean none), or one value per joint (nv,), N m / N, > 0 (``inf``: none).
         compiled: use the compiled step (:mod:`motionforce._compiled`) in :meth:`compute`
             for the case it covers: a :class:`~motionforce.constraints.Plane`, 6-D
             workspace, ``nq == nv``, :class:`~motionforce.references.ConstraintForce`,
-            scalar ``K_F``, no force integral. ``None`` (default): when available and
+            scalar ``K_F``, no force integral, ``friction`` ``"measured"`` or None, no
+            torque limits. ``None`` (default): when available and
             applicable; ``False``: never; ``True``: required (raises if it cannot be used).
             Both steps give the same torque to round-off; the Python one handles every
             step the compiled one declines (a re-partition, a singular partition).
@@ -107,6 +129,8 @@ class MotionForceController:
         InvalidReferenceError: a motion or force reference of the wrong type, a
             ``ConstraintForce`` whose magnitudes do not match ``m``, a ``TaskReference`` on
             another constraint.
+        FrictionModelError: a bad ``friction`` option.
+        TorqueLimitError: bad ``torque_limits``.
     """
 
     def __init__(
@@ -122,6 +146,8 @@ class MotionForceController:
         wrench_filter: LowPassWrenchFilter | None = None,
         control_period: float | None = None,
         manifold_options: dict[str, Any] | None = None,
+        friction: str | CoulombViscous | FrictionEstimator | None = "measured",
+        torque_limits: str | npt.ArrayLike | None = None,
         compiled: bool | None = None,
     ) -> None:
         if not isinstance(motion, MotionReference):
@@ -158,6 +184,8 @@ class MotionForceController:
             )
         if compiled not in (None, True, False):
             raise InvalidReferenceError(f"compiled must be None, True or False, got {compiled!r}.")
+        measured, model_friction = self._check_friction(friction, constraint)
+        limits = self._check_limits(torque_limits, robot)
         self._robot = robot
         self._model = robot.model
         self._state: RobotState = robot.create_state()
@@ -193,9 +221,32 @@ class MotionForceController:
         self._kfi = gains.kfi if gains.kfi.size == self._k else np.full(self._k, gains.kfi[0])
         self._kf_scalar = float(gains.kf[0]) if gains.kf.size == 1 else None
         self._has_kfi = bool(np.any(self._kfi))
+        self._kfi_limit = gains.kfi_limit
+        with np.errstate(divide="ignore"):
+            self._w_lim = np.where(self._kfi > 0, gains.kfi_limit / self._kfi, np.inf)
+        self._clamp_w = self._has_kfi and math.isfinite(gains.kfi_limit)
+        self._measured = measured and self._manifold is not None
+        self._eye_k = np.eye(self._k)
+        self._model_friction = model_friction if self._manifold is not None else None
+        self._estimator = model_friction if isinstance(model_friction, FrictionEstimator) else None
+        self._limits = limits
+        self._lin = np.flatnonzero(robot.workspace_rows < 3)
+        self._surface_rows = (
+            np.flatnonzero(np.array(self._manifold.constraint.unilateral, dtype=bool))
+            if self._manifold is not None
+            else np.zeros(0, dtype=int)
+        )
+        if self._model_friction is not None and (self._surface_rows.size == 0 or not self._lin.size):
+            raise FrictionModelError(
+                f"friction={type(model_friction).__name__} needs a surface (unilateral) row in "
+                f"the constraint and linear workspace axes; "
+                f"{type(self._manifold.constraint).__name__} has none. Use "  # type: ignore[union-attr]
+                "friction='measured' (any constraint) or None."
+            )
+        self._aux_state: RobotState | None = None
         self._integral = np.zeros(self._nv)
         self._force_integral = np.zeros(self._k)
-        self._last: tuple[float, FloatArray, FloatArray] | None = None
+        self._last: tuple[float, FloatArray, FloatArray, bool] | None = None
         self._last_output: ControlOutput | None = None
         self._pending: tuple[float, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         self._warned_projection = False
@@ -231,6 +282,56 @@ class MotionForceController:
                 "motion, force, gains)."
             )
         return cls(task.robot, task.constraint, task, force, gains, **kwargs)
+
+    @staticmethod
+    def _check_friction(
+        friction: Any, constraint: Constraint | None
+    ) -> tuple[bool, CoulombViscous | FrictionEstimator | None]:
+        """``(measured, model)`` from the ``friction`` option (see the class docstring)."""
+        if friction is None:
+            return False, None
+        if isinstance(friction, str) and friction == "measured":
+            return True, None
+        if isinstance(friction, (CoulombViscous, FrictionEstimator)):
+            return False, friction
+        raise FrictionModelError(
+            f"friction must be 'measured', None, a motionforce.friction.CoulombViscous or a "
+            f"FrictionEstimator, got {friction!r}; e.g. friction='measured' (compensate the "
+            "measured tangential wrench) or friction=CoulombViscous(0.1, viscous=2.0)."
+        )
+
+    @staticmethod
+    def _check_limits(torque_limits: Any, robot: Robot) -> FloatArray | None:
+        """The effort limits (nv,) of the ``torque_limits`` option, or None."""
+        if torque_limits is None:
+            return None
+        nv = robot.nv
+        if isinstance(torque_limits, str):
+            if torque_limits != "urdf":
+                raise TorqueLimitError(
+                    f"torque_limits must be None, 'urdf' or {nv} limits (N m / N), got "
+                    f"{torque_limits!r}; e.g. torque_limits='urdf' for the model's effortLimit."
+                )
+            eff = np.array(robot.model.effortLimit, dtype=float)[:nv]
+            lim = np.where(eff > 0, eff, np.inf)
+            if not np.any(np.isfinite(lim)):
+                raise TorqueLimitError(
+                    f"torque_limits='urdf' but the model of {robot.name!r} has no effort limit "
+                    f"(effortLimit = {eff.tolist()}); give the limits as an array of {nv} values."
+                )
+        else:
+            try:
+                lim = np.array(torque_limits, dtype=float)
+            except (TypeError, ValueError):
+                lim = np.array([np.nan])
+            if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
+                raise TorqueLimitError(
+                    f"torque_limits must be {nv} numbers > 0 (N m / N; inf for none), got "
+                    f"{torque_limits!r}; e.g. torque_limits='urdf' or np.full({nv}, 80.0)."
+                )
+        lim = lim.copy()
+        lim.flags.writeable = False
+        return lim
 
     @staticmethod
     def _check_constraint_force(force: ConstraintForce, man: ConstraintManifold) -> None:
@@ -325,6 +426,10 @@ class MotionForceController:
             why = "the compiled step needs a ConstraintForce force reference"
         elif kf is None or self._has_kfi:
             why = "the compiled step needs a scalar K_F and no force integral"
+        elif self._limits is not None:
+            why = "the compiled step does not implement torque limits"
+        elif self._model_friction is not None:
+            why = "the compiled step does not implement the model-based friction feed-forward"
         if (
             why is not None
             or module is None
@@ -347,6 +452,7 @@ class MotionForceController:
             float(kf),
             man.repartition_threshold,
             man.singular_threshold,
+            bool(self._measured),
         )
         self._fast_force = float(force.magnitudes[0])
         self._zero_nv, self._zero_6 = np.zeros(self._nv), np.zeros(6)
@@ -400,24 +506,112 @@ class MotionForceController:
         self._pending = None
         if self._filter is not None:
             self._filter.reset()
+        if self._estimator is not None:
+            self._estimator.reset()
 
-    def check_sampled_stability(self, period: float) -> float:
-        """Warn if the sampled force loop at this period is unstable; return its pole."""
+    def check_sampled_stability(
+        self,
+        period: float,
+        *,
+        stiffness: float | None = None,
+        damping: float = 0.0,
+        q: npt.ArrayLike | None = None,
+    ) -> SampledForceLoop:
+        """The sampled force loop at this period (:mod:`motionforce.force_loop`); warns
+        (:class:`~motionforce.errors.SampledForceLoopWarning`) only where it is predicted
+        unstable.
+
+        Args:
+            period: the control period ``T``, s.
+            stiffness: the contact stiffness ``k`` along the surface normals, N/m; None
+                (unknown): the stiff limit, where ``K_F < 1`` (with no filter) is the rule.
+            damping: the contact damping ``c``, N s/m.
+            q: the configuration (nq,) at which the effective mass
+                ``m_eff = 1 / (n' J_E D^-1 J_E' n)`` is computed (default: the last
+                evaluated state, else the robot's ``q_ref``); used only with ``stiffness``.
+
+        Returns:
+            The :class:`~motionforce.force_loop.SampledForceLoop` of the least stable
+            constraint row (the surface rows get ``stiffness``; orientation rows the stiff
+            limit). In free motion, the stiff-limit record of ``K_F`` (no warning).
+
+        Raises:
+            GainError: a bad ``period``, ``stiffness`` or ``damping``.
+            ShapeError / NonFiniteError: a bad ``q``.
+        """
         period = as_real(period, "period", error=GainError)
+        if not period > 0:
+            raise GainError(
+                f"period must be > 0 s, got {period!r}; e.g. 0.001 for a 1 kHz loop."
+            )
         alpha = 1.0 if self._filter is None else self._filter.alpha
-        kf = float(np.max(self._kf)) if self._k else 0.0
-        pole = sampled_force_loop_pole(kf, alpha)
-        if abs(pole) >= 1.0 and self._manifold is not None:
+        man = self._manifold
+        kf_max = float(np.max(self._kf)) if self._k else 0.0
+        kfi_max = float(np.max(self._kfi)) if self._k else 0.0
+        if man is None:
+            return sampled_force_loop(period, kf_max, kfi=kfi_max, alpha=alpha)
+        if stiffness is None:
+            rec = sampled_force_loop(period, kf_max, kfi=kfi_max, alpha=alpha, damping=damping)
+        else:
+            rec = self._compliant_loop(period, stiffness, damping, q, alpha)
+        if not rec.stable:
+            where = (
+                "a rigid contact (stiff limit)"
+                if rec.stiffness is None
+                else f"a contact of stiffness {rec.stiffness:.3g} N/m, damping "
+                f"{rec.damping:.3g} N s/m, effective mass {rec.effective_mass:.3g} kg"
+            )
             warnings.warn(
-                f"sampled force loop (period {period} s) with K_F = {kf} and filter alpha = "
-                f"{alpha}: the force error is multiplied by {pole:.3g} each period, so it "
-                f"{'does not decay' if abs(pole) == 1.0 else 'diverges'}. Use K_F < 1 or a "
-                f"LowPassWrenchFilter with alpha < {2.0 / (1.0 + kf):.3g} "
-                "(LowPassWrenchFilter.deadbeat(K_F) cancels the pole).",
+                f"sampled force loop (period {period} s) with K_F = {rec.kf:.3g}, K_FI = "
+                f"{rec.kfi:.3g} 1/s and filter alpha = {alpha} on {where}: spectral radius "
+                f"{rec.spectral_radius:.4g} >= 1, the force error "
+                f"{'does not decay' if rec.spectral_radius == 1.0 else 'diverges'}. The "
+                f"largest stable K_F there is {rec.max_stable_kf:.3g}; lower K_F, or use a "
+                f"LowPassWrenchFilter (LowPassWrenchFilter.deadbeat(K_F) on a rigid contact).",
                 SampledForceLoopWarning,
                 stacklevel=3,
             )
-        return pole
+        return rec
+
+    def _compliant_loop(
+        self, period: float, stiffness: float, damping: float, q: Any, alpha: float
+    ) -> SampledForceLoop:
+        man = self._manifold
+        assert man is not None
+        if self._aux_state is None:
+            self._aux_state = self._robot.create_state()
+        if q is not None:
+            q_at = as_vector(q, self._nq, "q", hint=self._hint_q)
+        elif self._last is not None:
+            q_at = self._state.q.copy()
+        else:
+            q_at = np.array(self._robot.q_ref, dtype=float)
+        st = self._aux_state.update(q_at, np.zeros(self._nv))
+        t = self._last[0] if self._last is not None else float(getattr(self._motion, "t0", 0.0))
+        ms = man.evaluate(st, t, commit=False)
+        Minv = st.J_E @ np.linalg.solve(st.D, st.J_E.T)
+        surface = set(self._surface_rows.tolist())
+        worst: SampledForceLoop | None = None
+        for i, g in enumerate(ms.G_w):
+            n = g / np.linalg.norm(g)
+            kf_n = float(n @ (self._kf * n))
+            kfi_n = float(n @ (self._kfi * n))
+            if i in surface:
+                rec = sampled_force_loop(
+                    period,
+                    kf_n,
+                    stiffness=stiffness,
+                    damping=damping,
+                    effective_mass=1.0 / float(n @ Minv @ n),
+                    kfi=kfi_n,
+                    alpha=alpha,
+                )
+            else:
+                rec = sampled_force_loop(period, kf_n, kfi=kfi_n, alpha=alpha)
+            if worst is None or rec.spectral_radius > worst.spectral_radius:
+                worst = rec
+        assert worst is not None
+        return worst
 
     # ------------------------------------------------------------------ the law
     def evaluate(
@@ -493,6 +687,8 @@ class MotionForceController:
                 wrench_desired=np.zeros(self._k),
                 wrench_desired_raw=np.zeros(self._k),
                 manifold=None,
+                tau_motion=None if self._limits is None else tau_free - H,
+                limits=self._limits,
             )
         ms = man.evaluate(state, t, commit=False)
         accel = ms.accel_drift if self._surface_terms else self._frozen_drift(man, state, ms, t)
@@ -519,17 +715,28 @@ class MotionForceController:
         J_E = state.J_E
         if self._kf_scalar is not None:
             # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
-            f0 = (1.0 + self._kf_scalar) * w_des
+            kf = self._kf_scalar
+            f0 = (1.0 + kf) * w_des
             if self._has_kfi:
-                f0 = f0 + Pi_f @ (self._kfi * (Pi_f @ Wi))
+                f0 = f0 + Pi_f @ self._integral_term(Pi_f @ Wi)
             tau_free = D @ qdd + H + J_E.T @ f0
-            wrench_gain = (-self._kf_scalar) * (J_E.T @ Pi_f)
+            if self._measured:
+                # J_E' (Pi_m - K_F Pi_f) = J_E' (I - (1 + K_F) Pi_f)
+                wrench_gain = J_E.T @ (self._eye_k - (1.0 + kf) * Pi_f)
+            else:
+                wrench_gain = (-kf) * (J_E.T @ Pi_f)
         else:
             f0 = (1.0 + self._kf) * w_des
             if self._has_kfi:
-                f0 = f0 + self._kfi * (Pi_f @ Wi)
+                f0 = f0 + self._integral_term(Pi_f @ Wi)
             tau_free = D @ qdd + H + J_E.T @ (Pi_f @ f0)
             wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
+            if self._measured:
+                wrench_gain += J_E.T @ ms.Pi_m
+        if self._model_friction is not None:
+            tau_free, wrench_gain = self._friction_feedforward(
+                state, ms, tau_free, wrench_gain
+            )
         return ControlOutput(
             t=t,
             tau_free=tau_free,
@@ -543,7 +750,68 @@ class MotionForceController:
             wrench_desired=w_des,
             wrench_desired_raw=w_raw,
             manifold=ms,
+            tau_motion=None if self._limits is None else D @ (ms.J_g @ u),
+            limits=self._limits,
         )
+
+    def _integral_term(self, W: FloatArray) -> FloatArray:
+        """``K_FI W`` clipped to ``[-kfi_limit, kfi_limit]`` (the anti-windup clamp)."""
+        x = self._kfi * W
+        if self._clamp_w:
+            np.clip(x, -self._kfi_limit, self._kfi_limit, out=x)
+        return x
+
+    def _sliding(
+        self, state: RobotState, ms: ManifoldState
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(N, v_t, n_sum)``: the unit surface normals (rows, linear workspace axes), the
+        end-effector's tangential linear velocity and ``sum_i n_i`` (so that the normal
+        force is ``F_n = -n_sum' f``: ``omega_c`` is ON the surface, the normal points out
+        of it)."""
+        lin = self._lin
+        Gl = ms.G_w[self._surface_rows][:, lin]
+        N = Gl / np.linalg.norm(Gl, axis=1)[:, None]
+        v_lin = (state.J_E @ state.v)[lin]
+        if N.shape[0] == 1:
+            v_t = v_lin - (N[0] @ v_lin) * N[0]
+        else:
+            Q = np.linalg.qr(N.T)[0]
+            v_t = v_lin - Q @ (Q.T @ v_lin)
+        return N, v_t, N.sum(axis=0)
+
+    def _friction_feedforward(
+        self, state: RobotState, ms: ManifoldState, tau_free: FloatArray, gain: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Add ``J_E' w_f`` of :mod:`motionforce.friction`: the viscous part to
+        ``tau_free``, the Coulomb part (linear in the measured normal force) to the gain."""
+        model = self._model_friction
+        if isinstance(model, FrictionEstimator):
+            mu, b, eps = model.mu, model.viscous, model.regularization
+        else:
+            mu, b, eps = model.mu, model.viscous, model.regularization  # type: ignore[union-attr]
+        _, v_t, n_sum = self._sliding(state, ms)
+        J_lin = state.J_E[self._lin]
+        c = mu / math.sqrt(float(v_t @ v_t) + eps * eps)
+        tau_free = tau_free + J_lin.T @ (b * v_t)
+        row = np.zeros(self._k)
+        row[self._lin] = -n_sum
+        gain = gain + np.outer(J_lin.T @ (c * v_t), row)
+        return tau_free, gain
+
+    def _update_estimator(self, out: ControlOutput, w: FloatArray) -> None:
+        """One RLS step of the friction estimator from this step's measurement."""
+        ms = out.manifold
+        if self._estimator is None or ms is None:
+            return
+        N, v_t, n_sum = self._sliding(self._state, ms)
+        f = w[self._lin]
+        fn = -float(n_sum @ f)
+        f_t = f - N.T @ np.linalg.lstsq(N.T, f, rcond=None)[0] if N.shape[0] > 1 else (
+            f - (N[0] @ f) * N[0]
+        )
+        v3, f3 = np.zeros(3), np.zeros(3)
+        v3[: v_t.size], f3[: f_t.size] = v_t, f_t
+        self._estimator.update(fn, v3, f3)
 
     def _frozen_drift(
         self, man: ConstraintManifold, state: RobotState, ms: ManifoldState, t: float
@@ -628,15 +896,18 @@ class MotionForceController:
         # success
         Z, W = self._integral, self._force_integral
         if self._last is not None:
-            t_prev, rate_prev, ferr_prev = self._last
+            t_prev, rate_prev, ferr_prev, saturated = self._last
             dt = t - t_prev
             if dt < 0:
                 raise InvalidReferenceError(
                     f"compute() was called at t = {t} after t = {t_prev}: time must not go back. "
                     "Pass increasing times, or call reset() to restart the controller."
                 )
-            Z = Z + dt * rate_prev
-            W = W + dt * ferr_prev
+            if not saturated:  # anti-windup: no integration while the torque saturates
+                Z = Z + dt * rate_prev
+                W = W + dt * ferr_prev
+                if self._clamp_w:
+                    W = np.clip(W, -self._w_lim, self._w_lim)
             if not (all_finite(Z) and all_finite(W)):
                 raise InvalidReferenceError(
                     f"the integral state overflows at t = {t} (dt = {dt} s after t = {t_prev}): "
@@ -658,8 +929,10 @@ class MotionForceController:
         if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
             self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
-        self._last = (t, out.integral_rate, out.force_error(w))
+        self._last = (t, out.integral_rate, out.force_error(w), out.saturated)
         self._last_output, self._pending = out, None
+        if self._estimator is not None:
+            self._update_estimator(out, w)
         return tau
 
     def _non_finite(
@@ -740,7 +1013,7 @@ class MotionForceController:
         if last is None:
             dt, rate_prev, ferr_prev = 0.0, self._zero_nv, self._zero_6
         else:
-            t_prev, rate_prev, ferr_prev = last
+            t_prev, rate_prev, ferr_prev, _ = last
             dt = t - t_prev
             if not dt >= 0.0:
                 return None
@@ -764,7 +1037,7 @@ class MotionForceController:
         if part is None or part.dependent[0] != d:
             man.set_partition([int(d)])  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
-        self._last = (t, rate, ferr)
+        self._last = (t, rate, ferr, False)
         self._last_output = None
         self._pending = (t, q.copy(), v.copy(), Z, W)
         return tau

@@ -50,6 +50,8 @@ __all__ = [
     "MissingDependencyError",
     "StudyError",
     "SweepError",
+    "FrictionModelError",
+    "TorqueLimitError",
 ]
 
 
@@ -207,3 +209,13 @@ class StudyError(MotionForceError, ValueError):
 class SweepError(MotionForceError, RuntimeError):
     """A sweep that cannot proceed as asked (a missing optional dependency, an executor that
     cannot be reached, a cache directory that cannot be written)."""
+
+
+# ------------------------------------------------------- real contacts, controller (issue 13)
+class FrictionModelError(MotionForceError, ValueError):
+    """A friction compensation option of the controller (``friction=``), or a friction
+    model's coefficient or measurement, out of its range; the message names the value."""
+
+
+class TorqueLimitError(MotionForceError, ValueError):
+    """Controller effort limits (``torque_limits=``) of the wrong kind, size or sign."""

@@ -3,20 +3,35 @@
 With the control law of eqn 4.24 the motion error ``e = q1D - q1`` obeys, coordinate by
 coordinate, ``e'' + K_D e' + K_P e + K_I int e = 0`` (eqn 4.20): characteristic polynomial
 ``s^3 + K_D s^2 + K_P s + K_I``. :meth:`Gains.from_poles` assigns its roots.
+
+The force loop has the feedback gain ``K_F`` (eqn 4.22) and an optional force-error
+integral ``K_FI`` (Remark 4.3, through ``Pi_f``) whose contribution is clamped to
+``kfi_limit`` (anti-windup, see :class:`Gains`). ``Gains.from_poles(poles, force="robust")``
+is the recommended preset for real contacts (model error, friction, noise, a compliant
+surface): :data:`ROBUST_FORCE` gives its values and ``docs/real-contacts.md`` the reasons.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from ._validation import FloatArray, as_array, as_real
 from .errors import GainError
 
-__all__ = ["Gains"]
+__all__ = ["ROBUST_FORCE", "Gains"]
+
+#: The force gains of ``Gains.from_poles(..., force="robust")``: ``kf`` (dimensionless),
+#: ``kfi`` (1/s) and ``kfi_limit`` (N, N m). ``K_F = 0.25`` keeps the noise floor of an
+#: unfiltered sampled loop at ``K_F sigma / sqrt(1 - K_F^2) = 0.26 sigma`` and the loop
+#: stable from soft to rigid contacts (stiff-limit pole -0.25); the integral removes the
+#: force error of a model error (``1 / (1 + K_F)`` without it) within ~``1 / K_FI`` s; the
+#: clamp bounds what it may add to the commanded wrench.
+ROBUST_FORCE: dict[str, float] = {"kf": 0.25, "kfi": 40.0, "kfi_limit": 20.0}
 
 
 def _gain(value: Any, name: str, *, allow_zero: bool) -> FloatArray:
@@ -52,6 +67,11 @@ class Gains:
         kf: ``K_F``, dimensionless force-feedback gain (eqn 4.22), >= 0, a scalar or one
             per workspace coordinate (applied as a diagonal matrix before ``Pi_f``).
         kfi: gain of the optional force-error integral (Remark 4.3), 1/s, >= 0; 0 disables it.
+        kfi_limit: anti-windup clamp of the integral term, N (N m for moment rows), > 0
+            (default inf): each component of ``K_FI int (Pi_f omega_cD - Pi_f omega_c) dt``
+            is clipped to ``[-kfi_limit, kfi_limit]``, and the controller clips its integral
+            state to match (it never stores more than it can use). The controller also stops
+            integrating while the torque saturates (``torque_limits``).
 
     Raises:
         GainError: a gain that is negative, zero where it must be positive, non-finite, or
@@ -63,6 +83,7 @@ class Gains:
     ki: FloatArray
     kf: FloatArray
     kfi: FloatArray
+    kfi_limit: float
 
     def __init__(
         self,
@@ -71,12 +92,20 @@ class Gains:
         ki: float | Sequence[float] = 0.0,
         kf: float | Sequence[float] = 0.0,
         kfi: float | Sequence[float] = 0.0,
+        kfi_limit: float = math.inf,
     ) -> None:
         kp_a = _gain(kp, "kp", allow_zero=False)
         kd_a = _gain(kd, "kd", allow_zero=False)
         ki_a = _gain(ki, "ki", allow_zero=True)
         kf_a = _gain(kf, "kf", allow_zero=True)
         kfi_a = _gain(kfi, "kfi", allow_zero=True)
+        is_inf = isinstance(kfi_limit, (float, int)) and kfi_limit == math.inf
+        lim = math.inf if is_inf else as_real(kfi_limit, "kfi_limit", error=GainError)
+        if not lim > 0:
+            raise GainError(
+                f"kfi_limit must be > 0 (N, N m), got {kfi_limit!r}; it bounds the force "
+                "integral's contribution (anti-windup), e.g. 20.0, or inf for no clamp."
+            )
         try:
             kpb, kdb, kib = np.broadcast_arrays(kp_a, kd_a, ki_a)
         except ValueError:
@@ -97,13 +126,17 @@ class Gains:
         object.__setattr__(self, "ki", ki_a)
         object.__setattr__(self, "kf", kf_a)
         object.__setattr__(self, "kfi", kfi_a)
+        object.__setattr__(self, "kfi_limit", lim)
 
     @classmethod
     def from_poles(
         cls,
         poles: Sequence[complex] | Sequence[Sequence[complex]],
-        kf: float | Sequence[float] = 0.0,
-        kfi: float | Sequence[float] = 0.0,
+        kf: float | Sequence[float] | None = None,
+        kfi: float | Sequence[float] | None = None,
+        *,
+        force: Literal["robust"] | None = None,
+        kfi_limit: float | None = None,
     ) -> Gains:
         """Gains whose error dynamics have the given closed-loop eigenvalues (Remark 4.1).
 
@@ -111,11 +144,29 @@ class Gains:
             poles: three poles (``s^3 + K_D s^2 + K_P s + K_I``, PID) or two (PD, ``K_I = 0``),
                 real or in complex-conjugate pairs, all with negative real part; or one such
                 list per independent coordinate.
-            kf, kfi: force gains, as in the constructor.
+            kf, kfi, kfi_limit: force gains, as in the constructor (default 0, 0, inf; with
+                ``force="robust"``, the preset's value of each one not given).
+            force: ``"robust"``: the recommended preset for real contacts,
+                :data:`ROBUST_FORCE` (``K_F = 0.25``, ``K_FI = 40 1/s``, clamp 20 N);
+                ``None``: the force gains as given.
+
+        Raises:
+            GainError: bad poles or force gains, or an unknown ``force`` preset.
 
         Example:
-            ``Gains.from_poles([-5, -5, -5], kf=0.5)`` gives ``K_D = 15, K_P = 75, K_I = 125``.
+            ``Gains.from_poles([-5, -5, -5], kf=0.5)`` gives ``K_D = 15, K_P = 75, K_I = 125``;
+            ``Gains.from_poles([-20] * 3, force="robust")`` the preset's force loop.
         """
+        if force is not None and force != "robust":
+            raise GainError(
+                f"force must be 'robust' (the preset for real contacts) or None, got "
+                f"{force!r}; e.g. Gains.from_poles([-20, -20, -20], force='robust')."
+            )
+        preset = ROBUST_FORCE if force == "robust" else {"kf": 0.0, "kfi": 0.0}
+        kf = preset["kf"] if kf is None else kf
+        kfi = preset["kfi"] if kfi is None else kfi
+        if kfi_limit is None:
+            kfi_limit = preset.get("kfi_limit", math.inf)
         try:
             raw = np.asarray(poles)
         except (TypeError, ValueError):
@@ -162,6 +213,7 @@ class Gains:
             ki=ki[0] if squeeze else ki,
             kf=kf,
             kfi=kfi,
+            kfi_limit=kfi_limit,
         )
 
     def poles(self) -> FloatArray:

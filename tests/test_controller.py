@@ -113,8 +113,11 @@ def _planar_case(planar: Robot, seed: int, kf: float = 0.7) -> dict[str, Any]:
     return {"q": q, "v": v, "q_d": q_d, "v_d": v_d, "a_d": a_d, "gains": gains, "ctrl": ctrl}
 
 
-def _planar_eqn24(planar: Robot, case: dict[str, Any], z: float, w: np.ndarray) -> np.ndarray:
-    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (docs/method.md 4.24)."""
+def _planar_eqn24(
+    planar: Robot, case: dict[str, Any], z: float, w: np.ndarray, measured: bool = True
+) -> np.ndarray:
+    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (docs/method.md 4.24)
+    + J_E' Pi_m w (friction="measured", docs/real-contacts.md)."""
     model, data, fid = planar.model, planar.model.createData(), planar.ee_frame_id
     q, v, g = case["q"], case["v"], case["gains"]
     D = pin.crba(model, data, q)
@@ -134,7 +137,8 @@ def _planar_eqn24(planar: Robot, case: dict[str, Any], z: float, w: np.ndarray) 
     )
     J_g = np.array([1.0, 0.0])
     kf = g.kf[0]
-    return D @ J_g * u + H + J_E.T @ (w_d + kf * (w_d - n * (n @ w)))
+    tangential = w - n * (n @ w) if measured else np.zeros(2)
+    return D @ J_g * u + H + J_E.T @ (w_d + kf * (w_d - n * (n @ w)) + tangential)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -248,7 +252,7 @@ def test_time_going_backwards_raises(planar: Robot) -> None:
 
 
 # ---------------------------------------------------------------------- UR5, moving plane
-def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8) -> dict[str, Any]:
+def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8, **options: Any) -> dict[str, Any]:
     """A UR5 state on a tilted plane oscillating along its normal, with q2 = joint 1."""
     model, data, fid = ur5.model, ur5.model.createData(), ur5.ee_frame_id
     rng = np.random.default_rng(seed)
@@ -280,7 +284,13 @@ def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8) -> dict[str, Any]:
     gains = Gains.from_poles([[-4 - i, -5, -6 + 0.3 * i] for i in range(5)], kf=kf)
     surface = Moving(Plane(p0, n), Oscillation(n, AMP, OMEGA))
     ctrl = MotionForceController(
-        ur5, surface, _constant_ref(q_d, v_d, a_d), ConstraintForce(10.0), gains, partition=[dep]
+        ur5,
+        surface,
+        _constant_ref(q_d, v_d, a_d),
+        ConstraintForce(10.0),
+        gains,
+        partition=[dep],
+        **options,
     )
     return {
         "t": t,
@@ -317,7 +327,8 @@ def _ur5_eqn24(ur5: Robot, case: dict[str, Any], Z: np.ndarray, w: np.ndarray) -
     w_d = np.concatenate([-10.0 * n, np.zeros(3)])  # ConstraintForce(10): 10 N into the plane
     kf = g.kf[0]
     qdd = case["J_g"] @ u + case["accel"]
-    return D @ qdd + H + J6.T @ (w_d + kf * (w_d - Pi_f @ w))
+    # + J_E' Pi_m w: friction="measured" (docs/real-contacts.md), Pi_m = I - Pi_f
+    return D @ qdd + H + J6.T @ (w_d + kf * (w_d - Pi_f @ w) + (np.eye(6) - Pi_f) @ w)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -351,10 +362,10 @@ def test_torque_is_affine_in_the_measured_wrench(ur5: Robot, seed: int) -> None:
         np.testing.assert_allclose(tau, out.tau_free + out.wrench_gain @ w, rtol=0, atol=TAU_ATOL)
 
 
-def test_measured_wrench_in_the_motion_subspace_does_not_change_the_torque(
+def test_without_friction_compensation_a_motion_subspace_wrench_does_not_change_the_torque(
     ur5: Robot,
 ) -> None:
-    case = _ur5_case(ur5, 30)
+    case = _ur5_case(ur5, 30, friction=None)  # the paper's law
     ctrl, n = case["ctrl"], case["n"]
     rng = np.random.default_rng(31)
     w0 = rng.uniform(-10, 10, 6)
@@ -364,6 +375,24 @@ def test_measured_wrench_in_the_motion_subspace_does_not_change_the_torque(
     ctrl.reset()
     tau1 = ctrl.compute(case["t"], case["q"], case["v"], w0 + w_m)
     np.testing.assert_allclose(tau1, tau0, rtol=0, atol=TAU_ATOL)
+
+
+def test_measured_friction_compensation_adds_j_transpose_of_the_tangential_wrench(
+    ur5: Robot,
+) -> None:
+    case = _ur5_case(ur5, 30)  # friction="measured" (default)
+    ctrl, n = case["ctrl"], case["n"]
+    model, data = ur5.model, ur5.model.createData()
+    J6 = pin.computeFrameJacobian(model, data, case["q"], ur5.ee_frame_id, LWA)
+    rng = np.random.default_rng(31)
+    w0 = rng.uniform(-10, 10, 6)
+    w_m = rng.uniform(-50, 50, 6)
+    w_m[:3] -= n * (n @ w_m[:3])  # friction force + any moment: the motion subspace
+    tau0 = ctrl.compute(case["t"], case["q"], case["v"], w0)
+    ctrl.reset()
+    tau1 = ctrl.compute(case["t"], case["q"], case["v"], w0 + w_m)
+    # D qdd + H = tau - J_E' omega_c: the reaction -J_E' w_m is cancelled exactly
+    np.testing.assert_allclose(tau1 - tau0, J6.T @ w_m, rtol=0, atol=TAU_ATOL)
 
 
 def test_measured_normal_force_changes_the_torque_by_minus_kf_j_transpose(ur5: Robot) -> None:
@@ -582,9 +611,14 @@ def test_check_sampled_stability_returns_the_predicted_pole(
     ctrl = _planar_ctrl(planar, kf, wrench_filter=filt)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SampledForceLoopWarning)
-        pole = ctrl.check_sampled_stability(1e-3)
+        rec = ctrl.check_sampled_stability(1e-3)
     # docs/method.md (Remark 4.3): eps_k = -K_F eps_{k-1}; with the low-pass, 1 - alpha (1 + K_F)
-    np.testing.assert_allclose(pole, 1.0 - alpha * (1.0 + kf), rtol=0, atol=1e-15)
+    pole = 1.0 - alpha * (1.0 + kf)
+    # the other pole is 0 (the filter state); at pole = 0 a double root, known to ~sqrt(eps)
+    tol = 1e-7 if pole == 0.0 else 1e-12
+    np.testing.assert_allclose(rec.spectral_radius, abs(pole), rtol=0, atol=tol)
+    assert np.min(np.abs(rec.poles - pole)) < tol
+    assert rec.stable == (abs(pole) < 1.0)
 
 
 # ---------------------------------------------------------------------- construction checks

@@ -2,7 +2,8 @@
 //
 // Covers the common case of MotionForceController.compute(): a Plane constraint (m = 1),
 // 6-D workspace, nq == nv, a joint reference sampled in Python, a constant-direction
-// normal force (ConstraintForce), scalar K_F and no force integral. Everything else, and
+// normal force (ConstraintForce), scalar K_F, no force integral, no torque limits, and the
+// measured friction compensation J_E' Pi_m omega_c on or off (issue 13). Everything else, and
 // any step where the partition must change or is singular, falls back to the Python path,
 // which stays the reference implementation (the two agree to round-off; tests check it).
 //
@@ -43,6 +44,7 @@ struct PlaneStep
   Eigen::Vector3d nhat;
   VectorXd kp, kd, ki; // per independent coordinate, size nv - 1
   double kf, rep_thr, sing_thr;
+  bool measured; // add J_E' Pi_m w = J_E' (I - Pi_f) w (friction="measured")
   std::vector<int> ind;
   int ind_for = -2;
   MatrixXd J6, Jg;
@@ -50,9 +52,9 @@ struct PlaneStep
 
   PlaneStep(const pinocchio::Model & m, int frame_id, const Eigen::Vector3d & normal,
             const VectorXd & kp_, const VectorXd & kd_, const VectorXd & ki_, double kf_,
-            double rep_thr_, double sing_thr_)
+            double rep_thr_, double sing_thr_, bool measured_)
   : model(m), data(m), fid(static_cast<pinocchio::FrameIndex>(frame_id)), kp(kp_), kd(kd_),
-    ki(ki_), kf(kf_), rep_thr(rep_thr_), sing_thr(sing_thr_)
+    ki(ki_), kf(kf_), rep_thr(rep_thr_), sing_thr(sing_thr_), measured(measured_)
   {
     const int nv = model.nv;
     if (model.nq != nv) throw std::invalid_argument("the compiled step needs nq == nv");
@@ -132,7 +134,9 @@ struct PlaneStep
     w_des.head<3>() = -force * nhat;
     Vec6 w_proj = Vec6::Zero();
     w_proj.head<3>() = nhat * nhat.dot(w_meas.head<3>());
-    const Vec6 f = (1.0 + kf) * w_des - kf * w_proj;
+    Vec6 f = (1.0 + kf) * w_des - kf * w_proj;
+    // Pi_m w = w - Pi_f w: the motion-subspace part of the measured wrench
+    if (measured) f += w_meas - w_proj;
     tau.noalias() = data.M * qdd;
     tau += data.nle;
     tau.noalias() += J6.transpose() * f;
@@ -145,11 +149,11 @@ struct PlaneStep
 
 static PlaneStep * make_step(bp::object pymodel, int frame_id, const Eigen::Vector3d & normal,
                              const VectorXd & kp, const VectorXd & kd, const VectorXd & ki,
-                             double kf, double rep_thr, double sing_thr)
+                             double kf, double rep_thr, double sing_thr, bool measured)
 {
   bp::extract<const pinocchio::Model &> ex(pymodel);
   if (!ex.check()) throw std::invalid_argument("model is not a pinocchio.Model");
-  return new PlaneStep(ex(), frame_id, normal, kp, kd, ki, kf, rep_thr, sing_thr);
+  return new PlaneStep(ex(), frame_id, normal, kp, kd, ki, kf, rep_thr, sing_thr, measured);
 }
 
 BOOST_PYTHON_MODULE(_cstep)

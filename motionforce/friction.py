@@ -1,0 +1,235 @@
+"""Friction at the contact: compensation options of the controller (issue 13).
+
+The paper's law (eqn 4.24) keeps only the force-subspace part ``Pi_f omega_c`` of the
+measured wrench. On a real surface the end-effector also drags the surface along: the
+wrench it exerts ON the surface has a motion-subspace part ``Pi_m omega_c`` (friction, and
+any tangential wrench), whose reaction ``-J_E' Pi_m omega_c`` disturbs the motion.
+:class:`~motionforce.MotionForceController` offers two answers (``friction=``):
+
+* ``"measured"`` (default): add ``J_E' Pi_m omega_c`` with the measured wrench. It cancels
+  the reaction exactly as far as the measurement is the acting wrench (one period old in a
+  sampled loop); no model, no coefficient. See ``docs/real-contacts.md``.
+* a model-based feed-forward, :class:`CoulombViscous` (coefficients given) or
+  :class:`FrictionEstimator` (coefficients estimated online by recursive least squares):
+  ``J_E' w_f`` with ``w_f`` the friction force the end-effector exerts on the surface::
+
+      f_f = mu F_n v_t / sqrt(|v_t|^2 + v_eps^2) + b v_t        (N, world axes)
+
+  ``F_n`` is the measured normal force (N, > 0 when pressing; from the measured wrench
+  along the constraint normals), ``v_t`` the tangential linear velocity of the
+  end-effector (m/s: its velocity with the components along the normals removed, so a
+  surface moving along its normal does not count as sliding; a tangential motion of the
+  surface itself is not in the constraint ``h`` and is not accounted for). ``v_eps``
+  regularises the Coulomb term near zero velocity. The feed-forward is affine in the
+  measured wrench (``F_n`` enters linearly), so the torque stays affine in it.
+
+Conventions: SI; forces in world axes (``LOCAL_WORLD_ALIGNED``); ``omega_c`` is ON the
+surface (:mod:`motionforce.conventions`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from ._validation import FloatArray, as_real, as_vector
+from .errors import FrictionModelError
+
+__all__ = ["CoulombViscous", "FrictionEstimator", "coulomb_viscous_force"]
+
+
+def _nonneg(value: object, name: str, unit: str, example: str) -> float:
+    x = as_real(value, name, error=FrictionModelError)
+    if not (x >= 0 and math.isfinite(x)):
+        raise FrictionModelError(
+            f"{name} must be a finite number >= 0 ({unit}), got {value!r}; e.g. {example}."
+        )
+    return x
+
+
+def coulomb_viscous_force(
+    mu: float, viscous: float, regularization: float, normal_force: float, v_t: FloatArray
+) -> FloatArray:
+    """``mu F_n v_t / sqrt(|v_t|^2 + v_eps^2) + b v_t`` (3,), N: the friction force the
+    end-effector exerts ON the surface (the surface's force on it is the opposite)."""
+    speed2 = float(v_t @ v_t)
+    return (mu * normal_force / math.sqrt(speed2 + regularization**2) + viscous) * v_t
+
+
+@dataclass(frozen=True)
+class CoulombViscous:
+    """Regularised Coulomb plus viscous friction, coefficients given by the user.
+
+    Attributes:
+        mu: Coulomb coefficient (dimensionless, >= 0).
+        viscous: viscous coefficient ``b``, N s/m (>= 0).
+        regularization: ``v_eps``, m/s (> 0): below it the Coulomb force is ramped to zero
+            (``|f| = mu F_n |v| / sqrt(|v|^2 + v_eps^2)``).
+
+    Raises:
+        FrictionModelError: a coefficient out of range.
+    """
+
+    mu: float
+    viscous: float = 0.0
+    regularization: float = 1e-3
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "mu", _nonneg(self.mu, "mu", "dimensionless", "0.1"))
+        object.__setattr__(
+            self, "viscous", _nonneg(self.viscous, "viscous", "N s/m", "viscous=5.0")
+        )
+        eps = _nonneg(self.regularization, "regularization", "m/s", "1e-3")
+        if eps == 0.0:
+            raise FrictionModelError(
+                "regularization must be > 0 m/s (the Coulomb term is not defined at zero "
+                "velocity without it), got 0; e.g. 1e-3."
+            )
+        object.__setattr__(self, "regularization", eps)
+
+    @property
+    def coefficients(self) -> tuple[float, float]:
+        """``(mu, viscous)``."""
+        return self.mu, self.viscous
+
+    def force(self, normal_force: float, sliding_velocity: npt.ArrayLike) -> FloatArray:
+        """The friction force ON the surface (3,), N, for ``F_n`` (N) and ``v_t`` (3,), m/s."""
+        fn = as_real(normal_force, "normal_force", error=FrictionModelError)
+        v = as_vector(sliding_velocity, 3, "sliding_velocity", error=FrictionModelError)
+        return coulomb_viscous_force(self.mu, self.viscous, self.regularization, fn, v)
+
+
+class FrictionEstimator:
+    """Online estimate of ``(mu, b)`` by recursive least squares with forgetting.
+
+    Along the sliding direction ``s = v_t / |v_t|`` the measured tangential force is
+    ``y = s' f_t = mu phi_1 + b phi_2`` with the regressor
+    ``phi = [F_n |v_t| / sqrt(|v_t|^2 + v_eps^2), |v_t|]``. Each :meth:`update` with
+    ``|v_t| >= min_speed`` does one RLS step with forgetting factor ``lambda``::
+
+        k = P phi / (lambda + phi' P phi);  theta += k (y - phi' theta);
+        P = (P - k phi' P) / lambda
+
+    The estimate is clamped to ``theta >= 0`` (a friction coefficient is not negative).
+    Used as ``friction=`` of the controller, it is updated in every
+    :meth:`~motionforce.MotionForceController.compute` from the measured wrench (restored
+    if the step fails) and drives the feed-forward of :class:`CoulombViscous`.
+
+    Args:
+        mu, viscous: the initial estimate (dimensionless, N s/m).
+        forgetting: ``lambda`` in (0, 1] (1: no forgetting; 0.999 at 1 kHz forgets in ~1 s).
+        regularization: ``v_eps``, m/s (> 0).
+        min_speed: no update below this sliding speed, m/s (no excitation there).
+        covariance: the initial ``P = covariance * I`` (> 0): large means "unsure".
+
+    Raises:
+        FrictionModelError: an option out of range.
+    """
+
+    def __init__(
+        self,
+        mu: float = 0.0,
+        viscous: float = 0.0,
+        *,
+        forgetting: float = 0.999,
+        regularization: float = 1e-3,
+        min_speed: float = 1e-3,
+        covariance: float = 1e3,
+    ) -> None:
+        initial = CoulombViscous(mu, viscous, regularization)
+        lam = as_real(forgetting, "forgetting", error=FrictionModelError)
+        if not 0.0 < lam <= 1.0:
+            raise FrictionModelError(
+                f"forgetting must be in (0, 1], got {forgetting!r}; e.g. 0.999 (1: no "
+                "forgetting)."
+            )
+        vmin = _nonneg(min_speed, "min_speed", "m/s", "1e-3")
+        p0 = as_real(covariance, "covariance", error=FrictionModelError)
+        if not (p0 > 0 and math.isfinite(p0)):
+            raise FrictionModelError(
+                f"covariance must be a finite number > 0, got {covariance!r}; e.g. 1e3."
+            )
+        self._initial = initial
+        self._lambda = lam
+        self._min_speed = vmin
+        self._p0 = p0
+        self._eps = initial.regularization
+        self._theta = np.array([initial.mu, initial.viscous])
+        self._P = p0 * np.eye(2)
+        self._updates = 0
+
+    @property
+    def estimate(self) -> CoulombViscous:
+        """The current estimate as a :class:`CoulombViscous`."""
+        return CoulombViscous(float(self._theta[0]), float(self._theta[1]), self._eps)
+
+    @property
+    def mu(self) -> float:
+        return float(self._theta[0])
+
+    @property
+    def viscous(self) -> float:
+        return float(self._theta[1])
+
+    @property
+    def regularization(self) -> float:
+        return self._eps
+
+    @property
+    def updates(self) -> int:
+        """Number of RLS steps taken (samples above ``min_speed``)."""
+        return self._updates
+
+    @property
+    def state(self) -> tuple[FloatArray, FloatArray, int]:
+        """``(theta, P, updates)`` copies (to save and restore)."""
+        return self._theta.copy(), self._P.copy(), self._updates
+
+    @state.setter
+    def state(self, value: tuple[FloatArray, FloatArray, int]) -> None:
+        theta, P, n = value
+        self._theta = np.array(theta, dtype=float)
+        self._P = np.array(P, dtype=float)
+        self._updates = int(n)
+
+    def reset(self) -> None:
+        """Back to the initial estimate and covariance."""
+        self._theta = np.array([self._initial.mu, self._initial.viscous])
+        self._P = self._p0 * np.eye(2)
+        self._updates = 0
+
+    def update(
+        self, normal_force: float, sliding_velocity: npt.ArrayLike, tangential_force: npt.ArrayLike
+    ) -> CoulombViscous:
+        """One RLS step from a measurement; returns the new estimate.
+
+        Args:
+            normal_force: ``F_n``, N (> 0 when pressing).
+            sliding_velocity: ``v_t`` (3,), m/s.
+            tangential_force: the measured tangential force ON the surface (3,), N.
+
+        Raises:
+            FrictionModelError: a non-finite or wrongly sized input.
+        """
+        fn = as_real(normal_force, "normal_force", error=FrictionModelError)
+        v = as_vector(sliding_velocity, 3, "sliding_velocity", error=FrictionModelError)
+        f = as_vector(tangential_force, 3, "tangential_force", error=FrictionModelError)
+        self._step(fn, v, f)
+        return self.estimate
+
+    def _step(self, fn: float, v: FloatArray, f: FloatArray) -> None:
+        speed = math.sqrt(float(v @ v))
+        if speed < self._min_speed or speed == 0.0:
+            return
+        y = float(f @ v) / speed
+        phi = np.array([fn * speed / math.sqrt(speed * speed + self._eps**2), speed])
+        P = self._P
+        Pphi = P @ phi
+        gain = Pphi / (self._lambda + float(phi @ Pphi))
+        theta = self._theta + gain * (y - float(phi @ self._theta))
+        self._theta = np.maximum(theta, 0.0)
+        self._P = (P - np.outer(gain, Pphi)) / self._lambda
+        self._updates += 1
