@@ -22,7 +22,7 @@ from .errors import (
 )
 from .filters import LowPassWrenchFilter, sampled_force_loop_pole
 from .force_loop import SampledForceLoop, largest_stable_kf, sampled_force_loop
-from .friction import CoulombViscous, FrictionEstimator
+from .friction import CoulombViscous, FrictionEstimator, MeasuredFriction
 from .gains import Gains
 from .log import SimulationLog
 from .lti import lti_error_solution
@@ -56,6 +56,7 @@ __all__ = [
     "JointSample",
     "LowPassWrenchFilter",
     "ManifoldState",
+    "MeasuredFriction",
     "MotionForceController",
     "MotionForceError",
     "MotionForceWarning",

@@ -59,7 +59,7 @@ from .errors import (
 )
 from .filters import LowPassWrenchFilter
 from .force_loop import SampledForceLoop, sampled_force_loop
-from .friction import CoulombViscous, FrictionEstimator
+from .friction import CoulombViscous, FrictionEstimator, MeasuredFriction
 from .gains import Gains
 from .manifold import ConstraintManifold, ManifoldState
 from .references import (
@@ -106,7 +106,8 @@ class MotionForceController:
         manifold_options: keyword arguments for :class:`ConstraintManifold`.
         friction: compensation of the motion-subspace part of the contact wrench
             (:mod:`motionforce.friction`): ``"measured"`` (default) adds
-            ``J_E' Pi_m omega_c`` with the measured wrench; a
+            ``J_E' Pi_m omega_c`` with the measured wrench (a
+            :class:`~motionforce.friction.MeasuredFriction` low-passes it first); a
             :class:`~motionforce.friction.CoulombViscous` (coefficients given) or a
             :class:`~motionforce.friction.FrictionEstimator` (estimated online in
             :meth:`compute`) adds the model's friction feed-forward instead; ``None``:
@@ -146,7 +147,7 @@ class MotionForceController:
         wrench_filter: LowPassWrenchFilter | None = None,
         control_period: float | None = None,
         manifold_options: dict[str, Any] | None = None,
-        friction: str | CoulombViscous | FrictionEstimator | None = "measured",
+        friction: str | MeasuredFriction | CoulombViscous | FrictionEstimator | None = "measured",
         torque_limits: str | npt.ArrayLike | None = None,
         compiled: bool | None = None,
     ) -> None:
@@ -225,7 +226,10 @@ class MotionForceController:
         with np.errstate(divide="ignore"):
             self._w_lim = np.where(self._kfi > 0, gains.kfi_limit / self._kfi, np.inf)
         self._clamp_w = self._has_kfi and math.isfinite(gains.kfi_limit)
-        self._measured = measured and self._manifold is not None
+        self._measured = measured > 0.0 and self._manifold is not None
+        self._fric_alpha = measured
+        self._fric_filtered = self._measured and measured < 1.0
+        self._fric_state: FloatArray | None = None  # y_{k-1} of MeasuredFriction
         self._eye_k = np.eye(self._k)
         self._model_friction = model_friction if self._manifold is not None else None
         self._estimator = model_friction if isinstance(model_friction, FrictionEstimator) else None
@@ -286,16 +290,20 @@ class MotionForceController:
     @staticmethod
     def _check_friction(
         friction: Any, constraint: Constraint | None
-    ) -> tuple[bool, CoulombViscous | FrictionEstimator | None]:
-        """``(measured, model)`` from the ``friction`` option (see the class docstring)."""
+    ) -> tuple[float, CoulombViscous | FrictionEstimator | None]:
+        """``(alpha of the measured compensation (0: off), model)`` from the ``friction``
+        option (see the class docstring)."""
         if friction is None:
-            return False, None
+            return 0.0, None
         if isinstance(friction, str) and friction == "measured":
-            return True, None
+            return 1.0, None
+        if isinstance(friction, MeasuredFriction):
+            return friction.alpha, None
         if isinstance(friction, (CoulombViscous, FrictionEstimator)):
-            return False, friction
+            return 0.0, friction
         raise FrictionModelError(
-            f"friction must be 'measured', None, a motionforce.friction.CoulombViscous or a "
+            f"friction must be 'measured', None, a motionforce.friction.MeasuredFriction, "
+            f"CoulombViscous or "
             f"FrictionEstimator, got {friction!r}; e.g. friction='measured' (compensate the "
             "measured tangential wrench) or friction=CoulombViscous(0.1, viscous=2.0)."
         )
@@ -428,8 +436,11 @@ class MotionForceController:
             why = "the compiled step needs a scalar K_F and no force integral"
         elif self._limits is not None:
             why = "the compiled step does not implement torque limits"
-        elif self._model_friction is not None:
-            why = "the compiled step does not implement the model-based friction feed-forward"
+        elif self._model_friction is not None or self._fric_filtered:
+            why = (
+                "the compiled step implements friction='measured' or None only (not a "
+                "MeasuredFriction filter or a model-based feed-forward)"
+            )
         if (
             why is not None
             or module is None
@@ -508,6 +519,7 @@ class MotionForceController:
             self._filter.reset()
         if self._estimator is not None:
             self._estimator.reset()
+        self._fric_state = None
 
     def check_sampled_stability(
         self,
@@ -733,6 +745,13 @@ class MotionForceController:
             wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
             if self._measured:
                 wrench_gain += J_E.T @ ms.Pi_m
+        if self._fric_filtered:
+            # MeasuredFriction(alpha): J_E' Pi_m {(1 - alpha) y_{k-1} + alpha omega_k}, with
+            # the gain J_E' Pi_m (I - (1 + K_F) Pi_f) above scaled on its Pi_m part
+            a = self._fric_alpha
+            wrench_gain = wrench_gain - (1.0 - a) * (J_E.T @ ms.Pi_m)
+            if self._fric_state is not None:
+                tau_free = tau_free + (1.0 - a) * (J_E.T @ (ms.Pi_m @ self._fric_state))
         if self._model_friction is not None:
             tau_free, wrench_gain = self._friction_feedforward(
                 state, ms, tau_free, wrench_gain
@@ -933,6 +952,11 @@ class MotionForceController:
         self._last_output, self._pending = out, None
         if self._estimator is not None:
             self._update_estimator(out, w)
+        if self._fric_filtered and out.manifold is not None:
+            y = out.manifold.Pi_m @ w
+            if self._fric_state is not None:
+                y = self._fric_state + self._fric_alpha * (y - self._fric_state)
+            self._fric_state = y
         return tau
 
     def _non_finite(

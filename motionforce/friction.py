@@ -9,6 +9,11 @@ any tangential wrench), whose reaction ``-J_E' Pi_m omega_c`` disturbs the motio
 * ``"measured"`` (default): add ``J_E' Pi_m omega_c`` with the measured wrench. It cancels
   the reaction exactly as far as the measurement is the acting wrench (one period old in a
   sampled loop); no model, no coefficient. See ``docs/real-contacts.md``.
+  :class:`MeasuredFriction` ``(alpha)`` low-passes the compensated wrench first
+  (``y_k = y_{k-1} + alpha (Pi_m omega_k - y_{k-1})``, state kept by
+  :meth:`~motionforce.MotionForceController.compute`): with a noisy sensor the unfiltered
+  compensation feeds the noise of five wrench axes straight into the torque. ``alpha = 1``
+  is ``"measured"``.
 * a model-based feed-forward, :class:`CoulombViscous` (coefficients given) or
   :class:`FrictionEstimator` (coefficients estimated online by recursive least squares):
   ``J_E' w_f`` with ``w_f`` the friction force the end-effector exerts on the surface::
@@ -38,7 +43,7 @@ import numpy.typing as npt
 from ._validation import FloatArray, as_real, as_vector
 from .errors import FrictionModelError
 
-__all__ = ["CoulombViscous", "FrictionEstimator", "coulomb_viscous_force"]
+__all__ = ["CoulombViscous", "FrictionEstimator", "MeasuredFriction", "coulomb_viscous_force"]
 
 
 def _nonneg(value: object, name: str, unit: str, example: str) -> float:
@@ -57,6 +62,46 @@ def coulomb_viscous_force(
     end-effector exerts ON the surface (the surface's force on it is the opposite)."""
     speed2 = float(v_t @ v_t)
     return (mu * normal_force / math.sqrt(speed2 + regularization**2) + viscous) * v_t
+
+
+@dataclass(frozen=True)
+class MeasuredFriction:
+    """Compensation of the measured motion-subspace wrench, optionally low-passed.
+
+    The controller adds ``J_E' Pi_m y_k`` with ``y_k = (1 - alpha) y_{k-1} + alpha Pi_m
+    omega_k`` (``y`` starts at the first sample's value): affine in the measured wrench
+    with the gain ``alpha J_E' Pi_m``. In :meth:`~motionforce.MotionForceController.evaluate`
+    (a continuous-time simulator) ``y_{k-1}`` is the state of the last ``compute``.
+
+    Attributes:
+        alpha: filter coefficient in (0, 1]; 1: no filter (``friction="measured"``).
+
+    Raises:
+        FrictionModelError: ``alpha`` out of (0, 1].
+    """
+
+    alpha: float = 1.0
+
+    def __post_init__(self) -> None:
+        a = as_real(self.alpha, "alpha", error=FrictionModelError)
+        if not 0.0 < a <= 1.0:
+            raise FrictionModelError(
+                f"alpha must be in (0, 1], got {self.alpha!r}; 1 means no filter, "
+                "MeasuredFriction.from_cutoff(10.0, 0.001) a 10 Hz low-pass at 1 kHz."
+            )
+        object.__setattr__(self, "alpha", a)
+
+    @classmethod
+    def from_cutoff(cls, cutoff_hz: float, period: float) -> MeasuredFriction:
+        """``alpha = 1 - exp(-2 pi f_c T)`` for a cutoff ``f_c`` (Hz) at period ``T`` (s)."""
+        fc = as_real(cutoff_hz, "cutoff_hz", error=FrictionModelError)
+        T = as_real(period, "period", error=FrictionModelError)
+        if not (fc > 0 and T > 0):
+            raise FrictionModelError(
+                f"cutoff_hz and period must be > 0, got {cutoff_hz!r} Hz and {period!r} s; "
+                "e.g. MeasuredFriction.from_cutoff(10.0, 0.001)."
+            )
+        return cls(1.0 - math.exp(-2.0 * math.pi * fc * T))
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,399 @@
+"""Real contacts (issue 13): friction, model error, noise, compliance and torque limits.
+
+The case of ``bench_mujoco.py``: Panda and UR5, a circle of radius 0.1 m at 0.2 m/s on a
+table, 10 N (ramped in 0.1 s), controller at 1 kHz with the wrench measured at the sample
+instant, poles ``[-20, -20, -20]`` and the recommended force preset
+``Gains.from_poles(poles, force="robust")`` (``K_F = 0.25``, ``K_FI = 40 1/s``, clamp 20 N),
+the measured friction compensation (``friction="measured"``, the default).
+
+Tables:
+
+1. **Must show** on the MuJoCo plant (:class:`~motionforce.plants.mujoco.MujocoPlant`): the
+   frictionless reference; sliding friction ``mu = 0.1`` and ``0.3``; plant link masses and
+   inertias scaled by 1.2 and 0.8 (density scaling: mass and rotational inertia together,
+   the controller keeps the nominal model); white wrench noise ``sigma = 0.2 N`` per axis.
+   Figures after the ramp (``t >= 0.2 s``): tangential path error RMS (um), normal-force
+   error RMS (mN, true contact force, along the normal), contact-loss steps. The paper's
+   default gains (``K_F = 0.5``, no integral, no compensation: ``friction=None``) are
+   printed next to them.
+2. **Compliant contact, largest stable K_F**: the predicted value
+   (:meth:`MotionForceController.check_sampled_stability`, ZOH analysis of
+   :mod:`motionforce.force_loop` with ``m_eff`` at the start) next to the one measured by
+   bisection on a sampled simulation of the arm (Pinocchio ``aba``, RK4 at ``T / 20``)
+   pressing a Kelvin-Voigt contact ``F = k x + c x'`` (unilateral) with damping ratio 0.5 on
+   ``m_eff``, for ``k`` from 1e4 to 1e7 N/m. A run is unstable when its force error grows
+   (the last 50 periods' peak above the first 50's, after a 5 N step).
+3. **Saturation**: a 0.4 rad step of every joint's reference with fast poles
+   (``[-60, -60, -60]``) under the URDF's effort limits (``torque_limits="urdf"``): the largest
+   normal-force overshoot over 10 N, the smallest motion scale ``s`` and the saturated steps.
+
+Run::
+
+    python benchmarks/bench_real_contacts.py            # all tables, 2 s runs
+    python benchmarks/bench_real_contacts.py --quick    # 1 s runs, Panda only
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench_mujoco import PERIOD, CircleCase, circle_case, figures  # noqa: E402
+
+from motionforce import (  # noqa: E402
+    ConstraintForce,
+    FixedJoint,
+    Gains,
+    MotionForceController,
+    Robot,
+)
+from motionforce.constraints import Plane  # noqa: E402
+from motionforce.friction import MeasuredFriction  # noqa: E402
+
+POLES = [-20.0] * 3
+#: MuJoCo's friction rows: time constant 0.5 s (not bench_mujoco's 0.1 s): MuJoCo's convex
+#: friction lifts a sliding contact when ``mu b_f v m_eff / F_n`` exceeds ~0.15
+#: (/work/shared/notes/mujoco-contact.md); at mu = 0.3 that needs ``b_f ~ 4 1/s``. The
+#: measured tangential force is ``mu F_n`` to 0.1% with it.
+SOLREFFRICTION = (0.5, 1.0)
+#: the recommended compensation for a noisy sensor: the measured wrench low-passed at 10 Hz
+FRICTION = MeasuredFriction.from_cutoff(10.0, PERIOD)
+#: must-show bounds: (tangential m, normal-force N) per case kind
+BOUNDS = {"friction": (25e-6, 20e-3), "mass": (50e-6, 100e-3), "noise": (math.inf, 60e-3)}
+
+
+def scaled_robot(robot: Robot, scale: float) -> Robot:
+    """The robot with every link's mass and rotational inertia times ``scale`` (CoM kept)."""
+    model = pin.Model(robot.model)
+    for i in range(1, model.njoints):
+        inertia = model.inertias[i]
+        model.inertias[i] = pin.Inertia(
+            inertia.mass * scale, inertia.lever, inertia.inertia * scale
+        )
+    return Robot(model, robot.ee_frame, q_ref=robot.q_ref, name=f"{robot.name} x{scale:g}")
+
+
+def controller(case: CircleCase, gains: Gains, **options: Any) -> MotionForceController:
+    return MotionForceController(
+        case.robot,
+        case.plane,
+        case.reference,
+        case.force,
+        gains,
+        control_period=PERIOD,
+        **options,
+    )
+
+
+@dataclass(frozen=True)
+class Row:
+    robot: str
+    case: str
+    kind: str
+    tangential: float
+    force: float
+    losses: int
+
+
+def run_mujoco(
+    case: CircleCase,
+    t_final: float,
+    gains: Gains,
+    *,
+    mu: float = 0.0,
+    mass_scale: float = 1.0,
+    noise: float = 0.0,
+    **options: Any,
+) -> tuple[float, float, int]:
+    from motionforce.plants import ContactSettings, ToolSphere
+    from motionforce.plants.mujoco import MujocoPlant
+
+    if mu > 0.0:
+        contact = ContactSettings(
+            friction=mu, solimp=(0.9, 0.95, 0.001, 0.5, 2.0), solreffriction=SOLREFFRICTION
+        )
+    else:
+        contact = ContactSettings()
+    plant_robot = case.robot if mass_scale == 1.0 else scaled_robot(case.robot, mass_scale)
+    plant = MujocoPlant(
+        plant_robot, case.plane, ToolSphere(0.015), contact=contact, wrench_noise=noise
+    )
+    q0, v0 = case.start()
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # contact losses are counted in the table
+        log = plant.run(
+            controller(case, gains, **options),
+            case.reference.t0 + t_final,
+            control_period=PERIOD,
+            q0=q0,
+            v0=v0,
+            t0=case.reference.t0,
+        )
+    f = figures(case, log, time.perf_counter() - start)
+    return f.tangential_rms, f.force_rms, f.losses
+
+
+MUST_SHOW = (
+    ("frictionless", "reference", {}),
+    ("mu = 0.1", "friction", {"mu": 0.1}),
+    ("mu = 0.3", "friction", {"mu": 0.3}),
+    ("masses x1.2", "mass", {"mass_scale": 1.2}),
+    ("masses x0.8", "mass", {"mass_scale": 0.8}),
+    ("noise 0.2 N", "noise", {"noise": 0.2}),
+)
+
+
+def must_show(names: list[str], t_final: float, baseline: bool) -> bool:
+    print(
+        "\n### 1. Must show on MuJoCo (preset force='robust', friction='measured')\n\n"
+        "| robot | case | tangential RMS (um) | normal-force RMS (mN) | contact-loss steps "
+        "| paper gains: um | paper gains: mN |\n|---|---|---|---|---|---|---|"
+    )
+    robust = Gains.from_poles(POLES, force="robust")
+    paper = Gains.from_poles(POLES, kf=0.5)
+    ok = True
+    for name in names:
+        case = circle_case(name)
+        t = min(t_final, case.duration)
+        for label, kind, kw in MUST_SHOW:
+            tan, fr, loss = run_mujoco(case, t, robust, friction=FRICTION, **kw)  # type: ignore[arg-type]
+            if baseline:
+                btan, bfr, _ = run_mujoco(case, t, paper, friction=None, **kw)  # type: ignore[arg-type]
+                base = f"{btan * 1e6:.3g} | {bfr * 1e3:.3g}"
+            else:
+                base = "- | -"
+            bound = BOUNDS.get(kind)
+            met = bound is None or (tan <= bound[0] and fr <= bound[1] and loss == 0)
+            ok &= met
+            print(
+                f"| {name} | {label} | {tan * 1e6:.3g} | {fr * 1e3:.3g} | {loss} | {base} |"
+                + ("" if met else " NOT met")
+            )
+    return ok
+
+
+# ---------------------------------------------------------------- compliant-contact sweep
+class CompliantArm:
+    """The arm on a Kelvin-Voigt plane, sampled control (ZOH), RK4 at ``T / substeps``.
+
+    Contact force ON the surface ``-(k x + c x') n`` for penetration ``x = -n'(p - p0) > 0``
+    (0 otherwise: unilateral), applied to the end-effector as the external wrench.
+    """
+
+    def __init__(self, robot: Robot, plane: Plane, k: float, c: float, substeps: int = 20):
+        self.robot, self.k, self.c, self.sub = robot, k, c, substeps
+        self.model = robot.model
+        self.data = self.model.createData()
+        self.fid = robot.ee_frame_id
+        self.n = np.asarray(plane.normal, dtype=float)
+        self.p0 = np.asarray(plane.point, dtype=float)
+
+    def contact(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(J6, force ON the surface (3,), penetration)``."""
+        m, d, fid = self.model, self.data, self.fid
+        pin.forwardKinematics(m, d, q, v)
+        pin.updateFramePlacements(m, d)
+        J6 = pin.computeFrameJacobian(m, d, q, fid, pin.LOCAL_WORLD_ALIGNED)
+        p = d.oMf[fid].translation
+        x = -float(self.n @ (p - self.p0))
+        xd = -float(self.n @ (J6[:3] @ v))
+        mag = self.k * x + self.c * xd if x > 0 else 0.0
+        return J6, -max(mag, 0.0) * self.n, x
+
+    def accel(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        J6, f, _ = self.contact(q, v)
+        return pin.aba(self.model, self.data, q, v, tau - J6[:3].T @ f)
+
+    def run(self, ctrl: MotionForceController, q: np.ndarray, periods: int) -> np.ndarray:
+        """The normal-force error at each sample (N)."""
+        m, T = self.model, PERIOD
+        h = T / self.sub
+        v = np.zeros(self.model.nv)
+        t = 0.0
+        errors = np.zeros(periods)
+        for i in range(periods):
+            _, f, _ = self.contact(q, v)
+            w = np.concatenate([f, np.zeros(3)])
+            errors[i] = 10.0 + float(self.n @ f)
+            tau = ctrl.compute(t, q, v, w)
+            for _ in range(self.sub):
+                a1 = self.accel(q, v, tau)
+                q2, v2 = pin.integrate(m, q, 0.5 * h * v), v + 0.5 * h * a1
+                a2 = self.accel(q2, v2, tau)
+                q3, v3 = pin.integrate(m, q, 0.5 * h * v2), v + 0.5 * h * a2
+                a3 = self.accel(q3, v3, tau)
+                q4, v4 = pin.integrate(m, q, h * v3), v + h * a3
+                a4 = self.accel(q4, v4, tau)
+                q = pin.integrate(m, q, h / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
+                v = v + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+                t += h
+            if not np.all(np.isfinite(v)) or abs(errors[i]) > 1e3:
+                errors[i:] = np.inf
+                break
+        return errors
+
+
+def _press_case(name: str) -> tuple[Robot, Plane, np.ndarray]:
+    case = circle_case(name)
+    q0, _ = case.start()
+    return case.robot, case.plane, q0
+
+
+def measured_max_kf(
+    robot: Robot, plane: Plane, q0: np.ndarray, k: float, c: float, guess: float, periods: int
+) -> float:
+    """Bisection on "the force error grows" in the simulated arm, bracket around ``guess``."""
+    kfi = 0.0
+
+    def unstable(kf: float) -> bool:
+        ctrl = MotionForceController(
+            robot,
+            plane,
+            FixedJoint(q0),
+            ConstraintForce(10.0),
+            Gains.from_poles(POLES, kf=kf, kfi=kfi),
+        )
+        arm = CompliantArm(robot, plane, k, c)
+        # start pressing 5 N (penetration 5 N / k): a 5 N force step
+        qs = np.array(q0, dtype=float)
+        err = arm.run(ctrl, _pressed(robot, plane, qs, 5.0 / k), periods)
+        first, last = np.max(np.abs(err[5:55])), np.max(np.abs(err[-50:]))
+        return not (last < first)
+
+    lo, hi = 0.5 * guess, 1.5 * guess
+    if not unstable(hi):
+        return math.inf
+    if unstable(lo):
+        return 0.0
+    while hi - lo > 0.01 * guess:
+        mid = 0.5 * (lo + hi)
+        if unstable(mid):
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
+
+
+def _pressed(robot: Robot, plane: Plane, q: np.ndarray, depth: float) -> np.ndarray:
+    """``q`` moved so that the end-effector is ``depth`` below the plane (Newton on J)."""
+    model, data = robot.model, robot.model.createData()
+    n, p0 = np.asarray(plane.normal, float), np.asarray(plane.point, float)
+    for _ in range(5):
+        pin.framesForwardKinematics(model, data, q)
+        x = -float(n @ (data.oMf[robot.ee_frame_id].translation - p0))
+        J = pin.computeFrameJacobian(model, data, q, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED)
+        a = -n @ J[:3]
+        q = pin.integrate(model, q, a * (depth - x) / float(a @ a))
+    return q
+
+
+def stiffness_sweep(names: list[str], periods: int) -> bool:
+    print(
+        "\n### 2. Compliant contact: largest stable K_F, predicted vs measured (bisection)\n\n"
+        "| robot | k (N/m) | m_eff (kg) | c (N s/m) | k T^2 / m_eff | predicted | measured "
+        "| error |\n|---|---|---|---|---|---|---|---|"
+    )
+    ok = True
+    for name in names:
+        robot, plane, q0 = _press_case(name)
+        probe = MotionForceController(
+            robot, plane, FixedJoint(q0), ConstraintForce(10.0), Gains.from_poles(POLES)
+        )
+        for k in (1e4, 1e5, 1e6, 1e7):
+            m_eff = probe.check_sampled_stability(PERIOD, stiffness=k, q=q0).effective_mass
+            assert m_eff is not None
+            c = 2.0 * 0.5 * math.sqrt(k * m_eff)
+            rec = probe.check_sampled_stability(PERIOD, stiffness=k, damping=c, q=q0)
+            pred = rec.max_stable_kf
+            meas = measured_max_kf(robot, plane, q0, k, c, pred, periods)
+            err = abs(meas - pred) / pred
+            ok &= err <= 0.10
+            print(
+                f"| {name} | {k:.0e} | {m_eff:.3g} | {c:.3g} | {rec.stiffness_number:.3g} "
+                f"| {pred:.3g} | {meas:.3g} | {100 * err:.1f}% |"
+            )
+    return ok
+
+
+# ---------------------------------------------------------------- saturation step
+def saturation_step(names: list[str]) -> bool:
+    print(
+        "\n### 3. Saturation: 0.4 rad step, poles [-60]*3, torque_limits='urdf' (MuJoCo)\n\n"
+        "| robot | force overshoot (%) | saturated steps | final error (rad) |\n|---|---|---|---|"
+    )
+    from motionforce.plants import ContactSettings, ToolSphere
+    from motionforce.plants.mujoco import MujocoPlant
+
+    ok = True
+    for name in names:
+        robot, plane, q0 = _press_case(name)
+        ctrl0 = MotionForceController(
+            robot, plane, FixedJoint(q0), ConstraintForce(10.0), Gains.from_poles(POLES)
+        )
+        man = ctrl0.manifold
+        assert man is not None
+        target = man.project(q0 + 0.4, 0.0)[0]
+        ctrl = MotionForceController(
+            robot,
+            plane,
+            FixedJoint(target),
+            ConstraintForce(10.0, ramp_time=0.05),
+            Gains.from_poles([-60.0] * 3, force="robust"),
+            torque_limits="urdf",
+            control_period=PERIOD,
+        )
+        plant = MujocoPlant(robot, plane, ToolSphere(0.015), contact=ContactSettings())
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            log = plant.run(ctrl, 1.0, control_period=PERIOD, q0=q0, v0=np.zeros(robot.nv))
+        f = -(log.wrench[:, :3] @ np.asarray(plane.normal))
+        w = log.t >= 0.05
+        overshoot = max(0.0, float(np.max(f[w])) / 10.0 - 1.0)
+        sat = np.any(log.saturated, axis=1) if log.saturated.ndim == 2 else log.saturated
+        e = float(np.max(np.abs(log.e[-1])))
+        met = overshoot <= 0.5 and e < 0.05
+        ok &= met
+        print(
+            f"| {name} | {100 * overshoot:.1f} | {int(np.sum(sat))} | {e:.2g} |"
+            + ("" if met else " NOT met")
+        )
+    return ok
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="1 s runs, the Panda only")
+    parser.add_argument("--robots", nargs="+", default=["panda", "ur5"])
+    parser.add_argument("--t-final", type=float, default=2.0, help="simulated s per run")
+    parser.add_argument("--no-baseline", action="store_true", help="skip the paper-gain runs")
+    parser.add_argument(
+        "--tables", nargs="+", default=["must", "sweep", "saturation"], help="which tables"
+    )
+    args = parser.parse_args(argv)
+    names = ["panda"] if args.quick else args.robots
+    t_final = 1.0 if args.quick else args.t_final
+    ok = True
+    if "must" in args.tables:
+        ok &= must_show(names, t_final, not args.no_baseline)
+    if "sweep" in args.tables:
+        ok &= stiffness_sweep(names, 300 if args.quick else 400)
+    if "saturation" in args.tables:
+        ok &= saturation_step(names)
+    print(f"\nmust-show (issue 13): {'met' if ok else 'NOT met'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
