@@ -119,12 +119,13 @@ def _closed_loop(
     """The recursion matrix of the module docstring (stiff limit: ``F_{k+1} = f_k``)."""
     beta = 1.0 - alpha
     if zoh is None:
-        # state [F_k, y_{k-1}, W_k]; y_k = beta y_{k-1} + alpha F_k, f_k = -kf y_k + kfi W_k
+        # state [F_k, y_{k-1}, W_k]; y_k = beta y_{k-1} + alpha F_k, f_k = -kf y_k + kfi W_k,
+        # W_{k+1} = W_k - T y_k (f_D drops out of the error recursion)
         return np.array(
             [
                 [-kf * alpha, -kf * beta, kfi],
                 [alpha, beta, 0.0],
-                [0.0, -T, 1.0],
+                [-T * alpha, -T * beta, 1.0],
             ]
         )
     Ad, Bd = zoh
@@ -137,21 +138,23 @@ def _closed_loop(
     M[:2, 3] = kfi * Bd
     M[2, :2] = alpha * C
     M[2, 2] = beta
-    M[3, 2] = -T
+    # W_{k+1} = W_k + T (f_D - y_k)
+    M[3, :2] = -T * alpha * C
+    M[3, 2] = -T * beta
     M[3, 3] = 1.0
     return M
 
 
 def _reduced(M: FloatArray, kfi: float, alpha: float) -> FloatArray:
     """``M`` without the states that do not act: the integral when ``K_FI = 0`` (a pole at
-    1 that nothing reads), and the filter state when it is a plain copy (``alpha = 1`` and
-    no integral: a pole at 0)."""
+    1 that nothing reads), and the filter state when it is a plain copy (``alpha = 1``:
+    nothing reads ``y_{k-1}``, a pole at 0)."""
     n = M.shape[0]
     keep = list(range(n))
     if kfi == 0.0:
         keep.remove(n - 1)
-        if alpha == 1.0:
-            keep.remove(n - 2)
+    if alpha == 1.0:
+        keep.remove(n - 2)
     return M[np.ix_(keep, keep)]
 
 
