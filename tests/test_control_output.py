@@ -11,13 +11,14 @@ from motionforce import ControlOutput
 
 def _out(rng: np.random.Generator, n: int, limits: np.ndarray | None) -> ControlOutput:
     z = np.zeros(n)
+    motion = rng.uniform(-200, 200, n)
     return ControlOutput(
         t=0.0,
-        tau_free=rng.uniform(-50, 50, n),
+        tau_free=rng.uniform(-50, 50, n) + motion,  # the kept part plus the motion part
         wrench_gain=rng.uniform(-1, 1, (n, 6)),
         e=z, e_dot=z, integral=z, integral_rate=z, u=z, qdd_command=z,
         wrench_desired=np.zeros(6), wrench_desired_raw=np.zeros(6), manifold=None,
-        tau_motion=rng.uniform(-200, 200, n), limits=limits,
+        tau_motion=motion, limits=limits,
     )  # fmt: skip
 
 
@@ -53,7 +54,7 @@ def test_the_motion_part_is_scaled_by_the_largest_s_that_fits(seed: int) -> None
 def test_when_even_s_zero_does_not_fit_the_torque_is_clipped_and_flagged() -> None:
     rng = np.random.default_rng(5)
     out = _out(rng, 3, np.array([10.0, 500.0, 500.0]))
-    out.tau_free[:] = [40.0, 0.0, 0.0]
+    out.tau_free[:] = [40.0, 100.0, -100.0]  # kept [40, 0, 0]: joint 0 does not fit
     out.wrench_gain[:] = 0.0
     out.tau_motion[:] = [0.0, 100.0, -100.0]  # type: ignore[index]
     tau = out.torque(np.zeros(6))
