@@ -20,6 +20,7 @@ import motionforce as mf
 from motionforce._compiled import compiled_step_module
 from motionforce.constraints import Plane, Sphere
 from motionforce.errors import InvalidReferenceError, NonFiniteError
+from motionforce.friction import CoulombViscous, MeasuredFriction
 
 if compiled_step_module() is None:
     if os.environ.get("CI"):  # .ci/run builds the package with a compiler: it must be there
@@ -34,7 +35,9 @@ def panda() -> mf.Robot:
     return mf.Robot.from_example("panda", "panda_hand", locked_joints=LOCK)
 
 
-def _controllers(robot: mf.Robot, kp: float | list[float] = 100.0) -> tuple[object, ...]:
+def _controllers(
+    robot: mf.Robot, kp: float | list[float] = 100.0, friction: object = "measured"
+) -> tuple[object, ...]:
     p = robot.state_at(robot.q_ref).position.copy()
     plane = Plane(p, (0.1, -0.2, 1.0))
     q0, _ = mf.ConstraintManifold(robot, plane).project(robot.q_ref, 0.0)
@@ -53,14 +56,20 @@ def _controllers(robot: mf.Robot, kp: float | list[float] = 100.0) -> tuple[obje
             mf.ConstraintForce(10.0, ramp_time=0.2),
             mf.Gains(kp, 20.0, 5.0, 0.7),
             compiled=compiled,
+            friction=friction,
         )
 
     return make(True), make(False), q0
 
 
-@pytest.mark.parametrize("kp", [100.0, [100.0, 90.0, 80.0, 70.0, 60.0, 50.0]])
-def test_compiled_step_equals_the_python_law(panda: mf.Robot, kp: object) -> None:
-    fast, slow, q0 = _controllers(panda, kp)  # type: ignore[arg-type]
+@pytest.mark.parametrize(
+    ("kp", "friction"),
+    [(100.0, "measured"), ([100.0, 90.0, 80.0, 70.0, 60.0, 50.0], "measured"), (100.0, None)],
+)
+def test_compiled_step_equals_the_python_law(
+    panda: mf.Robot, kp: object, friction: object
+) -> None:
+    fast, slow, q0 = _controllers(panda, kp, friction)  # type: ignore[arg-type]
     assert fast.uses_compiled_step and not slow.uses_compiled_step  # type: ignore[attr-defined]
     rng = np.random.default_rng(3)
     worst = 0.0
@@ -128,6 +137,38 @@ def test_compiled_true_where_it_does_not_apply_raises(panda: mf.Robot) -> None:
             mf.Gains(100.0, 20.0),
             compiled=True,
         )
+
+
+@pytest.mark.parametrize(
+    ("option", "word"),
+    [
+        ({"torque_limits": "urdf"}, "torque limits"),
+        ({"friction": MeasuredFriction(0.5)}, "MeasuredFriction"),
+        ({"friction": CoulombViscous(0.1)}, "model-based"),
+        ({"gains": mf.Gains(100.0, 20.0, kf=0.5, kfi=10.0)}, "force integral"),
+    ],
+)
+def test_it_declines_the_options_it_does_not_implement(
+    panda: mf.Robot, option: dict, word: str
+) -> None:
+    p = panda.state_at(panda.q_ref).position
+    args = {"gains": mf.Gains(100.0, 20.0, kf=0.5), **option}
+    gains = args.pop("gains")
+
+    def make(compiled: bool | None) -> mf.MotionForceController:
+        return mf.MotionForceController(
+            panda,
+            Plane(p, (0.0, 0.0, 1.0)),
+            mf.FixedJoint(panda.q_ref),
+            mf.ConstraintForce(5.0),
+            gains,
+            compiled=compiled,
+            **args,
+        )
+
+    assert not make(None).uses_compiled_step
+    with pytest.raises(InvalidReferenceError, match=word):
+        make(True)
 
 
 def test_environment_variable_disables_it() -> None:

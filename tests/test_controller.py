@@ -26,6 +26,8 @@ import pytest
 
 from motionforce import (
     ConstraintForce,
+    ConstraintManifold,
+    FixedJoint,
     ForceReferenceWarning,
     Gains,
     JointFunction,
@@ -33,11 +35,18 @@ from motionforce import (
     MotionForceController,
     Robot,
     SampledForceLoopWarning,
+    Simulator,
     WrenchFunction,
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane
-from motionforce.errors import GainError, InvalidReferenceError, NonFiniteError, ShapeError
+from motionforce.errors import (
+    GainError,
+    InvalidReferenceError,
+    NonFiniteError,
+    ShapeError,
+    TorqueLimitError,
+)
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -695,3 +704,76 @@ def test_a_huge_finite_torque_is_not_reported_as_non_finite(ur5: Robot) -> None:
     tau = ctrl.compute(0.0, q, np.zeros(6))
     np.testing.assert_allclose(tau, scale * row_sums + st.H, rtol=1e-12)
     assert float(np.sum(np.abs(tau / 1e300))) > 1.8e8  # the entries add past max float
+
+
+# ---------------------------------------------------------------------- issue 13: torque limits
+def _ur5_plane_ctrl(ur5: Robot, target: np.ndarray, gains: Gains, **kw: Any) -> Any:
+    p = np.asarray(ur5.state_at(UR5_Q).position, dtype=float)
+    return MotionForceController(
+        ur5, Plane(p, (0.0, 0.0, 1.0)), FixedJoint(target), ConstraintForce(10.0), gains, **kw
+    )
+
+
+@pytest.mark.parametrize(
+    ("limits", "word"),
+    [("effort", "'effort'"), ([1.0, 2.0], "6 numbers"), (np.full(6, -1.0), "> 0"),
+     (np.full(6, np.nan), "6 numbers")],
+)  # fmt: skip
+def test_bad_torque_limits_raise_naming_the_value(ur5: Robot, limits: Any, word: str) -> None:
+    with pytest.raises(TorqueLimitError, match=word):
+        _ur5_plane_ctrl(ur5, UR5_Q, Gains(1.0, 2.0), torque_limits=limits)
+
+
+def test_urdf_torque_limits_are_the_models_effort_limits(ur5: Robot) -> None:
+    ctrl = _ur5_plane_ctrl(ur5, UR5_Q, Gains(1.0, 2.0), torque_limits="urdf")
+    out = ctrl.evaluate(0.0, UR5_Q, np.zeros(6))
+    np.testing.assert_array_equal(out.limits, np.array(ur5.model.effortLimit))
+
+
+def test_integrals_do_not_wind_up_while_saturated(ur5: Robot) -> None:
+    target = UR5_Q + 0.3
+    gains = Gains(kp=1e4, kd=200.0, ki=1e5, kf=0.2, kfi=50.0)
+    free = _ur5_plane_ctrl(ur5, target, gains)
+    lim = _ur5_plane_ctrl(ur5, target, gains, torque_limits=np.full(6, 5.0))
+    w = np.array([0.0, 0.0, -3.0, 0.0, 0.0, 0.0])
+    for i in range(3):
+        for c in (free, lim):
+            c.compute(1e-3 * i, UR5_Q, np.zeros(6), w)
+    assert lim.last_output.saturated
+    assert np.all(np.abs(lim.compute(3e-3, UR5_Q, np.zeros(6), w)) <= 5.0 + 1e-9)
+    # the free controller integrated three periods of error, the saturated one none
+    assert np.max(np.abs(free.integral_state)) > 1e-4
+    np.testing.assert_array_equal(lim.integral_state, np.zeros(6))
+    np.testing.assert_array_equal(lim.force_integral_state, np.zeros(6))
+
+
+def test_force_integral_is_clamped_to_kfi_limit(ur5: Robot) -> None:
+    gains = Gains(kp=1.0, kd=2.0, kf=0.2, kfi=50.0, kfi_limit=2.0)
+    ctrl = _ur5_plane_ctrl(ur5, UR5_Q, gains)
+    w = np.zeros(6)  # no contact force: a 10 N error integrates at 500 N/s
+    for i in range(20):
+        ctrl.compute(1e-2 * i, UR5_Q, np.zeros(6), w)
+    W = ctrl.force_integral_state
+    assert np.max(np.abs(50.0 * W)) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_a_saturating_step_recovers_without_force_overshoot(ur5: Robot) -> None:
+    """Issue 13 must-show: a 0.4 rad step with fast poles under the URDF's effort limits
+    recovers and overshoots the force by less than 50% (the package's Simulator, 1 kHz)."""
+    p = np.asarray(ur5.state_at(UR5_Q).position, dtype=float)
+    plane = Plane(p, (0.0, 0.0, 1.0))
+    man = ConstraintManifold(ur5, plane)
+    q0 = man.project(UR5_Q, 0.0)[0]
+    target = man.project(q0 + 0.4, 0.0)[0]
+    ctrl = MotionForceController(
+        ur5, plane, FixedJoint(target), ConstraintForce(10.0),
+        Gains.from_poles([-60.0] * 3, force="robust"), torque_limits="urdf",
+    )  # fmt: skip
+    sim = Simulator(ctrl, mode="sampled", control_period=1e-3, substeps=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        log = sim.run(q0, np.zeros(6), 0.6)
+    force = -log.wrench[:, 2]
+    assert log.saturation_count > 20  # the step does saturate
+    assert np.max(force) <= 15.0  # <= 50% overshoot of 10 N
+    assert np.max(np.abs(log.e[-1])) < 1e-3  # recovered
