@@ -2,7 +2,7 @@
 
 The case of ``bench_mujoco.py``: Panda and UR5, a circle of radius 0.1 m at 0.2 m/s on a
 table, 10 N (ramped in 0.1 s), controller at 1 kHz with the wrench measured at the sample
-instant, poles ``[-20, -20, -20]`` and the recommended force preset
+instant, poles ``[-30, -30, -30]`` and the recommended force preset
 ``Gains.from_poles(poles, force="robust")`` (``K_F = 0.15``, ``K_FI = 40 1/s``, clamp 20 N),
 the measured friction compensation (``friction="measured"``, the default) except in the
 noise row, where it is printed with ``friction=None`` (no friction to compensate; the
@@ -24,7 +24,7 @@ Tables:
    bisection on a sampled simulation of the arm (Pinocchio ``aba``, RK4 at ``T / 20``)
    pressing a Kelvin-Voigt contact ``F = k x + c x'`` (unilateral) with damping ratio 0.5 on
    ``m_eff``, for ``k`` from 1e4 to 1e7 N/m. A run is unstable when its force error grows
-   (the last 50 periods' peak above the first 50's, after a 5 N step).
+   (the last 50 periods' peak above the 50 before, after a 5 N step).
 3. **Saturation**: a 0.4 rad step of every joint's reference with fast poles
    (``[-60, -60, -60]``) under the URDF's effort limits (``torque_limits="urdf"``): the largest
    normal-force overshoot over 10 N, the smallest motion scale ``s`` and the saturated steps.
@@ -63,7 +63,9 @@ from motionforce import (  # noqa: E402
 from motionforce.constraints import Plane  # noqa: E402
 from motionforce.friction import MeasuredFriction  # noqa: E402
 
-POLES = [-20.0] * 3
+#: motion poles: -30 (bench_mujoco uses -20): the plant's 20% mass error is a torque
+#: disturbance the motion PID rejects as ``1 / K_I``; at -20 it leaves ~70 um on the Panda
+POLES = [-30.0] * 3
 #: MuJoCo's friction rows: time constant 0.5 s (not bench_mujoco's 0.1 s): MuJoCo's convex
 #: friction lifts a sliding contact when ``mu b_f v m_eff / F_n`` exceeds ~0.15
 #: (/work/shared/notes/mujoco-contact.md); at mu = 0.3 that needs ``b_f ~ 4 1/s``. The
@@ -273,8 +275,9 @@ def measured_max_kf(
         # start pressing 5 N (penetration 5 N / k): a 5 N force step
         qs = np.array(q0, dtype=float)
         err = arm.run(ctrl, _pressed(robot, plane, qs, 5.0 / k), periods)
-        first, last = np.max(np.abs(err[5:55])), np.max(np.abs(err[-50:]))
-        return not (last < first)
+        # the dominant mode's growth: the last 50 periods' peak against the 50 before
+        before, last = np.max(np.abs(err[-100:-50])), np.max(np.abs(err[-50:]))
+        return not (last < before)
 
     lo, hi = 0.5 * guess, 1.5 * guess
     if not unstable(hi):
@@ -316,7 +319,10 @@ def stiffness_sweep(names: list[str], periods: int) -> bool:
             robot, plane, FixedJoint(q0), ConstraintForce(10.0), Gains.from_poles(POLES)
         )
         for k in (1e4, 1e5, 1e6, 1e7):
-            m_eff = probe.check_sampled_stability(PERIOD, stiffness=k, q=q0).effective_mass
+            with warnings.catch_warnings():  # K_F = 0 on an undamped contact: marginal
+                warnings.simplefilter("ignore")
+                probe_rec = probe.check_sampled_stability(PERIOD, stiffness=k, q=q0)
+            m_eff = probe_rec.effective_mass
             assert m_eff is not None
             c = 2.0 * 0.5 * math.sqrt(k * m_eff)
             rec = probe.check_sampled_stability(PERIOD, stiffness=k, damping=c, q=q0)

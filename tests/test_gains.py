@@ -184,3 +184,43 @@ def test_check_size_rejects_gains_of_the_wrong_size(gains: Gains, match: str) ->
 
 def test_check_size_accepts_scalars_and_matching_vectors() -> None:
     Gains(kp=1.0, kd=np.ones(5), kf=np.ones(6)).check_size(5, 6)
+
+
+# ---------------------------------------------------------------------- issue 13: force preset
+def test_robust_preset_has_the_documented_force_gains() -> None:
+    from motionforce.gains import ROBUST_FORCE
+
+    g = Gains.from_poles([-20, -20, -20], force="robust")
+    assert (g.kf[0], g.kfi[0], g.kfi_limit) == (
+        ROBUST_FORCE["kf"],
+        ROBUST_FORCE["kfi"],
+        ROBUST_FORCE["kfi_limit"],
+    )
+    # the motion gains are the poles' (s + 20)^3 = s^3 + 60 s^2 + 1200 s + 8000
+    np.testing.assert_allclose([g.kd[0], g.kp[0], g.ki[0]], [60.0, 1200.0, 8000.0], rtol=1e-12)
+
+
+def test_robust_preset_values_can_be_overridden() -> None:
+    g = Gains.from_poles([-20, -20, -20], kf=0.1, force="robust")
+    assert g.kf[0] == 0.1 and g.kfi[0] > 0
+
+
+def test_robust_preset_is_stable_in_the_stiff_sampled_limit() -> None:
+    from motionforce.force_loop import sampled_force_loop
+
+    g = Gains.from_poles([-20, -20, -20], force="robust")
+    assert sampled_force_loop(1e-3, float(g.kf[0]), kfi=float(g.kfi[0])).stable
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "word"),
+    [({"force": "stiff"}, "'stiff'"), ({"kfi_limit": 0.0}, "kfi_limit"),
+     ({"kfi_limit": -1.0}, "kfi_limit")],
+)  # fmt: skip
+def test_bad_force_preset_or_clamp_raises(kwargs: dict, word: str) -> None:
+    with pytest.raises(GainError, match=word):
+        Gains.from_poles([-5, -5, -5], **kwargs)
+
+
+def test_default_clamp_is_infinite() -> None:
+    assert Gains(1.0, 2.0, kfi=3.0).kfi_limit == float("inf")
