@@ -51,17 +51,17 @@ import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench_mujoco import PERIOD, CircleCase, circle_case, figures  # noqa: E402
+from bench_mujoco import PERIOD, CircleCase, circle_case, figures
 
-from motionforce import (  # noqa: E402
+from motionforce import (
     ConstraintForce,
     FixedJoint,
     Gains,
     MotionForceController,
     Robot,
 )
-from motionforce.constraints import Plane  # noqa: E402
-from motionforce.friction import MeasuredFriction  # noqa: E402
+from motionforce.constraints import Plane
+from motionforce.friction import MeasuredFriction
 
 #: motion poles: -30 (bench_mujoco uses -20): the plant's 20% mass error is a torque
 #: disturbance the motion PID rejects as ``1 / K_I``; at -20 it leaves ~70 um on the Panda

@@ -240,7 +240,9 @@ class MotionForceController:
             if self._manifold is not None
             else np.zeros(0, dtype=int)
         )
-        if self._model_friction is not None and (self._surface_rows.size == 0 or not self._lin.size):
+        if self._model_friction is not None and (
+            self._surface_rows.size == 0 or not self._lin.size
+        ):
             raise FrictionModelError(
                 f"friction={type(model_friction).__name__} needs a surface (unilateral) row in "
                 f"the constraint and linear workspace axes; "
@@ -553,9 +555,7 @@ class MotionForceController:
         """
         period = as_real(period, "period", error=GainError)
         if not period > 0:
-            raise GainError(
-                f"period must be > 0 s, got {period!r}; e.g. 0.001 for a 1 kHz loop."
-            )
+            raise GainError(f"period must be > 0 s, got {period!r}; e.g. 0.001 for a 1 kHz loop.")
         alpha = 1.0 if self._filter is None else self._filter.alpha
         man = self._manifold
         kf_max = float(np.max(self._kf)) if self._k else 0.0
@@ -588,8 +588,10 @@ class MotionForceController:
     def _compliant_loop(
         self, period: float, stiffness: float, damping: float, q: Any, alpha: float
     ) -> SampledForceLoop:
+        """The least stable row's loop (``check_sampled_stability`` with a stiffness)."""
         man = self._manifold
-        assert man is not None
+        if man is None:  # check_sampled_stability handles free motion before
+            return sampled_force_loop(period, 0.0)
         if self._aux_state is None:
             self._aux_state = self._robot.create_state()
         if q is not None:
@@ -603,7 +605,8 @@ class MotionForceController:
         ms = man.evaluate(st, t, commit=False)
         Minv = st.J_E @ np.linalg.solve(st.D, st.J_E.T)
         surface = set(self._surface_rows.tolist())
-        worst: SampledForceLoop | None = None
+        worst = sampled_force_loop(period, 0.0)  # replaced by the first row
+        worst_radius = -1.0
         for i, g in enumerate(ms.G_w):
             n = g / np.linalg.norm(g)
             kf_n = float(n @ (self._kf * n))
@@ -620,9 +623,8 @@ class MotionForceController:
                 )
             else:
                 rec = sampled_force_loop(period, kf_n, kfi=kfi_n, alpha=alpha)
-            if worst is None or rec.spectral_radius > worst.spectral_radius:
-                worst = rec
-        assert worst is not None
+            if rec.spectral_radius > worst_radius:
+                worst, worst_radius = rec, rec.spectral_radius
         return worst
 
     # ------------------------------------------------------------------ the law
@@ -753,9 +755,7 @@ class MotionForceController:
             if self._fric_state is not None:
                 tau_free = tau_free + (1.0 - a) * (J_E.T @ (ms.Pi_m @ self._fric_state))
         if self._model_friction is not None:
-            tau_free, wrench_gain = self._friction_feedforward(
-                state, ms, tau_free, wrench_gain
-            )
+            tau_free, wrench_gain = self._friction_feedforward(state, ms, tau_free, wrench_gain)
         return ControlOutput(
             t=t,
             tau_free=tau_free,
@@ -825,8 +825,10 @@ class MotionForceController:
         N, v_t, n_sum = self._sliding(self._state, ms)
         f = w[self._lin]
         fn = -float(n_sum @ f)
-        f_t = f - N.T @ np.linalg.lstsq(N.T, f, rcond=None)[0] if N.shape[0] > 1 else (
-            f - (N[0] @ f) * N[0]
+        f_t = (
+            f - N.T @ np.linalg.lstsq(N.T, f, rcond=None)[0]
+            if N.shape[0] > 1
+            else (f - (N[0] @ f) * N[0])
         )
         v3, f3 = np.zeros(3), np.zeros(3)
         v3[: v_t.size], f3[: f_t.size] = v_t, f_t

@@ -85,7 +85,7 @@ class SampledForceLoop:
 def _expm(M: FloatArray) -> FloatArray:
     """Matrix exponential by scaling and squaring with a Taylor series (small matrices)."""
     norm = float(np.max(np.sum(np.abs(M), axis=1)))
-    s = max(0, int(math.ceil(math.log2(norm))) + 1) if norm > 0.5 else 0
+    s = max(0, math.ceil(math.log2(norm)) + 1) if norm > 0.5 else 0
     A = M / (2.0**s)
     E = np.eye(M.shape[0])
     term = np.eye(M.shape[0])
@@ -129,7 +129,7 @@ def _closed_loop(
             ]
         )
     Ad, Bd = zoh
-    C = np.array([float(stiffness), damping])
+    C = np.array([0.0 if stiffness is None else stiffness, damping])
     # state [x_k, v_k, y_{k-1}, W_k]
     M = np.zeros((4, 4))
     # y_k = beta y_{k-1} + alpha C x_k ; u_k = -kf y_k + kfi W_k ; x_{k+1} = Ad x_k + Bd u_k
@@ -247,7 +247,9 @@ def _bisect(
     rtol: float = 1e-6,
 ) -> float:
     def rho(kf: float) -> float:
-        return _radius(_reduced(_closed_loop(kf, kfi, alpha, T, zoh, damping, stiffness), kfi, alpha))
+        return _radius(
+            _reduced(_closed_loop(kf, kfi, alpha, T, zoh, damping, stiffness), kfi, alpha)
+        )
 
     if rho(0.0) >= 1.0:
         return 0.0

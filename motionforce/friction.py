@@ -188,8 +188,7 @@ class FrictionEstimator:
         lam = as_real(forgetting, "forgetting", error=FrictionModelError)
         if not 0.0 < lam <= 1.0:
             raise FrictionModelError(
-                f"forgetting must be in (0, 1], got {forgetting!r}; e.g. 0.999 (1: no "
-                "forgetting)."
+                f"forgetting must be in (0, 1], got {forgetting!r}; e.g. 0.999 (1: no forgetting)."
             )
         vmin = _nonneg(min_speed, "min_speed", "m/s", "1e-3")
         p0 = as_real(covariance, "covariance", error=FrictionModelError)

@@ -13,8 +13,8 @@ surface): :data:`ROBUST_FORCE` gives its values and ``docs/real-contacts.md`` th
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 

@@ -66,9 +66,7 @@ def _controllers(
     ("kp", "friction"),
     [(100.0, "measured"), ([100.0, 90.0, 80.0, 70.0, 60.0, 50.0], "measured"), (100.0, None)],
 )
-def test_compiled_step_equals_the_python_law(
-    panda: mf.Robot, kp: object, friction: object
-) -> None:
+def test_compiled_step_equals_the_python_law(panda: mf.Robot, kp: object, friction: object) -> None:
     fast, slow, q0 = _controllers(panda, kp, friction)  # type: ignore[arg-type]
     assert fast.uses_compiled_step and not slow.uses_compiled_step  # type: ignore[attr-defined]
     rng = np.random.default_rng(3)
