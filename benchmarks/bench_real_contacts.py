@@ -23,8 +23,8 @@ Tables:
    :mod:`motionforce.force_loop` with ``m_eff`` at the start) next to the one measured by
    bisection on a sampled simulation of the arm (Pinocchio ``aba``, RK4 at ``T / 20``)
    pressing a Kelvin-Voigt contact ``F = k x + c x'`` (unilateral) with damping ratio 0.5 on
-   ``m_eff``, for ``k`` from 1e4 to 1e7 N/m. A run is unstable when its force error grows
-   (the last 50 periods' peak above the 50 before, after a 5 N step).
+   ``m_eff``, for ``k`` from 1e4 to 1e7 N/m. A run (0.5 N force step) is unstable when the
+   tool lifts off or its force error grows (the last 50 periods' peak above the 50 before).
 3. **Saturation**: a 0.4 rad step of every joint's reference with fast poles
    (``[-60, -60, -60]``) under the URDF's effort limits (``torque_limits="urdf"``): the largest
    normal-force overshoot over 10 N, the smallest motion scale ``s`` and the saturated steps.
@@ -272,9 +272,11 @@ def measured_max_kf(
             Gains.from_poles(POLES, kf=kf, kfi=kfi),
         )
         arm = CompliantArm(robot, plane, k, c)
-        # start pressing 5 N (penetration 5 N / k): a 5 N force step
+        # start pressing 9.5 N (penetration 9.5 N / k): a 0.5 N force step
         qs = np.array(q0, dtype=float)
-        err = arm.run(ctrl, _pressed(robot, plane, qs, 5.0 / k), periods)
+        err = arm.run(ctrl, _pressed(robot, plane, qs, 9.5 / k), periods)
+        if np.any(err >= 10.0 - 1e-9):  # lift-off: the force error reached the whole 10 N
+            return True
         # the dominant mode's growth: the last 50 periods' peak against the 50 before
         before, last = np.max(np.abs(err[-100:-50])), np.max(np.abs(err[-50:]))
         return not (last < before)
