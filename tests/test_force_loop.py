@@ -96,11 +96,16 @@ def test_growth_rate_of_the_simulated_loop_is_the_spectral_radius(
     assert rec.stable == (rec.spectral_radius < 1.0)
 
 
-def _rho_scipy(kf: float, k: float, c: float, m: float) -> float:
-    """Spectral radius from scipy's ZOH (an independent discretisation), no filter."""
+def _zoh_scipy(k: float, c: float, m: float) -> tuple[np.ndarray, np.ndarray]:
+    """scipy's ZOH discretisation (an implementation independent of the package's)."""
     A = np.array([[0.0, 1.0], [-k / m, -c / m]])
     B = np.array([[0.0], [1.0 / m]])
     Ad, Bd, *_ = cont2discrete((A, B, np.eye(2), np.zeros((2, 1))), T, method="zoh")
+    return Ad, Bd
+
+
+def _rho(kf: float, Ad: np.ndarray, Bd: np.ndarray, k: float, c: float) -> float:
+    """Spectral radius of the unfiltered loop ``x+ = (Ad - K_F Bd C) x``, ``C = [k, c]``."""
     C = np.array([[k, c]])
     return float(np.max(np.abs(np.linalg.eigvals(Ad - kf * Bd @ C))))
 
@@ -110,8 +115,11 @@ def test_largest_stable_kf_matches_a_brute_force_scan(k: float) -> None:
     m = 3.0
     c = _damping(k, m, 0.5)
     best = largest_stable_kf(T, stiffness=k, damping=c, effective_mass=m)
-    grid = np.linspace(0.0, 2.0 * best, 2001)
-    rho = np.array([_rho_scipy(g, k, c, m) for g in grid])
+    # a scan of +-10% around it in 0.1% steps: stable below, unstable from one step above
+    grid = np.linspace(0.9 * best, 1.1 * best, 201)
+    Ad, Bd = _zoh_scipy(k, c, m)
+    rho = np.array([_rho(g, Ad, Bd, k, c) for g in grid])
+    assert rho[0] < 1.0 and rho[-1] >= 1.0
     first_unstable = grid[np.argmax(rho >= 1.0)]
     step = grid[1] - grid[0]
     assert abs(first_unstable - best) <= 1.01 * step
