@@ -279,6 +279,8 @@ def measured_max_kf(
             return True
         # the dominant mode's growth: the last 50 periods' peak against the 50 before
         before, last = np.max(np.abs(err[-100:-50])), np.max(np.abs(err[-50:]))
+        if last < 1e-6:  # decayed to the integration's round-off floor (~1e-9 N): stable
+            return False
         return not (last < before)
 
     lo, hi = 0.5 * guess, 1.5 * guess
