@@ -3,7 +3,7 @@
 The case of ``bench_mujoco.py``: Panda and UR5, a circle of radius 0.1 m at 0.2 m/s on a
 table, 10 N (ramped in 0.1 s), controller at 1 kHz with the wrench measured at the sample
 instant, poles ``[-30, -30, -30]`` and the recommended force preset
-``Gains.from_poles(poles, force="robust")`` (``K_F = 0.15``, ``K_FI = 40 1/s``, clamp 20 N),
+``Gains.from_poles(poles, force="robust")`` (``K_F = 0.15``, ``K_FI = 40 1/s``, clamp 50 N),
 the measured friction compensation (``friction="measured"``, the default) except in the
 noise row, where it is printed with ``friction=None`` (no friction to compensate; the
 unfiltered compensation feeds the noise of five wrench axes into the torque) and with it.
@@ -344,45 +344,54 @@ def stiffness_sweep(names: list[str], periods: int) -> bool:
 # ---------------------------------------------------------------- saturation step
 def saturation_step(names: list[str]) -> bool:
     print(
-        "\n### 3. Saturation: 0.4 rad step, poles [-60]*3, torque_limits='urdf' (MuJoCo)\n\n"
-        "| robot | force overshoot (%) | saturated steps | final error (rad) |\n|---|---|---|---|"
+        "\n### 3. Saturation: 0.4 rad step, poles [-60]*3, torque_limits='urdf'\n\n"
+        "| robot | plant | force overshoot (%) | saturated steps | contact-loss steps "
+        "| final error (rad) |\n|---|---|---|---|---|---|"
     )
+    from motionforce import ConstraintManifold, Simulator
     from motionforce.plants import ContactSettings, ToolSphere
     from motionforce.plants.mujoco import MujocoPlant
 
     ok = True
     for name in names:
-        robot, plane, q0 = _press_case(name)
-        ctrl0 = MotionForceController(
-            robot, plane, FixedJoint(q0), ConstraintForce(10.0), Gains.from_poles(POLES)
-        )
-        man = ctrl0.manifold
-        assert man is not None
+        robot, plane, q_start = _press_case(name)
+        man = ConstraintManifold(robot, plane)
+        q0 = man.project(q_start, 0.0)[0]
         target = man.project(q0 + 0.4, 0.0)[0]
-        ctrl = MotionForceController(
-            robot,
-            plane,
-            FixedJoint(target),
-            ConstraintForce(10.0, ramp_time=0.05),
-            Gains.from_poles([-60.0] * 3, force="robust"),
-            torque_limits="urdf",
-            control_period=PERIOD,
-        )
-        plant = MujocoPlant(robot, plane, ToolSphere(0.015), contact=ContactSettings())
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            log = plant.run(ctrl, 1.0, control_period=PERIOD, q0=q0, v0=np.zeros(robot.nv))
-        f = -(log.wrench[:, :3] @ np.asarray(plane.normal))
-        w = log.t >= 0.05
-        overshoot = max(0.0, float(np.max(f[w])) / 10.0 - 1.0)
-        sat = np.any(log.saturated, axis=1) if log.saturated.ndim == 2 else log.saturated
-        e = float(np.max(np.abs(log.e[-1])))
-        met = overshoot <= 0.5 and e < 0.05
-        ok &= met
-        print(
-            f"| {name} | {100 * overshoot:.1f} | {int(np.sum(sat))} | {e:.2g} |"
-            + ("" if met else " NOT met")
-        )
+        n = np.asarray(plane.normal, dtype=float)
+        for plant_name in ("Simulator (rigid, 1 kHz)", "MuJoCo"):
+            ctrl = MotionForceController(
+                robot,
+                plane,
+                FixedJoint(target),
+                ConstraintForce(10.0, ramp_time=0.05),
+                Gains.from_poles([-60.0] * 3, force="robust"),
+                torque_limits="urdf",
+                control_period=PERIOD,
+            )
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                if plant_name == "MuJoCo":
+                    plant = MujocoPlant(robot, plane, ToolSphere(0.015), contact=ContactSettings())
+                    log: Any = plant.run(
+                        ctrl, 1.0, control_period=PERIOD, q0=q0, v0=np.zeros(robot.nv)
+                    )
+                    losses = int(log.contact_loss_steps)
+                else:
+                    sim = Simulator(ctrl, mode="sampled", control_period=PERIOD, substeps=2)
+                    log = sim.run(q0, np.zeros(robot.nv), 1.0)
+                    losses = 0
+            f = -(log.wrench[:, :3] @ n)
+            w = log.t >= 0.05
+            overshoot = max(0.0, float(np.max(f[w])) / 10.0 - 1.0)
+            sat = int(np.count_nonzero(np.any(log.saturated, axis=1)))
+            e = float(np.max(np.abs(log.e[-1])))
+            met = overshoot <= 0.5 and e < 0.05
+            ok &= met
+            print(
+                f"| {name} | {plant_name} | {100 * overshoot:.1f} | {sat} | {losses} | {e:.2g} |"
+                + ("" if met else " NOT met")
+            )
     return ok
 
 

@@ -31,7 +31,7 @@ __all__ = ["ROBUST_FORCE", "Gains"]
 #: stable from soft to rigid contacts (stiff-limit pole -0.15); the integral removes the
 #: force error of a model error (``1 / (1 + K_F)`` without it) within ~``1 / K_FI`` s; the
 #: clamp bounds what it may add to the commanded wrench.
-ROBUST_FORCE: dict[str, float] = {"kf": 0.15, "kfi": 40.0, "kfi_limit": 20.0}
+ROBUST_FORCE: dict[str, float] = {"kf": 0.15, "kfi": 40.0, "kfi_limit": 50.0}
 
 
 def _gain(value: Any, name: str, *, allow_zero: bool) -> FloatArray:
@@ -147,7 +147,7 @@ class Gains:
             kf, kfi, kfi_limit: force gains, as in the constructor (default 0, 0, inf; with
                 ``force="robust"``, the preset's value of each one not given).
             force: ``"robust"``: the recommended preset for real contacts,
-                :data:`ROBUST_FORCE` (``K_F = 0.15``, ``K_FI = 40 1/s``, clamp 20 N);
+                :data:`ROBUST_FORCE` (``K_F = 0.15``, ``K_FI = 40 1/s``, clamp 50 N);
                 ``None``: the force gains as given.
 
         Raises:
