@@ -219,7 +219,6 @@ def largest_stable_kf(
     effective_mass: float | None = None,
     kfi: float = 0.0,
     alpha: float = 1.0,
-    rtol: float = 1e-6,
 ) -> float:
     """The largest ``K_F`` whose sampled loop is stable (bisection on the spectral radius).
 
@@ -230,11 +229,15 @@ def largest_stable_kf(
     Raises:
         GainError: an input out of range (see :func:`sampled_force_loop`).
     """
-    T, _, kfi, alpha, stiffness, damping, mass = _check(
-        period, 0.0, kfi, alpha, stiffness, damping, effective_mass
-    )
-    zoh = None if stiffness is None else _zoh(stiffness, damping, mass, T)  # type: ignore[arg-type]
-    return _bisect(kfi, alpha, T, zoh, damping, stiffness, rtol)
+    return sampled_force_loop(
+        period,
+        0.0,
+        stiffness=stiffness,
+        damping=damping,
+        effective_mass=effective_mass,
+        kfi=kfi,
+        alpha=alpha,
+    ).max_stable_kf
 
 
 def _bisect(
