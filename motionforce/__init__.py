@@ -38,6 +38,7 @@ from .references import (
     ZeroForce,
 )
 from .robot import Robot, RobotState, WorkspaceDynamics
+from .sensor import ForceTorqueSensor
 from .simulation import Simulator
 from .task_space import TaskReference
 from .urdf_tools import planar_arm_urdf
@@ -51,6 +52,7 @@ __all__ = [
     "ForceReference",
     "ForceReferenceWarning",
     "FrictionEstimator",
+    "ForceTorqueSensor",
     "Gains",
     "JointFunction",
     "JointSample",

@@ -52,6 +52,8 @@ __all__ = [
     "SweepError",
     "FrictionModelError",
     "TorqueLimitError",
+    "SensorError",
+    "CalibrationError",
 ]
 
 
@@ -219,3 +221,14 @@ class FrictionModelError(MotionForceError, ValueError):
 
 class TorqueLimitError(MotionForceError, ValueError):
     """Controller effort limits (``torque_limits=``) of the wrong kind, size or sign."""
+# ---------------------------------------------------------------- F/T sensor (issue 14)
+class SensorError(MotionForceError, ValueError):
+    """A force/torque sensor argument out of its range (a tool mass, centre of mass, bias,
+    sign, mounting offset, rate, delay or noise; a reading or pose of the wrong shape or of
+    another sensor); the message names the value, what was expected and the fix."""
+
+
+class CalibrationError(SensorError):
+    """:func:`motionforce.sensor.calibrate` cannot identify the tool and the bias: too few
+    poses, a degenerate pose set (the message says which parameters are missing and which
+    poses to add), or a negative identified mass (a flipped sensor sign)."""
