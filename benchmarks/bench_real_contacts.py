@@ -77,17 +77,6 @@ FRICTION = MeasuredFriction.from_cutoff(10.0, PERIOD)
 BOUNDS = {"friction": (25e-6, 20e-3), "mass": (50e-6, 100e-3), "noise": (math.inf, 60e-3)}
 
 
-def scaled_robot(robot: Robot, scale: float) -> Robot:
-    """The robot with every link's mass and rotational inertia times ``scale`` (CoM kept)."""
-    model = pin.Model(robot.model)
-    for i in range(1, model.njoints):
-        inertia = model.inertias[i]
-        model.inertias[i] = pin.Inertia(
-            inertia.mass * scale, inertia.lever, inertia.inertia * scale
-        )
-    return Robot(model, robot.ee_frame, q_ref=robot.q_ref, name=f"{robot.name} x{scale:g}")
-
-
 def controller(case: CircleCase, gains: Gains, **options: Any) -> MotionForceController:
     return MotionForceController(
         case.robot,
@@ -129,7 +118,7 @@ def run_mujoco(
         )
     else:
         contact = ContactSettings()
-    plant_robot = case.robot if mass_scale == 1.0 else scaled_robot(case.robot, mass_scale)
+    plant_robot = case.robot if mass_scale == 1.0 else case.robot.with_scaled_inertias(mass_scale)
     plant = MujocoPlant(
         plant_robot, case.plane, ToolSphere(0.015), contact=contact, wrench_noise=noise
     )
@@ -147,6 +136,78 @@ def run_mujoco(
         )
     f = figures(case, log, time.perf_counter() - start)
     return f.tangential_rms, f.force_rms, f.losses
+
+
+#: the package's Simulator: a Kelvin-Voigt contact (1e6 N/m, damping ratio 0.5 on ~4 kg)
+SIM_STIFFNESS, SIM_DAMPING = 1e6, 2000.0
+
+
+def run_simulator(
+    case: CircleCase,
+    t_final: float,
+    gains: Gains,
+    *,
+    mu: float = 0.0,
+    mass_scale: float = 1.0,
+    **options: Any,
+) -> tuple[float, float, int]:
+    """The case on the package's Simulator, sampled at 1 kHz (4 RK4 substeps), compliant
+    contact and regularised Coulomb friction (``contact_models``)."""
+    from motionforce import Simulator
+    from motionforce.contact_models import CompliantContact, Friction
+
+    plant = case.robot if mass_scale == 1.0 else case.robot.with_scaled_inertias(mass_scale)
+    sim = Simulator(
+        controller(case, gains, **options),
+        plant=plant,
+        mode="sampled",
+        control_period=PERIOD,
+        substeps=4,
+        contact=CompliantContact(SIM_STIFFNESS, SIM_DAMPING),
+        friction=Friction(mu) if mu > 0 else None,
+        contact_check="ignore",
+    )
+    q0, v0 = case.start()
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        log = sim.run(q0, v0, case.reference.t0 + t_final, t0=case.reference.t0)
+    f = figures(case, log, time.perf_counter() - start)
+    return f.tangential_rms, f.force_rms, f.losses
+
+
+SIM_ROWS = (
+    ("frictionless", "reference", {}),
+    ("mu = 0.1", "friction", {"mu": 0.1}),
+    ("mu = 0.3", "friction", {"mu": 0.3}),
+    ("masses x1.2", "mass", {"mass_scale": 1.2}),
+    ("masses x0.8", "mass", {"mass_scale": 0.8}),
+)
+
+
+def simulator_table(names: list[str], t_final: float) -> bool:
+    print(
+        "\n### 1b. Must show on the package's Simulator (compliant 1e6 N/m, Coulomb friction)"
+        "\n\n| robot | case | tangential RMS (um) | normal-force RMS (mN) | paper gains: um "
+        "| paper gains: mN |\n|---|---|---|---|---|---|"
+    )
+    robust = Gains.from_poles(POLES, force="robust")
+    paper = Gains.from_poles(POLES, kf=0.5)
+    ok = True
+    for name in names:
+        case = circle_case(name)
+        t = min(t_final, case.duration)
+        for label, kind, kw in SIM_ROWS:
+            tan, fr, _ = run_simulator(case, t, robust, **kw)  # type: ignore[arg-type]
+            btan, bfr, _ = run_simulator(case, t, paper, friction=None, **kw)  # type: ignore[arg-type]
+            bound = BOUNDS.get(kind)
+            met = bound is None or (tan <= bound[0] and fr <= bound[1])
+            ok &= met
+            print(
+                f"| {name} | {label} | {tan * 1e6:.3g} | {fr * 1e3:.3g} | {btan * 1e6:.3g} "
+                f"| {bfr * 1e3:.3g} |" + ("" if met else " NOT met")
+            )
+    return ok
 
 
 MUST_SHOW: tuple[tuple[str, str, dict[str, Any], Any], ...] = (
@@ -402,7 +463,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--t-final", type=float, default=2.0, help="simulated s per run")
     parser.add_argument("--no-baseline", action="store_true", help="skip the paper-gain runs")
     parser.add_argument(
-        "--tables", nargs="+", default=["must", "sweep", "saturation"], help="which tables"
+        "--tables",
+        nargs="+",
+        default=["must", "simulator", "sweep", "saturation"],
+        help="which tables",
     )
     args = parser.parse_args(argv)
     names = ["panda"] if args.quick else args.robots
@@ -410,6 +474,8 @@ def main(argv: list[str] | None = None) -> int:
     ok = True
     if "must" in args.tables:
         ok &= must_show(names, t_final, not args.no_baseline)
+    if "simulator" in args.tables:
+        ok &= simulator_table(names, t_final)
     if "sweep" in args.tables:
         ok &= stiffness_sweep(names, 300 if args.quick else 400)
     if "saturation" in args.tables:
