@@ -221,6 +221,8 @@ class FrictionModelError(MotionForceError, ValueError):
 
 class TorqueLimitError(MotionForceError, ValueError):
     """Controller effort limits (``torque_limits=``) of the wrong kind, size or sign."""
+
+
 # ---------------------------------------------------------------- F/T sensor (issue 14)
 class SensorError(MotionForceError, ValueError):
     """A force/torque sensor argument out of its range (a tool mass, centre of mass, bias,
