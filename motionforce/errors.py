@@ -50,6 +50,8 @@ __all__ = [
     "MissingDependencyError",
     "StudyError",
     "SweepError",
+    "FrictionModelError",
+    "TorqueLimitError",
     "SensorError",
     "CalibrationError",
 ]
@@ -266,6 +268,16 @@ __all__ += [
     "ImplausibleWrenchWarning",
     "NoContactWarning",
 ]
+
+
+# ------------------------------------------------------- real contacts, controller (issue 13)
+class FrictionModelError(MotionForceError, ValueError):
+    """A friction compensation option of the controller (``friction=``), or a friction
+    model's coefficient or measurement, out of its range; the message names the value."""
+
+
+class TorqueLimitError(MotionForceError, ValueError):
+    """Controller effort limits (``torque_limits=``) of the wrong kind, size or sign."""
 
 
 # ---------------------------------------------------------------- F/T sensor (issue 14)

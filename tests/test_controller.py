@@ -26,6 +26,8 @@ import pytest
 
 from motionforce import (
     ConstraintForce,
+    ConstraintManifold,
+    FixedJoint,
     ForceReferenceWarning,
     Gains,
     JointFunction,
@@ -33,11 +35,18 @@ from motionforce import (
     MotionForceController,
     Robot,
     SampledForceLoopWarning,
+    Simulator,
     WrenchFunction,
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane
-from motionforce.errors import GainError, InvalidReferenceError, NonFiniteError, ShapeError
+from motionforce.errors import (
+    GainError,
+    InvalidReferenceError,
+    NonFiniteError,
+    ShapeError,
+    TorqueLimitError,
+)
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -113,8 +122,11 @@ def _planar_case(planar: Robot, seed: int, kf: float = 0.7) -> dict[str, Any]:
     return {"q": q, "v": v, "q_d": q_d, "v_d": v_d, "a_d": a_d, "gains": gains, "ctrl": ctrl}
 
 
-def _planar_eqn24(planar: Robot, case: dict[str, Any], z: float, w: np.ndarray) -> np.ndarray:
-    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (docs/method.md 4.24)."""
+def _planar_eqn24(
+    planar: Robot, case: dict[str, Any], z: float, w: np.ndarray, measured: bool = True
+) -> np.ndarray:
+    """tau = D J_g u + H + D Jdot_g qd1 + J_E' {w_D + K_F (w_D - Pi_f w)} (docs/method.md 4.24)
+    + J_E' Pi_m w (friction="measured", docs/real-contacts.md)."""
     model, data, fid = planar.model, planar.model.createData(), planar.ee_frame_id
     q, v, g = case["q"], case["v"], case["gains"]
     D = pin.crba(model, data, q)
@@ -134,7 +146,8 @@ def _planar_eqn24(planar: Robot, case: dict[str, Any], z: float, w: np.ndarray) 
     )
     J_g = np.array([1.0, 0.0])
     kf = g.kf[0]
-    return D @ J_g * u + H + J_E.T @ (w_d + kf * (w_d - n * (n @ w)))
+    tangential = w - n * (n @ w) if measured else np.zeros(2)
+    return D @ J_g * u + H + J_E.T @ (w_d + kf * (w_d - n * (n @ w)) + tangential)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -248,7 +261,7 @@ def test_time_going_backwards_raises(planar: Robot) -> None:
 
 
 # ---------------------------------------------------------------------- UR5, moving plane
-def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8) -> dict[str, Any]:
+def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8, **options: Any) -> dict[str, Any]:
     """A UR5 state on a tilted plane oscillating along its normal, with q2 = joint 1."""
     model, data, fid = ur5.model, ur5.model.createData(), ur5.ee_frame_id
     rng = np.random.default_rng(seed)
@@ -280,7 +293,13 @@ def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8) -> dict[str, Any]:
     gains = Gains.from_poles([[-4 - i, -5, -6 + 0.3 * i] for i in range(5)], kf=kf)
     surface = Moving(Plane(p0, n), Oscillation(n, AMP, OMEGA))
     ctrl = MotionForceController(
-        ur5, surface, _constant_ref(q_d, v_d, a_d), ConstraintForce(10.0), gains, partition=[dep]
+        ur5,
+        surface,
+        _constant_ref(q_d, v_d, a_d),
+        ConstraintForce(10.0),
+        gains,
+        partition=[dep],
+        **options,
     )
     return {
         "t": t,
@@ -317,7 +336,8 @@ def _ur5_eqn24(ur5: Robot, case: dict[str, Any], Z: np.ndarray, w: np.ndarray) -
     w_d = np.concatenate([-10.0 * n, np.zeros(3)])  # ConstraintForce(10): 10 N into the plane
     kf = g.kf[0]
     qdd = case["J_g"] @ u + case["accel"]
-    return D @ qdd + H + J6.T @ (w_d + kf * (w_d - Pi_f @ w))
+    # + J_E' Pi_m w: friction="measured" (docs/real-contacts.md), Pi_m = I - Pi_f
+    return D @ qdd + H + J6.T @ (w_d + kf * (w_d - Pi_f @ w) + (np.eye(6) - Pi_f) @ w)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -351,10 +371,10 @@ def test_torque_is_affine_in_the_measured_wrench(ur5: Robot, seed: int) -> None:
         np.testing.assert_allclose(tau, out.tau_free + out.wrench_gain @ w, rtol=0, atol=TAU_ATOL)
 
 
-def test_measured_wrench_in_the_motion_subspace_does_not_change_the_torque(
+def test_without_friction_compensation_a_motion_subspace_wrench_does_not_change_the_torque(
     ur5: Robot,
 ) -> None:
-    case = _ur5_case(ur5, 30)
+    case = _ur5_case(ur5, 30, friction=None)  # the paper's law
     ctrl, n = case["ctrl"], case["n"]
     rng = np.random.default_rng(31)
     w0 = rng.uniform(-10, 10, 6)
@@ -364,6 +384,24 @@ def test_measured_wrench_in_the_motion_subspace_does_not_change_the_torque(
     ctrl.reset()
     tau1 = ctrl.compute(case["t"], case["q"], case["v"], w0 + w_m)
     np.testing.assert_allclose(tau1, tau0, rtol=0, atol=TAU_ATOL)
+
+
+def test_measured_friction_compensation_adds_j_transpose_of_the_tangential_wrench(
+    ur5: Robot,
+) -> None:
+    case = _ur5_case(ur5, 30)  # friction="measured" (default)
+    ctrl, n = case["ctrl"], case["n"]
+    model, data = ur5.model, ur5.model.createData()
+    J6 = pin.computeFrameJacobian(model, data, case["q"], ur5.ee_frame_id, LWA)
+    rng = np.random.default_rng(31)
+    w0 = rng.uniform(-10, 10, 6)
+    w_m = rng.uniform(-50, 50, 6)
+    w_m[:3] -= n * (n @ w_m[:3])  # friction force + any moment: the motion subspace
+    tau0 = ctrl.compute(case["t"], case["q"], case["v"], w0)
+    ctrl.reset()
+    tau1 = ctrl.compute(case["t"], case["q"], case["v"], w0 + w_m)
+    # D qdd + H = tau - J_E' omega_c: the reaction -J_E' w_m is cancelled exactly
+    np.testing.assert_allclose(tau1 - tau0, J6.T @ w_m, rtol=0, atol=TAU_ATOL)
 
 
 def test_measured_normal_force_changes_the_torque_by_minus_kf_j_transpose(ur5: Robot) -> None:
@@ -582,9 +620,14 @@ def test_check_sampled_stability_returns_the_predicted_pole(
     ctrl = _planar_ctrl(planar, kf, wrench_filter=filt)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SampledForceLoopWarning)
-        pole = ctrl.check_sampled_stability(1e-3)
+        rec = ctrl.check_sampled_stability(1e-3)
     # docs/method.md (Remark 4.3): eps_k = -K_F eps_{k-1}; with the low-pass, 1 - alpha (1 + K_F)
-    np.testing.assert_allclose(pole, 1.0 - alpha * (1.0 + kf), rtol=0, atol=1e-15)
+    pole = 1.0 - alpha * (1.0 + kf)
+    # the other pole is 0 (the filter state); at pole = 0 a double root, known to ~sqrt(eps)
+    tol = 1e-7 if pole == 0.0 else 1e-12
+    np.testing.assert_allclose(rec.spectral_radius, abs(pole), rtol=0, atol=tol)
+    assert np.min(np.abs(rec.poles - pole)) < tol
+    assert rec.stable == (abs(pole) < 1.0)
 
 
 # ---------------------------------------------------------------------- construction checks
@@ -661,3 +704,76 @@ def test_a_huge_finite_torque_is_not_reported_as_non_finite(ur5: Robot) -> None:
     tau = ctrl.compute(0.0, q, np.zeros(6))
     np.testing.assert_allclose(tau, scale * row_sums + st.H, rtol=1e-12)
     assert float(np.sum(np.abs(tau / 1e300))) > 1.8e8  # the entries add past max float
+
+
+# ---------------------------------------------------------------------- issue 13: torque limits
+def _ur5_plane_ctrl(ur5: Robot, target: np.ndarray, gains: Gains, **kw: Any) -> Any:
+    p = np.asarray(ur5.state_at(UR5_Q).position, dtype=float)
+    return MotionForceController(
+        ur5, Plane(p, (0.0, 0.0, 1.0)), FixedJoint(target), ConstraintForce(10.0), gains, **kw
+    )
+
+
+@pytest.mark.parametrize(
+    ("limits", "word"),
+    [("effort", "'effort'"), ([1.0, 2.0], "6 numbers"), (np.full(6, -1.0), "> 0"),
+     (np.full(6, np.nan), "6 numbers")],
+)  # fmt: skip
+def test_bad_torque_limits_raise_naming_the_value(ur5: Robot, limits: Any, word: str) -> None:
+    with pytest.raises(TorqueLimitError, match=word):
+        _ur5_plane_ctrl(ur5, UR5_Q, Gains(1.0, 2.0), torque_limits=limits)
+
+
+def test_urdf_torque_limits_are_the_models_effort_limits(ur5: Robot) -> None:
+    ctrl = _ur5_plane_ctrl(ur5, UR5_Q, Gains(1.0, 2.0), torque_limits="urdf")
+    out = ctrl.evaluate(0.0, UR5_Q, np.zeros(6))
+    np.testing.assert_array_equal(out.limits, np.array(ur5.model.effortLimit))
+
+
+def test_integrals_do_not_wind_up_while_saturated(ur5: Robot) -> None:
+    target = UR5_Q + 0.3
+    gains = Gains(kp=1e4, kd=200.0, ki=1e5, kf=0.2, kfi=50.0)
+    free = _ur5_plane_ctrl(ur5, target, gains)
+    lim = _ur5_plane_ctrl(ur5, target, gains, torque_limits=np.full(6, 5.0))
+    w = np.array([0.0, 0.0, -3.0, 0.0, 0.0, 0.0])
+    for i in range(3):
+        for c in (free, lim):
+            c.compute(1e-3 * i, UR5_Q, np.zeros(6), w)
+    assert lim.last_output.saturated
+    assert np.all(np.abs(lim.compute(3e-3, UR5_Q, np.zeros(6), w)) <= 5.0 + 1e-9)
+    # the free controller integrated three periods of error, the saturated one none
+    assert np.max(np.abs(free.integral_state)) > 1e-4
+    np.testing.assert_array_equal(lim.integral_state, np.zeros(6))
+    np.testing.assert_array_equal(lim.force_integral_state, np.zeros(6))
+
+
+def test_force_integral_is_clamped_to_kfi_limit(ur5: Robot) -> None:
+    gains = Gains(kp=1.0, kd=2.0, kf=0.2, kfi=50.0, kfi_limit=2.0)
+    ctrl = _ur5_plane_ctrl(ur5, UR5_Q, gains)
+    w = np.zeros(6)  # no contact force: a 10 N error integrates at 500 N/s
+    for i in range(20):
+        ctrl.compute(1e-2 * i, UR5_Q, np.zeros(6), w)
+    W = ctrl.force_integral_state
+    assert np.max(np.abs(50.0 * W)) == pytest.approx(2.0, rel=1e-12)
+
+
+def test_a_saturating_step_recovers_without_force_overshoot(ur5: Robot) -> None:
+    """Issue 13 must-show: a 0.4 rad step with fast poles under the URDF's effort limits
+    recovers and overshoots the force by less than 50% (the package's Simulator, 1 kHz)."""
+    p = np.asarray(ur5.state_at(UR5_Q).position, dtype=float)
+    plane = Plane(p, (0.0, 0.0, 1.0))
+    man = ConstraintManifold(ur5, plane)
+    q0 = man.project(UR5_Q, 0.0)[0]
+    target = man.project(q0 + 0.4, 0.0)[0]
+    ctrl = MotionForceController(
+        ur5, plane, FixedJoint(target), ConstraintForce(10.0),
+        Gains.from_poles([-60.0] * 3, force="robust"), torque_limits="urdf",
+    )  # fmt: skip
+    sim = Simulator(ctrl, mode="sampled", control_period=1e-3, substeps=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        log = sim.run(q0, np.zeros(6), 0.6)
+    force = -log.wrench[:, 2]
+    assert log.saturation_count > 20  # the step does saturate
+    assert np.max(force) <= 15.0  # <= 50% overshoot of 10 N
+    assert np.max(np.abs(log.e[-1])) < 1e-3  # recovered
