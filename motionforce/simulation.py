@@ -40,7 +40,6 @@ the controller's state or Data.
 
 from __future__ import annotations
 
-import inspect
 import math
 import sys
 from dataclasses import dataclass
@@ -290,10 +289,8 @@ class Simulator:
         eff = np.array(p.model.effortLimit, dtype=float)
         self._effort = np.where(eff > 0, eff, np.inf)
         self._clip = limits == "clip"
-        self._stiffness_check = (
-            "stiffness" in inspect.signature(controller.check_sampled_stability).parameters
-        )
-        if mode_ == "sampled" and not (self._dyn.compliant and self._stiffness_check):
+        if mode_ == "sampled" and not self._dyn.compliant:
+            # rigid contact: the stiff limit; a compliant one is checked at the run's start
             controller.check_sampled_stability(self._Tc)
 
     @staticmethod
@@ -480,11 +477,9 @@ class Simulator:
             )
         self._check_compliant_step(P)
         ctrl = self._ctrl
-        if self._mode == "sampled" and self._dyn.compliant and self._stiffness_check:
+        if self._mode == "sampled" and self._dyn.compliant:
             cm = cast(CompliantContact, self._dyn.contact)
-            ctrl.check_sampled_stability(  # type: ignore[call-arg,unused-ignore]
-                self._Tc, stiffness=cm.stiffness, damping=cm.damping, q=q
-            )
+            ctrl.check_sampled_stability(self._Tc, stiffness=cm.stiffness, damping=cm.damping, q=q)
         self._lift.reset()
         ctrl.reset()
         m_dep = self._m if ctrl.manifold is None else ctrl.robot.nv - ctrl.l

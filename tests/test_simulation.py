@@ -759,8 +759,14 @@ def _block_ctrl(force: Any = None) -> MotionForceController:
     ref = JointFunction(
         lambda t: (np.array([SLIDE * t, 0.0]), np.array([SLIDE, 0.0]), np.zeros(2)), 2
     )
+    # the paper's law (no friction compensation): these tests check the plant's friction
     return MotionForceController(
-        block(), FLOOR, ref, force or ConstraintForce(10.0), Gains.from_poles([-20] * 3, kf=0.5)
+        block(),
+        FLOOR,
+        ref,
+        force or ConstraintForce(10.0),
+        Gains.from_poles([-20] * 3, kf=0.5),
+        friction=None,
     )
 
 

@@ -61,7 +61,9 @@ def test_mujoco_study_frictionless_tracks_and_coulomb_friction_is_the_force_erro
     assert clean["force_error_max"] < 1e-3  # N, at 10 N
     mu_fn = 0.1 * 10.0
     assert 0.9 * mu_fn < rough["force_error_max"] < 1.05 * mu_fn
-    assert rough["tracking_error_rms"] > 100 * clean["tracking_error_rms"]
+    # the controller compensates the measured friction (friction="measured"), so the drag
+    # is small, but the rough contact still tracks far worse than the clean one
+    assert rough["tracking_error_rms"] > 10 * clean["tracking_error_rms"]
 
 
 def test_the_example_mujoco_study_file_loads():
