@@ -37,7 +37,6 @@ controller (Remark 4.1): ``tau = D u + H``.
 from __future__ import annotations
 
 import math
-import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -45,21 +44,35 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import ROBOT_HINT, FloatArray, all_finite, as_real, as_vector, require_instance
+from ._controller_checks import (
+    check_arguments,
+    check_constraint_force,
+    check_friction,
+    check_limits,
+    check_options,
+    check_task_reference,
+    checked_sample,
+    compiled_step_refusal,
+    raise_non_finite,
+    warn_projection,
+)
+from ._validation import FloatArray, all_finite, as_real, as_vector
 from .constraints.base import Constraint
 from .control_output import ControlOutput
 from .errors import (
-    ConstraintError,
-    ForceReferenceWarning,
     FrictionModelError,
     GainError,
     InvalidReferenceError,
-    SampledForceLoopWarning,
-    TorqueLimitError,
 )
 from .filters import LowPassWrenchFilter
-from .force_loop import SampledForceLoop, sampled_force_loop
-from .friction import CoulombViscous, FrictionEstimator, MeasuredFriction
+from .force_loop import SampledForceLoop, least_stable_row, sampled_force_loop, warn_unstable
+from .friction import (
+    CoulombViscous,
+    FrictionEstimator,
+    MeasuredFriction,
+    friction_feedforward,
+    update_estimator,
+)
 from .gains import Gains
 from .manifold import ConstraintManifold, ManifoldState
 from .references import (
@@ -67,7 +80,6 @@ from .references import (
     FixedJoint,
     ForceReference,
     JointFunction,
-    JointSample,
     MotionReference,
     WrenchFunction,
     ZeroForce,
@@ -151,42 +163,11 @@ class MotionForceController:
         torque_limits: str | npt.ArrayLike | None = None,
         compiled: bool | None = None,
     ) -> None:
-        if not isinstance(motion, MotionReference):
-            raise InvalidReferenceError(
-                "motion must be a MotionReference (e.g. JointFunction), got "
-                f"{type(motion).__name__}."
-            )
-        if force is not None and not isinstance(force, ForceReference):
-            raise InvalidReferenceError(
-                f"force must be a ForceReference (e.g. WrenchFunction, ConstraintForce), got "
-                f"{type(force).__name__}."
-            )
-        if not isinstance(gains, Gains):
-            raise GainError(
-                f"gains must be a motionforce.Gains, got {type(gains).__name__}; e.g. "
-                "Gains.from_poles([-5, -5, -5], kf=0.5)."
-            )
-        require_instance(robot, Robot, "robot", error=InvalidReferenceError, hint=ROBOT_HINT)
-        if constraint is not None and not isinstance(constraint, Constraint):
-            raise ConstraintError(
-                f"constraint must be a motionforce.constraints.Constraint or None, got "
-                f"{type(constraint).__name__}; wrap a function with FunctionConstraint."
-            )
-        self._check_task_reference(robot, constraint, motion)
-        if manifold_options is not None and not isinstance(manifold_options, dict):
-            raise ConstraintError(
-                f"manifold_options must be a dict of ConstraintManifold keyword arguments, got "
-                f"{type(manifold_options).__name__}; e.g. {{'repartition_threshold': 1e3}}."
-            )
-        if wrench_filter is not None and not isinstance(wrench_filter, LowPassWrenchFilter):
-            raise GainError(
-                f"wrench_filter must be a LowPassWrenchFilter or None, got "
-                f"{type(wrench_filter).__name__}; e.g. LowPassWrenchFilter.deadbeat(kf)."
-            )
-        if compiled not in (None, True, False):
-            raise InvalidReferenceError(f"compiled must be None, True or False, got {compiled!r}.")
-        measured, model_friction = self._check_friction(friction, constraint)
-        limits = self._check_limits(torque_limits, robot)
+        check_arguments(robot, constraint, motion, force, gains)
+        check_task_reference(robot, constraint, motion)
+        check_options(manifold_options, wrench_filter, compiled)
+        measured, model_friction = check_friction(friction, constraint)
+        limits = check_limits(torque_limits, robot)
         self._robot = robot
         self._model = robot.model
         self._state: RobotState = robot.create_state()
@@ -205,7 +186,7 @@ class MotionForceController:
             self._l = robot.nv
         gains.check_size(self._l, self._k)
         if self._manifold is not None and isinstance(self._force, ConstraintForce):
-            self._check_constraint_force(self._force, self._manifold)
+            check_constraint_force(self._force, self._manifold)
         self._surface_terms = bool(surface_motion_terms)
         self._filter = wrench_filter
         self._period = (
@@ -289,101 +270,6 @@ class MotionForceController:
             )
         return cls(task.robot, task.constraint, task, force, gains, **kwargs)
 
-    @staticmethod
-    def _check_friction(
-        friction: Any, constraint: Constraint | None
-    ) -> tuple[float, CoulombViscous | FrictionEstimator | None]:
-        """``(alpha of the measured compensation (0: off), model)`` from the ``friction``
-        option (see the class docstring)."""
-        if friction is None:
-            return 0.0, None
-        if isinstance(friction, str) and friction == "measured":
-            return 1.0, None
-        if isinstance(friction, MeasuredFriction):
-            return friction.alpha, None
-        if isinstance(friction, (CoulombViscous, FrictionEstimator)):
-            return 0.0, friction
-        raise FrictionModelError(
-            f"friction must be 'measured', None, a motionforce.friction.MeasuredFriction, "
-            f"CoulombViscous or "
-            f"FrictionEstimator, got {friction!r}; e.g. friction='measured' (compensate the "
-            "measured tangential wrench) or friction=CoulombViscous(0.1, viscous=2.0)."
-        )
-
-    @staticmethod
-    def _check_limits(torque_limits: Any, robot: Robot) -> FloatArray | None:
-        """The effort limits (nv,) of the ``torque_limits`` option, or None."""
-        if torque_limits is None:
-            return None
-        nv = robot.nv
-        if isinstance(torque_limits, str):
-            if torque_limits != "urdf":
-                raise TorqueLimitError(
-                    f"torque_limits must be None, 'urdf' or {nv} limits (N m / N), got "
-                    f"{torque_limits!r}; e.g. torque_limits='urdf' for the model's effortLimit."
-                )
-            eff = np.array(robot.model.effortLimit, dtype=float)[:nv]
-            lim = np.where(eff > 0, eff, np.inf)
-            if not np.any(np.isfinite(lim)):
-                raise TorqueLimitError(
-                    f"torque_limits='urdf' but the model of {robot.name!r} has no effort limit "
-                    f"(effortLimit = {eff.tolist()}); give the limits as an array of {nv} values."
-                )
-        else:
-            try:
-                lim = np.array(torque_limits, dtype=float)
-            except (TypeError, ValueError):
-                lim = np.array([np.nan])
-            if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
-                raise TorqueLimitError(
-                    f"torque_limits must be {nv} numbers > 0 (N m / N; inf for none), got "
-                    f"{torque_limits!r}; e.g. torque_limits='urdf' or np.full({nv}, 80.0)."
-                )
-        lim = lim.copy()
-        lim.flags.writeable = False
-        return lim
-
-    @staticmethod
-    def _check_constraint_force(force: ConstraintForce, man: ConstraintManifold) -> None:
-        """One magnitude per constraint row, or one for all rows when all are surface rows."""
-        f, m = force.magnitudes, man.m
-        name = type(man.constraint).__name__
-        surface = [bool(u) for u in man.constraint.unilateral]
-        example = [float(f[0]) if s else 0.0 for s in surface]
-        if f.size not in (1, m):
-            raise InvalidReferenceError(
-                f"ConstraintForce has {f.size} magnitudes {f.tolist()} but {name} has m = {m} "
-                f"rows; give one magnitude per row (N for a surface row, N m for an orientation "
-                f"row), e.g. ConstraintForce({example})."
-            )
-        if f.size == 1 and m > 1 and not all(surface) and f[0] != 0.0:
-            raise InvalidReferenceError(
-                f"ConstraintForce({float(f[0])}) gives one magnitude for all m = {m} rows of "
-                f"{name}, but its rows {[i for i, s in enumerate(surface) if not s]} are "
-                f"orientation rows (a moment in N m, usually 0); give one value per row, e.g. "
-                f"ConstraintForce({example})."
-            )
-
-    @staticmethod
-    def _check_task_reference(
-        robot: Robot, constraint: Constraint | None, motion: MotionReference
-    ) -> None:
-        if not isinstance(motion, TaskReference):
-            return
-        if motion.constraint is not constraint:
-            raise InvalidReferenceError(
-                f"the TaskReference follows a path on {type(motion.constraint).__name__} "
-                f"{motion.constraint!r} but the controller was given "
-                f"{type(constraint).__name__} {constraint!r}; pass the task's own constraint "
-                "(or use MotionForceController.for_task(task, force, gains))."
-            )
-        if motion.robot is not robot:
-            raise InvalidReferenceError(
-                f"the TaskReference was built for robot {motion.robot.name!r} but the "
-                f"controller was given robot {robot.name!r} (another object); pass the task's "
-                "own robot (or use MotionForceController.for_task(task, force, gains))."
-            )
-
     # ------------------------------------------------------------------ properties
     @property
     def robot(self) -> Robot:
@@ -425,24 +311,11 @@ class MotionForceController:
             return None
         module = compiled_step_module()
         force, man, kf = self._force, self._manifold, self._kf_scalar
-        why = None
-        if module is None:
-            why = "motionforce._cstep is not built for this pinocchio (or MOTIONFORCE_NO_COMPILED)"
-        elif not isinstance(constraint, Plane) or type(constraint) is not Plane or man is None:
-            why = "the compiled step covers a Plane constraint only"
-        elif self._k != 6 or self._robot.nq != self._nv:
-            why = "the compiled step needs the 6-D workspace and nq == nv"
-        elif not isinstance(force, ConstraintForce) or force.magnitudes.size != 1:
-            why = "the compiled step needs a ConstraintForce force reference"
-        elif kf is None or self._has_kfi:
-            why = "the compiled step needs a scalar K_F and no force integral"
-        elif self._limits is not None:
-            why = "the compiled step does not implement torque limits"
-        elif self._model_friction is not None or self._fric_filtered:
-            why = (
-                "the compiled step implements friction='measured' or None only (not a "
-                "MeasuredFriction filter or a model-based feed-forward)"
-            )
+        why = compiled_step_refusal(
+            module is not None, constraint, force, self._k, self._robot.nq, self._nv,
+            kf is not None and not self._has_kfi, self._limits is not None,
+            self._model_friction is not None or self._fric_filtered,
+        )  # fmt: skip
         if (
             why is not None
             or module is None
@@ -567,22 +440,7 @@ class MotionForceController:
         else:
             rec = self._compliant_loop(period, stiffness, damping, q, alpha)
         if not rec.stable:
-            where = (
-                "a rigid contact (stiff limit)"
-                if rec.stiffness is None
-                else f"a contact of stiffness {rec.stiffness:.3g} N/m, damping "
-                f"{rec.damping:.3g} N s/m, effective mass {rec.effective_mass:.3g} kg"
-            )
-            warnings.warn(
-                f"sampled force loop (period {period} s) with K_F = {rec.kf:.3g}, K_FI = "
-                f"{rec.kfi:.3g} 1/s and filter alpha = {alpha} on {where}: spectral radius "
-                f"{rec.spectral_radius:.4g} >= 1, the force error "
-                f"{'does not decay' if rec.spectral_radius == 1.0 else 'diverges'}. The "
-                f"largest stable K_F there is {rec.max_stable_kf:.3g}; lower K_F, or use a "
-                f"LowPassWrenchFilter (LowPassWrenchFilter.deadbeat(K_F) on a rigid contact).",
-                SampledForceLoopWarning,
-                stacklevel=3,
-            )
+            warn_unstable(rec, period, alpha, stacklevel=3)
         return rec
 
     def _compliant_loop(
@@ -604,28 +462,10 @@ class MotionForceController:
         t = self._last[0] if self._last is not None else float(getattr(self._motion, "t0", 0.0))
         ms = man.evaluate(st, t, commit=False)
         Minv = st.J_E @ np.linalg.solve(st.D, st.J_E.T)
-        surface = set(self._surface_rows.tolist())
-        worst = sampled_force_loop(period, 0.0)  # replaced by the first row
-        worst_radius = -1.0
-        for i, g in enumerate(ms.G_w):
-            n = g / np.linalg.norm(g)
-            kf_n = float(n @ (self._kf * n))
-            kfi_n = float(n @ (self._kfi * n))
-            if i in surface:
-                rec = sampled_force_loop(
-                    period,
-                    kf_n,
-                    stiffness=stiffness,
-                    damping=damping,
-                    effective_mass=1.0 / float(n @ Minv @ n),
-                    kfi=kfi_n,
-                    alpha=alpha,
-                )
-            else:
-                rec = sampled_force_loop(period, kf_n, kfi=kfi_n, alpha=alpha)
-            if rec.spectral_radius > worst_radius:
-                worst, worst_radius = rec, rec.spectral_radius
-        return worst
+        return least_stable_row(
+            period, ms.G_w, Minv, self._kf, self._kfi, self._surface_rows,
+            stiffness=stiffness, damping=damping, alpha=alpha,
+        )  # fmt: skip
 
     # ------------------------------------------------------------------ the law
     def evaluate(
@@ -657,7 +497,7 @@ class MotionForceController:
         )
         out = self._evaluate(t, q, v, Z, Wi)
         if not (all_finite(out.tau_free) and all_finite(out.wrench_gain)):
-            self._non_finite(out.tau_free, t, out)
+            raise_non_finite(self._state, out.tau_free, t, out)
         ms = out.manifold
         if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
             self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
@@ -676,7 +516,7 @@ class MotionForceController:
             and ref.v.shape == (self._nv,)
             and ref.a.shape == (self._nv,)
         ):
-            ref = self._checked_sample(ref, t)
+            ref = checked_sample(self._motion, self._robot, ref, t)
         err_full = pin.difference(self._model, state.q, ref.q)  # q_D (-) q, tangent (nv,)
         errd_full = ref.v - state.v
         g = self._gains
@@ -755,7 +595,15 @@ class MotionForceController:
             if self._fric_state is not None:
                 tau_free = tau_free + (1.0 - a) * (J_E.T @ (ms.Pi_m @ self._fric_state))
         if self._model_friction is not None:
-            tau_free, wrench_gain = self._friction_feedforward(state, ms, tau_free, wrench_gain)
+            tau_free, wrench_gain = friction_feedforward(
+                self._model_friction,
+                state,
+                ms,
+                self._surface_rows,
+                self._lin,
+                tau_free,
+                wrench_gain,
+            )
         return ControlOutput(
             t=t,
             tau_free=tau_free,
@@ -780,60 +628,6 @@ class MotionForceController:
             np.clip(x, -self._kfi_limit, self._kfi_limit, out=x)
         return x
 
-    def _sliding(
-        self, state: RobotState, ms: ManifoldState
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """``(N, v_t, n_sum)``: the unit surface normals (rows, linear workspace axes), the
-        end-effector's tangential linear velocity and ``sum_i n_i`` (so that the normal
-        force is ``F_n = -n_sum' f``: ``omega_c`` is ON the surface, the normal points out
-        of it)."""
-        lin = self._lin
-        Gl = ms.G_w[self._surface_rows][:, lin]
-        N = Gl / np.linalg.norm(Gl, axis=1)[:, None]
-        v_lin = (state.J_E @ state.v)[lin]
-        if N.shape[0] == 1:
-            v_t = v_lin - (N[0] @ v_lin) * N[0]
-        else:
-            Q = np.linalg.qr(N.T)[0]
-            v_t = v_lin - Q @ (Q.T @ v_lin)
-        return N, v_t, N.sum(axis=0)
-
-    def _friction_feedforward(
-        self, state: RobotState, ms: ManifoldState, tau_free: FloatArray, gain: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        """Add ``J_E' w_f`` of :mod:`motionforce.friction`: the viscous part to
-        ``tau_free``, the Coulomb part (linear in the measured normal force) to the gain."""
-        model = self._model_friction
-        if isinstance(model, FrictionEstimator):
-            mu, b, eps = model.mu, model.viscous, model.regularization
-        else:
-            mu, b, eps = model.mu, model.viscous, model.regularization  # type: ignore[union-attr]
-        _, v_t, n_sum = self._sliding(state, ms)
-        J_lin = state.J_E[self._lin]
-        c = mu / math.sqrt(float(v_t @ v_t) + eps * eps)
-        tau_free = tau_free + J_lin.T @ (b * v_t)
-        row = np.zeros(self._k)
-        row[self._lin] = -n_sum
-        gain = gain + np.outer(J_lin.T @ (c * v_t), row)
-        return tau_free, gain
-
-    def _update_estimator(self, out: ControlOutput, w: FloatArray) -> None:
-        """One RLS step of the friction estimator from this step's measurement."""
-        ms = out.manifold
-        if self._estimator is None or ms is None:
-            return
-        N, v_t, n_sum = self._sliding(self._state, ms)
-        f = w[self._lin]
-        fn = -float(n_sum @ f)
-        f_t = (
-            f - N.T @ np.linalg.lstsq(N.T, f, rcond=None)[0]
-            if N.shape[0] > 1
-            else (f - (N[0] @ f) * N[0])
-        )
-        v3, f3 = np.zeros(3), np.zeros(3)
-        v3[: v_t.size], f3[: f_t.size] = v_t, f_t
-        self._estimator.update(fn, v3, f3)
-
     def _frozen_drift(
         self, man: ConstraintManifold, state: RobotState, ms: ManifoldState, t: float
     ) -> FloatArray:
@@ -854,20 +648,8 @@ class MotionForceController:
         return out
 
     def _warn_projection(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> None:
-        if self._warned_projection:
-            return
-        d = w_raw - w_des
-        leak = math.sqrt(float(d @ d))
-        if leak > 1e-6 * max(1.0, math.sqrt(float(w_raw @ w_raw))):
-            self._warned_projection = True
-            warnings.warn(
-                f"the desired wrench {np.round(w_raw, 6).tolist()} at t = {t} has a component "
-                f"of norm {leak:.3g} in the motion subspace; it was projected onto the force "
-                "subspace (a wrench there would fight the motion, eqn 4.6). Define omega_cD "
-                "along the constraint normals (e.g. ConstraintForce) to silence this.",
-                ForceReferenceWarning,
-                stacklevel=3,
-            )
+        if not self._warned_projection:
+            self._warned_projection = warn_projection(w_raw, w_des, t, stacklevel=4)
 
     def compute(
         self,
@@ -941,7 +723,7 @@ class MotionForceController:
             out = self._evaluate(t, q, v, Z, W)
             tau = out.torque(w)
             if not all_finite(tau):  # inputs were finite: report loudly
-                self._non_finite(tau, t, out, w)
+                raise_non_finite(self._state, tau, t, out, w)
         except BaseException:
             if self._filter is not None:
                 self._filter.state = saved
@@ -953,68 +735,16 @@ class MotionForceController:
         self._last = (t, out.integral_rate, out.force_error(w), out.saturated)
         self._last_output, self._pending = out, None
         if self._estimator is not None:
-            self._update_estimator(out, w)
+            if out.manifold is not None:
+                update_estimator(
+                    self._estimator, self._state, out.manifold, self._surface_rows, self._lin, w
+                )
         if self._fric_filtered and out.manifold is not None:
             y = out.manifold.Pi_m @ w
             if self._fric_state is not None:
                 y = self._fric_state + self._fric_alpha * (y - self._fric_state)
             self._fric_state = y
         return tau
-
-    def _non_finite(
-        self, tau: FloatArray, t: float, out: ControlOutput, w: FloatArray | None = None
-    ) -> None:
-        """Raise the error of a non-finite torque from finite inputs, naming the term."""
-        st = self._state
-        terms = {
-            "D qdd (mass matrix times the commanded acceleration)": st.D @ out.qdd_command,
-            "H (Coriolis, centrifugal and gravity terms, quadratic in v)": st.H,
-            "the commanded acceleration qdd": out.qdd_command,
-            "the desired wrench": out.wrench_desired,
-        }
-        if w is not None:
-            terms["the wrench term (measured wrench times K_F)"] = out.wrench_gain @ w
-        bad = [name for name, arr in terms.items() if not all_finite(np.asarray(arr))]
-        big = {
-            "q": float(np.max(np.abs(st.q))),
-            "v": float(np.max(np.abs(st.v))),
-        }
-        if w is not None:
-            big["wrench"] = float(np.max(np.abs(w)))
-        sizes = ", ".join(f"max|{k}| = {x:.3g}" for k, x in big.items())
-        raise InvalidReferenceError(
-            f"the control law produced a non-finite torque {tau.tolist()} at t = {t} from "
-            f"finite inputs ({sizes}): "
-            + (f"{', '.join(bad)} overflowed double precision. " if bad else "")
-            + "An input is far too large to be a physical measurement (e.g. v in rad/s "
-            "of order 1e150): check the sensor values and their units; if they are right, "
-            "check the reference (q_D, qd_D, qdd_D) and the gains for huge values."
-        )
-
-    def _checked_sample(self, ref: Any, t: float) -> JointSample:
-        """The motion reference's sample, validated (a reference defined outside the
-        package, or one whose sample has the wrong sizes)."""
-        if not isinstance(ref, JointSample):
-            raise InvalidReferenceError(
-                f"{type(self._motion).__name__}.sample({t}) returned {type(ref).__name__}; a "
-                "MotionReference must return a motionforce.JointSample(q, v, a)."
-            )
-        hint = (
-            f"The robot {self._robot.name!r} has nq = {self._nq}, nv = {self._nv}; fix "
-            f"{type(self._motion).__name__}.sample."
-        )
-        err = InvalidReferenceError
-        return JointSample(
-            as_vector(
-                ref.q, self._nq, f"the motion reference's q_D at t = {t}", error=err, hint=hint
-            ),
-            as_vector(
-                ref.v, self._nv, f"the motion reference's qd_D at t = {t}", error=err, hint=hint
-            ),
-            as_vector(
-                ref.a, self._nv, f"the motion reference's qdd_D at t = {t}", error=err, hint=hint
-            ),
-        )
 
     def _compute_compiled(self, t: float, q: Any, v: Any, wrench: Any) -> FloatArray | None:
         """The compiled step (all state updates included); None when it declines: inputs

@@ -29,14 +29,22 @@ All inputs are SI: s, N/m, N s/m, kg, 1/s.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 from ._validation import FloatArray, as_real
-from .errors import GainError
+from .errors import GainError, SampledForceLoopWarning
 
-__all__ = ["SampledForceLoop", "largest_stable_kf", "sampled_force_loop"]
+__all__ = [
+    "SampledForceLoop",
+    "largest_stable_kf",
+    "least_stable_row",
+    "sampled_force_loop",
+    "warn_unstable",
+]
 
 #: The upper end of the search of :func:`largest_stable_kf`.
 KF_SEARCH_MAX = 1e4
@@ -322,4 +330,75 @@ def sampled_force_loop(
         spectral_radius=r,
         stable=r < 1.0,
         max_stable_kf=_bisect(kfi, alpha, T, zoh, damping, stiffness),
+    )
+
+
+def least_stable_row(
+    period: float,
+    G_w: FloatArray,
+    Minv: FloatArray,
+    kf: FloatArray,
+    kfi: FloatArray,
+    surface_rows: npt.NDArray[np.intp],
+    *,
+    stiffness: float,
+    damping: float,
+    alpha: float,
+) -> SampledForceLoop:
+    """The loop of the least stable constraint row (largest spectral radius).
+
+    Args:
+        period: control period ``T``, s.
+        G_w: constraint gradients (m, k), workspace components; row ``i`` gives the
+            normal ``n_i = G_w[i] / |G_w[i]|``.
+        Minv: ``J_E D^-1 J_E'`` (k, k): the effective mass along ``n`` is
+            ``1 / (n' Minv n)``, kg.
+        kf, kfi: ``K_F`` and ``K_FI`` per workspace axis (k,); the row's gains are
+            ``n' diag(K) n``.
+        surface_rows: the unilateral rows, which get ``stiffness`` and ``damping`` (N/m,
+            N s/m); the others the stiff limit.
+        alpha: the wrench filter's coefficient (1: none).
+    """
+    surface = set(np.asarray(surface_rows).tolist())
+    worst = sampled_force_loop(period, 0.0)  # replaced by the first row
+    worst_radius = -1.0
+    for i, g in enumerate(G_w):
+        n = g / np.linalg.norm(g)
+        kf_n = float(n @ (kf * n))
+        kfi_n = float(n @ (kfi * n))
+        if i in surface:
+            rec = sampled_force_loop(
+                period,
+                kf_n,
+                stiffness=stiffness,
+                damping=damping,
+                effective_mass=1.0 / float(n @ Minv @ n),
+                kfi=kfi_n,
+                alpha=alpha,
+            )
+        else:
+            rec = sampled_force_loop(period, kf_n, kfi=kfi_n, alpha=alpha)
+        if rec.spectral_radius > worst_radius:
+            worst, worst_radius = rec, rec.spectral_radius
+    return worst
+
+
+def warn_unstable(rec: SampledForceLoop, period: float, alpha: float, stacklevel: int = 2) -> None:
+    """Warn (:class:`~motionforce.errors.SampledForceLoopWarning`) that the loop ``rec`` at
+    ``period`` (s) with the filter ``alpha`` is predicted unstable, with the fix."""
+    where = (
+        "a rigid contact (stiff limit)"
+        if rec.stiffness is None
+        else f"a contact of stiffness {rec.stiffness:.3g} N/m, damping "
+        f"{rec.damping:.3g} N s/m, effective mass {rec.effective_mass:.3g} kg"
+    )
+    warnings.warn(
+        f"sampled force loop (period {period} s) with K_F = {rec.kf:.3g}, K_FI = "
+        f"{rec.kfi:.3g} 1/s and filter alpha = {alpha} on {where}: spectral radius "
+        f"{rec.spectral_radius:.4g} >= 1, the force error "
+        f"{'does not decay' if rec.spectral_radius == 1.0 else 'diverges'}. The "
+        f"largest stable K_F there is {rec.max_stable_kf:.3g}; lower K_F, or use a "
+        f"LowPassWrenchFilter (LowPassWrenchFilter.deadbeat(K_F) on a rigid contact).",
+        SampledForceLoopWarning,
+        stacklevel=stacklevel + 1,
     )

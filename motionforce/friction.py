@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -43,7 +44,19 @@ import numpy.typing as npt
 from ._validation import FloatArray, as_real, as_vector
 from .errors import FrictionModelError
 
-__all__ = ["CoulombViscous", "FrictionEstimator", "MeasuredFriction", "coulomb_viscous_force"]
+if TYPE_CHECKING:  # annotations only (the controller imports this module)
+    from .manifold import ManifoldState
+    from .robot import RobotState
+
+__all__ = [
+    "CoulombViscous",
+    "FrictionEstimator",
+    "MeasuredFriction",
+    "coulomb_viscous_force",
+    "friction_feedforward",
+    "sliding",
+    "update_estimator",
+]
 
 
 def _nonneg(value: object, name: str, unit: str, example: str) -> float:
@@ -277,3 +290,69 @@ class FrictionEstimator:
         self._theta = np.maximum(theta, 0.0)
         self._P = (P - np.outer(gain, Pphi)) / self._lambda
         self._updates += 1
+
+
+# ------------------------------------------------------------------ the controller's terms
+def sliding(
+    state: RobotState,
+    ms: ManifoldState,
+    surface_rows: npt.NDArray[np.intp],
+    lin: npt.NDArray[np.intp],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(N, v_t, n_sum)``: the unit surface normals (rows, linear workspace axes), the
+    end-effector's tangential linear velocity and ``sum_i n_i`` (so that the normal
+    force is ``F_n = -n_sum' f``: ``omega_c`` is ON the surface, the normal points out
+    of it)."""
+    Gl = ms.G_w[surface_rows][:, lin]
+    N = Gl / np.linalg.norm(Gl, axis=1)[:, None]
+    v_lin = (state.J_E @ state.v)[lin]
+    if N.shape[0] == 1:
+        v_t = v_lin - (N[0] @ v_lin) * N[0]
+    else:
+        Q = np.linalg.qr(N.T)[0]
+        v_t = v_lin - Q @ (Q.T @ v_lin)
+    return N, v_t, N.sum(axis=0)
+
+
+def friction_feedforward(
+    model: CoulombViscous | FrictionEstimator,
+    state: RobotState,
+    ms: ManifoldState,
+    surface_rows: npt.NDArray[np.intp],
+    lin: npt.NDArray[np.intp],
+    tau_free: FloatArray,
+    gain: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """Add ``J_E' w_f`` of :mod:`motionforce.friction`: the viscous part to
+    ``tau_free``, the Coulomb part (linear in the measured normal force) to the gain."""
+    mu, b, eps = model.mu, model.viscous, model.regularization
+    _, v_t, n_sum = sliding(state, ms, surface_rows, lin)
+    J_lin = state.J_E[lin]
+    c = mu / math.sqrt(float(v_t @ v_t) + eps * eps)
+    tau_free = tau_free + J_lin.T @ (b * v_t)
+    row = np.zeros(gain.shape[1])
+    row[lin] = -n_sum
+    gain = gain + np.outer(J_lin.T @ (c * v_t), row)
+    return tau_free, gain
+
+
+def update_estimator(
+    estimator: FrictionEstimator,
+    state: RobotState,
+    ms: ManifoldState,
+    surface_rows: npt.NDArray[np.intp],
+    lin: npt.NDArray[np.intp],
+    w: FloatArray,
+) -> None:
+    """One RLS step of ``estimator`` from this step's measured wrench ``w`` (k,)."""
+    N, v_t, n_sum = sliding(state, ms, surface_rows, lin)
+    f = w[lin]
+    fn = -float(n_sum @ f)
+    f_t = (
+        f - N.T @ np.linalg.lstsq(N.T, f, rcond=None)[0]
+        if N.shape[0] > 1
+        else (f - (N[0] @ f) * N[0])
+    )
+    v3, f3 = np.zeros(3), np.zeros(3)
+    v3[: v_t.size], f3[: f_t.size] = v_t, f_t
+    estimator.update(fn, v3, f3)

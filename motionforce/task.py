@@ -54,19 +54,15 @@ pressing.
 
 from __future__ import annotations
 
-import itertools
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
-from enum import Enum
-from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, as_int, as_positive, as_real, as_vector
+from ._validation import FloatArray, as_real, as_vector
 from .constraints.base import Constraint
 from .constraints.moving import Moving
 from .constraints.plane import Plane
@@ -78,6 +74,18 @@ from .paths import Path
 from .references import ConstraintForce, JointFunction
 from .robot import Robot
 from .supervision import ContactSupervisor, Detection, DetectionKind, Supervision
+from .task_records import (
+    Approach,
+    GuardedApproach,
+    LiftOff,
+    Phase,
+    Press,
+    Retract,
+    TaskEvent,
+    TaskLog,
+    TaskSignals,
+    positive,
+)
 from .task_space import TaskReference
 from .timing import QuinticScaling, TrapezoidalScaling
 
@@ -95,267 +103,9 @@ __all__ = [
     "run_task",
 ]
 
+
 _ERR = TaskOptionError
 
-
-# ---------------------------------------------------------------------------- phases
-class Phase(str, Enum):
-    """The phases of a :class:`ContactTask`, in their order (then the reactions)."""
-
-    APPROACH = "approach"
-    GUARDED = "guarded approach"
-    PRESS = "press"
-    PATH = "path"
-    LIFT_OFF = "lift-off"
-    RETRACT = "retract"
-    DONE = "done"
-    HOLD = "hold"
-    SAFE_RETRACT = "safe retract"
-    FAULT = "fault"
-
-    def __str__(self) -> str:
-        return self.value
-
-    @property
-    def constrained(self) -> bool:
-        """True for the phases run by the constrained law (eqn 4.24)."""
-        return self in (Phase.PRESS, Phase.PATH, Phase.LIFT_OFF)
-
-    @property
-    def code(self) -> int:
-        """The phase's index in :class:`Phase` (the :attr:`TaskLog.phase` column)."""
-        return _CODES[self]
-
-
-_PHASES: tuple[Phase, ...] = tuple(Phase)
-_CODES = {p: i for i, p in enumerate(_PHASES)}
-
-
-def _pos(value: Any, name: str, unit: str, *, zero: bool = False) -> float:
-    return as_positive(value, name, error=_ERR, unit=unit, allow_zero=zero)
-
-
-@dataclass(frozen=True)
-class Approach:
-    """Phase 1: free-space approach (computed torque) to a point above the path's start.
-
-    Attributes:
-        height: m above the path's start point, along the surface's outward normal.
-        duration: s, a joint-space quintic from the start state to that point.
-    """
-
-    height: float = 0.05
-    duration: float = 1.0
-
-    def __post_init__(self) -> None:
-        _pos(self.height, "Approach height", "m")
-        _pos(self.duration, "Approach duration", "s")
-
-
-@dataclass(frozen=True)
-class GuardedApproach:
-    """Phase 2: a straight line along the inward normal at a set speed until the touch.
-
-    Attributes:
-        speed: m/s, the cruise speed of the line (reached after ``accel_time``).
-        contact_force: N; the touch is declared when the measured normal force is at
-            least this for ``contact_samples`` samples.
-        contact_samples: consecutive samples of that force.
-        contact_depth: m; also declare the touch when the tool is this far inside the
-            surface (position-based detection, ``h <= -contact_depth``); None: force only.
-        max_depth: m; the line goes this far past the surface; reaching its end without
-            a touch is a ``"no contact"`` detection.
-        accel_time: s to reach ``speed`` (trapezoidal speed profile).
-    """
-
-    speed: float = 0.02
-    contact_force: float = 1.0
-    contact_samples: int = 1
-    contact_depth: float | None = None
-    max_depth: float = 0.01
-    accel_time: float = 0.1
-
-    def __post_init__(self) -> None:
-        _pos(self.speed, "GuardedApproach speed", "m/s")
-        _pos(self.contact_force, "GuardedApproach contact_force", "N")
-        as_int(self.contact_samples, "GuardedApproach contact_samples", minimum=1, error=_ERR)
-        if self.contact_depth is not None:
-            _pos(self.contact_depth, "GuardedApproach contact_depth", "m")
-        _pos(self.max_depth, "GuardedApproach max_depth", "m")
-        _pos(self.accel_time, "GuardedApproach accel_time", "s")
-
-
-@dataclass(frozen=True)
-class Press:
-    """Phase 3: the force ramp on the constrained law.
-
-    Attributes:
-        ramp_time: s; the desired force goes from the force measured at the touch to the
-            target along a quintic.
-        settle_time: s held at the target before the path starts.
-    """
-
-    ramp_time: float = 0.15
-    settle_time: float = 0.15
-
-    def __post_init__(self) -> None:
-        _pos(self.ramp_time, "Press ramp_time", "s")
-        _pos(self.settle_time, "Press settle_time", "s", zero=True)
-
-
-@dataclass(frozen=True)
-class LiftOff:
-    """Phase 5: the desired force ramps down to 0 on the constrained law.
-
-    Attributes:
-        ramp_time: s (quintic).
-    """
-
-    ramp_time: float = 0.15
-
-    def __post_init__(self) -> None:
-        _pos(self.ramp_time, "LiftOff ramp_time", "s")
-
-
-@dataclass(frozen=True)
-class Retract:
-    """Phase 6: a straight line along the outward normal from the path's end.
-
-    Attributes:
-        height: m.
-        duration: s (quintic).
-    """
-
-    height: float = 0.05
-    duration: float = 0.8
-
-    def __post_init__(self) -> None:
-        _pos(self.height, "Retract height", "m")
-        _pos(self.duration, "Retract duration", "s")
-
-
-# ---------------------------------------------------------------------------- records
-@dataclass(frozen=True)
-class TaskEvent:
-    """A phase change of a :class:`ContactTask` (a typed record).
-
-    Attributes:
-        t: the sample time of the change, s.
-        from_phase, to_phase: :class:`Phase`.
-        cause: a readable sentence with the measured values.
-        detection: the supervision's :class:`~motionforce.supervision.Detection` when the
-            change is a reaction, else None.
-    """
-
-    t: float
-    from_phase: Phase
-    to_phase: Phase
-    cause: str
-    detection: Detection | None = None
-
-    def __str__(self) -> str:
-        return f"t = {self.t:.4f} s: {self.from_phase} -> {self.to_phase} ({self.cause})"
-
-
-class TaskSignals(NamedTuple):
-    """What the task measured at its last sample.
-
-    Fields: ``t`` (s); ``normal_force`` (N, measured, positive pressing); ``h`` (m, the
-    surface row at the measured pose, negative inside); ``force_desired`` (N, the desired
-    normal force, 0 in free space); ``position`` (3,) end-effector origin (m, world);
-    ``wrench_desired`` (k,) ``Pi_f omega_cD`` of the constrained law (zeros in free space).
-    """
-
-    t: float
-    normal_force: float
-    h: float
-    force_desired: float
-    position: FloatArray
-    wrench_desired: FloatArray
-
-
-@dataclass
-class TaskLog:
-    """One row per control sample of :func:`run_task`.
-
-    Attributes:
-        t: (N,) s. q: (N, nq); v: (N, nv); tau: (N, nv) the commanded torque.
-        wrench: (N, k) the plant's true ``omega_c`` at the sample (ON the surface).
-        wrench_measured: (N, k) what the task was given (the sensor's reading).
-        wrench_desired: (N, k) ``Pi_f omega_cD`` of the constrained law (zeros in free space).
-        phase: (N,) :attr:`Phase.code` of the phase that computed the torque.
-        normal_force: (N,) true normal force, N (positive pressing).
-        normal_force_measured: (N,) the measured one.
-        force_desired: (N,) the desired normal force, N.
-        h: (N,) the surface row at the measured pose, m.
-        position: (N, 3) end-effector origin, m.
-        in_contact: (N,) the plant's contact flag.
-        saturated: (N, nv) ``|tau| >=`` the robot's effort limit.
-        events: the task's :class:`TaskEvent` records.
-        surface_removed_at: the time :func:`run_task` removed the surface, s (NaN if not).
-        workspace, joint_names: as in :class:`~motionforce.SimulationLog`.
-    """
-
-    t: FloatArray
-    q: FloatArray
-    v: FloatArray
-    tau: FloatArray
-    wrench: FloatArray
-    wrench_measured: FloatArray
-    wrench_desired: FloatArray
-    phase: npt.NDArray[np.int_]
-    normal_force: FloatArray
-    normal_force_measured: FloatArray
-    force_desired: FloatArray
-    h: FloatArray
-    position: FloatArray
-    in_contact: npt.NDArray[np.bool_]
-    saturated: npt.NDArray[np.bool_]
-    events: tuple[TaskEvent, ...] = ()
-    surface_removed_at: float = math.nan
-    workspace: tuple[str, ...] = ("x", "y", "z", "rx", "ry", "rz")
-    joint_names: tuple[str, ...] = ()
-
-    def phases(self) -> list[Phase]:
-        """The phase of every row."""
-        return [_PHASES[int(i)] for i in self.phase]
-
-    def mask(self, phase: Phase) -> npt.NDArray[np.bool_]:
-        """(N,) True on the rows of ``phase``."""
-        return np.asarray(self.phase == _CODES[Phase(phase)])
-
-    def spans(self) -> list[tuple[Phase, float, float]]:
-        """``(phase, t_start, t_end)`` for each run of rows of one phase, in order."""
-        out: list[tuple[Phase, float, float]] = []
-        if self.t.size == 0:
-            return out
-        starts = np.flatnonzero(np.diff(self.phase) != 0) + 1
-        edges = [0, *starts.tolist(), self.t.size]
-        for a, b in itertools.pairwise(edges):
-            out.append((_PHASES[int(self.phase[a])], float(self.t[a]), float(self.t[b - 1])))
-        return out
-
-    def event(self, to_phase: Phase) -> TaskEvent | None:
-        """The first event into ``to_phase``, or None."""
-        for e in self.events:
-            if e.to_phase is Phase(to_phase):
-                return e
-        return None
-
-    def captions(self) -> list[tuple[float, str]]:
-        """``(t, text)`` per phase span, for the replay page
-        (:func:`motionforce.viz.write_replay_html` ``captions=``)."""
-        out = []
-        for phase, t0, _ in self.spans():
-            cause = ""
-            for e in self.events:
-                if e.to_phase is phase and abs(e.t - t0) < 1e-9:
-                    cause = f": {e.cause}"
-            out.append((t0, f"phase: {phase}{cause}"))
-        return out
-
-
-# ---------------------------------------------------------------------------- segments
 _Nominal = Callable[[float], tuple[FloatArray, FloatArray, FloatArray]]
 
 
@@ -519,8 +269,8 @@ class ContactTask:
         self._retract: Retract = self._settings["retract"]  # type: ignore[assignment]
         sup = Supervision() if supervision is None else supervision
         self._supervisor = ContactSupervisor(sup)
-        self._target = _pos(force, "force", "N")
-        self._blend = _pos(blend_time, "blend_time", "s")
+        self._target = positive(force, "force", "N")
+        self._blend = positive(blend_time, "blend_time", "s")
         robot, surface = path.robot, path.constraint
         if isinstance(surface, Moving) or not surface.is_stationary:
             raise _ERR(
@@ -1036,179 +786,5 @@ class _ForceProfile(ConstraintForce):
         return self.value(t) / self._target
 
 
-# ---------------------------------------------------------------------------- run loop
-Sensor = Callable[[float, FloatArray, FloatArray], Any]
-
-
-def run_task(
-    task: ContactTask,
-    plant: Any,
-    t_final: float,
-    control_period: float = 1e-3,
-    sensor: Any = None,
-    *,
-    sensor_model: Any = None,
-    q0: npt.ArrayLike | None = None,
-    v0: npt.ArrayLike | None = None,
-    remove_surface_at: float | None = None,
-) -> TaskLog:
-    """Run ``task`` against ``plant`` (a :class:`~motionforce.plants.base.Plant`) until
-    ``t_final`` (s), one :meth:`ContactTask.compute` per ``control_period`` (s)::
-
-        q, v = plant.state(); w = plant.contact_wrench()
-        tau = task.compute(t, q, v, sensor(t, q, w) if sensor else w)
-        plant.advance(tau, control_period)
-
-    Args:
-        task: the task (reset here: it starts with the approach).
-        plant: the plant; with ``q0`` it is reset there (``v0`` default zeros) at its
-            current time, else it runs on from its state.
-        t_final: end time, s (after the plant's current time).
-        control_period: s (the plant may need a whole number of its steps).
-        sensor: the force/torque sensor between the plant and the task: None (the task gets
-            the true wrench), a :class:`~motionforce.sensor.SensorSimulator` (the true
-            sensor with its tool, bias, noise, delay, rate and faults such as
-            ``flip_sign``: its reading is compensated into ``omega_c`` by
-            ``sensor_model``), or any callable ``(t, q, omega_c_true) -> omega_c_measured``
-            (k,) (e.g. ``lambda t, q, w: -w``).
-        sensor_model: the :class:`~motionforce.sensor.ForceTorqueSensor` the task believes
-            (from :func:`~motionforce.sensor.calibrate`), which turns a SensorSimulator's
-            reading into ``omega_c`` (required with a SensorSimulator: pass the sensor
-            the simulator was built from for a perfect calibration).
-        remove_surface_at: the time (s) at which ``plant.remove_surface()`` is called (a
-            contact-loss test), or None.
-
-    Returns:
-        :class:`TaskLog`, one row per sample from the start to ``t_final``.
-
-    Raises:
-        TaskOptionError: a plant that is not a Plant, of another robot, bad times.
-        SupervisionError: a detection with ``reaction="raise"`` (the events are on
-            ``task.events``).
-    """
-    from .plants.base import Plant
-
-    if not isinstance(task, ContactTask):
-        raise _ERR(f"task must be a ContactTask, got {type(task).__name__}.")
-    if hasattr(sensor, "reset") and hasattr(sensor, "read"):
-        sensor.reset()  # a SensorSimulator starts again with the run
-    if not isinstance(plant, Plant):
-        raise _ERR(
-            f"plant must implement motionforce.plants.Plant (robot, time, reset, state, "
-            f"contact_wrench, in_contact, advance, remove_surface), got "
-            f"{type(plant).__name__}; e.g. MujocoPlant(robot, surface)."
-        )
-    r = task.robot
-    pr = plant.robot
-    if pr.nq != r.nq or pr.nv != r.nv or tuple(pr.workspace) != tuple(r.workspace):
-        raise _ERR(
-            f"the plant's robot {pr.name!r} (nq = {pr.nq}, nv = {pr.nv}, workspace "
-            f"{tuple(pr.workspace)}) differs from the task's {r.name!r} (nq = {r.nq}, nv = "
-            f"{r.nv}, workspace {tuple(r.workspace)}); they must have the same joints."
-        )
-    measure = _measurement(sensor, sensor_model, r)
-    T = _pos(control_period, "control_period", "s")
-    if q0 is not None:
-        plant.reset(q0, np.zeros(r.nv) if v0 is None else v0, plant.time)
-    t0 = float(plant.time)
-    t_final = as_real(t_final, "t_final", error=_ERR)
-    if not t_final > t0:
-        raise _ERR(f"t_final = {t_final!r} s must be after the plant's time {t0!r} s.")
-    if remove_surface_at is not None:
-        remove_surface_at = as_real(remove_surface_at, "remove_surface_at", error=_ERR)
-    n = math.floor((t_final - t0) / T + 1e-9)
-    task.reset()
-    k = r.workspace_dim
-    eff = np.array(pr.model.effortLimit, dtype=float)
-    effort = np.where(eff > 0, eff, np.inf)
-    rows: dict[str, list[Any]] = {key: [] for key in _LOG_KEYS}
-    removed_at = math.nan
-    for i in range(n + 1):
-        t = t0 + i * T
-        q, v = plant.state()
-        w = np.asarray(plant.contact_wrench(), dtype=float)
-        wm = w if measure is None else as_vector(measure(t, q, w), k, "the sensor's reading")
-        contact = bool(plant.in_contact())
-        tau = task.compute(t, q, v, wm)
-        sig = task.signals
-        for key, value in (
-            ("t", t), ("q", q), ("v", v), ("tau", tau), ("wrench", w),
-            ("wrench_measured", wm), ("wrench_desired", sig.wrench_desired),
-            ("phase", task.phase.code), ("normal_force_measured", sig.normal_force),
-            ("force_desired", sig.force_desired), ("h", sig.h), ("position", sig.position),
-            ("in_contact", contact), ("saturated", np.abs(tau) >= effort),
-        ):  # fmt: skip
-            rows[key].append(value)
-        rows["normal_force"].append(task.normal_force(w))
-        if i == n:
-            break
-        if remove_surface_at is not None and math.isnan(removed_at) and t >= remove_surface_at:
-            plant.remove_surface()
-            removed_at = t
-        plant.advance(tau, T)
-    return TaskLog(
-        t=np.array(rows["t"], dtype=float),
-        q=np.array(rows["q"], dtype=float),
-        v=np.array(rows["v"], dtype=float),
-        tau=np.array(rows["tau"], dtype=float),
-        wrench=np.array(rows["wrench"], dtype=float).reshape(-1, k),
-        wrench_measured=np.array(rows["wrench_measured"], dtype=float).reshape(-1, k),
-        wrench_desired=np.array(rows["wrench_desired"], dtype=float).reshape(-1, k),
-        phase=np.array(rows["phase"], dtype=int),
-        normal_force=np.array(rows["normal_force"], dtype=float),
-        normal_force_measured=np.array(rows["normal_force_measured"], dtype=float),
-        force_desired=np.array(rows["force_desired"], dtype=float),
-        h=np.array(rows["h"], dtype=float),
-        position=np.array(rows["position"], dtype=float).reshape(-1, 3),
-        in_contact=np.array(rows["in_contact"], dtype=bool),
-        saturated=np.array(rows["saturated"], dtype=bool).reshape(-1, r.nv),
-        events=task.events,
-        surface_removed_at=removed_at,
-        workspace=tuple(r.workspace),
-        joint_names=tuple(r.joint_names),
-    )
-
-
-def _measurement(sensor: Any, model: Any, robot: Robot) -> Sensor | None:
-    """The ``(t, q, omega_c_true) -> omega_c_measured`` of :func:`run_task`'s ``sensor``."""
-    from .sensor import ForceTorqueSensor, SensorSimulator
-
-    if sensor is None:
-        if model is not None:
-            raise _ERR("sensor_model needs a sensor=SensorSimulator(...) to compensate.")
-        return None
-    if isinstance(sensor, SensorSimulator):
-        believed = model
-        if model is None:
-            raise _ERR(
-                "a sensor=SensorSimulator(...) needs sensor_model=, the ForceTorqueSensor the "
-                "task believes (the one the simulator was built from, or calibrate()'s "
-                "result): the simulator's own sensor carries its faults."
-            )
-        if not isinstance(believed, ForceTorqueSensor) or believed.robot is not robot:
-            raise _ERR(
-                f"sensor_model must be a motionforce.sensor.ForceTorqueSensor of the task's "
-                f"robot {robot.name!r}, got {believed!r}."
-            )
-        rows = robot.workspace_rows
-
-        def measure(t: float, q: FloatArray, w: FloatArray) -> FloatArray:
-            reading = sensor.read(t, q, w)
-            return believed.wrench(believed.pose(q), reading)[rows]
-
-        return measure
-    if model is not None:
-        raise _ERR("sensor_model goes with a sensor=SensorSimulator(...), not a callable.")
-    if not callable(sensor):
-        raise _ERR(
-            f"sensor must be a motionforce.sensor.SensorSimulator or a callable (t, q, "
-            f"wrench) -> measured wrench, got {sensor!r}."
-        )
-    return sensor
-
-
-_LOG_KEYS = (
-    "t", "q", "v", "tau", "wrench", "wrench_measured", "wrench_desired", "phase",
-    "normal_force", "normal_force_measured", "force_desired", "h", "position", "in_contact",
-    "saturated",
-)  # fmt: skip
+# the run loop and the records live in their own modules; both are part of this one's API
+from .task_run import run_task  # noqa: E402

@@ -1,0 +1,281 @@
+"""Argument checks and error reports of :class:`~motionforce.MotionForceController`.
+
+Pure functions of the controller's arguments (run once, at construction) and the messages of
+a step that fails; the control law itself is in :mod:`motionforce.controller`.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ._validation import ROBOT_HINT, FloatArray, all_finite, as_vector, require_instance
+from .constraints.base import Constraint
+from .control_output import ControlOutput
+from .errors import (
+    ConstraintError,
+    ForceReferenceWarning,
+    FrictionModelError,
+    GainError,
+    InvalidReferenceError,
+    TorqueLimitError,
+)
+from .filters import LowPassWrenchFilter
+from .friction import CoulombViscous, FrictionEstimator, MeasuredFriction
+from .gains import Gains
+from .manifold import ConstraintManifold
+from .references import ConstraintForce, ForceReference, JointSample, MotionReference
+from .robot import Robot, RobotState
+from .task_space import TaskReference
+
+__all__ = [
+    "check_arguments",
+    "check_constraint_force",
+    "check_friction",
+    "check_limits",
+    "check_options",
+    "check_task_reference",
+    "checked_sample",
+    "compiled_step_refusal",
+    "raise_non_finite",
+    "warn_projection",
+]
+
+
+def check_arguments(robot: Any, constraint: Any, motion: Any, force: Any, gains: Any) -> None:
+    """The types of the controller's positional arguments."""
+    if not isinstance(motion, MotionReference):
+        raise InvalidReferenceError(
+            f"motion must be a MotionReference (e.g. JointFunction), got {type(motion).__name__}."
+        )
+    if force is not None and not isinstance(force, ForceReference):
+        raise InvalidReferenceError(
+            f"force must be a ForceReference (e.g. WrenchFunction, ConstraintForce), got "
+            f"{type(force).__name__}."
+        )
+    if not isinstance(gains, Gains):
+        raise GainError(
+            f"gains must be a motionforce.Gains, got {type(gains).__name__}; e.g. "
+            "Gains.from_poles([-5, -5, -5], kf=0.5)."
+        )
+    require_instance(robot, Robot, "robot", error=InvalidReferenceError, hint=ROBOT_HINT)
+    if constraint is not None and not isinstance(constraint, Constraint):
+        raise ConstraintError(
+            f"constraint must be a motionforce.constraints.Constraint or None, got "
+            f"{type(constraint).__name__}; wrap a function with FunctionConstraint."
+        )
+
+
+def check_options(manifold_options: Any, wrench_filter: Any, compiled: Any) -> None:
+    """The types of the controller's ``manifold_options``, ``wrench_filter``, ``compiled``."""
+    if manifold_options is not None and not isinstance(manifold_options, dict):
+        raise ConstraintError(
+            f"manifold_options must be a dict of ConstraintManifold keyword arguments, got "
+            f"{type(manifold_options).__name__}; e.g. {{'repartition_threshold': 1e3}}."
+        )
+    if wrench_filter is not None and not isinstance(wrench_filter, LowPassWrenchFilter):
+        raise GainError(
+            f"wrench_filter must be a LowPassWrenchFilter or None, got "
+            f"{type(wrench_filter).__name__}; e.g. LowPassWrenchFilter.deadbeat(kf)."
+        )
+    if compiled not in (None, True, False):
+        raise InvalidReferenceError(f"compiled must be None, True or False, got {compiled!r}.")
+
+
+def check_friction(
+    friction: Any, constraint: Constraint | None
+) -> tuple[float, CoulombViscous | FrictionEstimator | None]:
+    """``(alpha of the measured compensation (0: off), model)`` from the ``friction``
+    option (see the class docstring)."""
+    if friction is None:
+        return 0.0, None
+    if isinstance(friction, str) and friction == "measured":
+        return 1.0, None
+    if isinstance(friction, MeasuredFriction):
+        return friction.alpha, None
+    if isinstance(friction, (CoulombViscous, FrictionEstimator)):
+        return 0.0, friction
+    raise FrictionModelError(
+        f"friction must be 'measured', None, a motionforce.friction.MeasuredFriction, "
+        f"CoulombViscous or "
+        f"FrictionEstimator, got {friction!r}; e.g. friction='measured' (compensate the "
+        "measured tangential wrench) or friction=CoulombViscous(0.1, viscous=2.0)."
+    )
+
+
+def check_limits(torque_limits: Any, robot: Robot) -> FloatArray | None:
+    """The effort limits (nv,) of the ``torque_limits`` option, or None."""
+    if torque_limits is None:
+        return None
+    nv = robot.nv
+    if isinstance(torque_limits, str):
+        if torque_limits != "urdf":
+            raise TorqueLimitError(
+                f"torque_limits must be None, 'urdf' or {nv} limits (N m / N), got "
+                f"{torque_limits!r}; e.g. torque_limits='urdf' for the model's effortLimit."
+            )
+        eff = np.array(robot.model.effortLimit, dtype=float)[:nv]
+        lim = np.where(eff > 0, eff, np.inf)
+        if not np.any(np.isfinite(lim)):
+            raise TorqueLimitError(
+                f"torque_limits='urdf' but the model of {robot.name!r} has no effort limit "
+                f"(effortLimit = {eff.tolist()}); give the limits as an array of {nv} values."
+            )
+    else:
+        try:
+            lim = np.array(torque_limits, dtype=float)
+        except (TypeError, ValueError):
+            lim = np.array([np.nan])
+        if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
+            raise TorqueLimitError(
+                f"torque_limits must be {nv} numbers > 0 (N m / N; inf for none), got "
+                f"{torque_limits!r}; e.g. torque_limits='urdf' or np.full({nv}, 80.0)."
+            )
+    lim = lim.copy()
+    lim.flags.writeable = False
+    return lim
+
+
+def check_constraint_force(force: ConstraintForce, man: ConstraintManifold) -> None:
+    """One magnitude per constraint row, or one for all rows when all are surface rows."""
+    f, m = force.magnitudes, man.m
+    name = type(man.constraint).__name__
+    surface = [bool(u) for u in man.constraint.unilateral]
+    example = [float(f[0]) if s else 0.0 for s in surface]
+    if f.size not in (1, m):
+        raise InvalidReferenceError(
+            f"ConstraintForce has {f.size} magnitudes {f.tolist()} but {name} has m = {m} "
+            f"rows; give one magnitude per row (N for a surface row, N m for an orientation "
+            f"row), e.g. ConstraintForce({example})."
+        )
+    if f.size == 1 and m > 1 and not all(surface) and f[0] != 0.0:
+        raise InvalidReferenceError(
+            f"ConstraintForce({float(f[0])}) gives one magnitude for all m = {m} rows of "
+            f"{name}, but its rows {[i for i, s in enumerate(surface) if not s]} are "
+            f"orientation rows (a moment in N m, usually 0); give one value per row, e.g. "
+            f"ConstraintForce({example})."
+        )
+
+
+def check_task_reference(
+    robot: Robot, constraint: Constraint | None, motion: MotionReference
+) -> None:
+    if not isinstance(motion, TaskReference):
+        return
+    if motion.constraint is not constraint:
+        raise InvalidReferenceError(
+            f"the TaskReference follows a path on {type(motion.constraint).__name__} "
+            f"{motion.constraint!r} but the controller was given "
+            f"{type(constraint).__name__} {constraint!r}; pass the task's own constraint "
+            "(or use MotionForceController.for_task(task, force, gains))."
+        )
+    if motion.robot is not robot:
+        raise InvalidReferenceError(
+            f"the TaskReference was built for robot {motion.robot.name!r} but the "
+            f"controller was given robot {robot.name!r} (another object); pass the task's "
+            "own robot (or use MotionForceController.for_task(task, force, gains))."
+        )
+
+
+def raise_non_finite(
+    st: RobotState, tau: FloatArray, t: float, out: ControlOutput, w: FloatArray | None = None
+) -> None:
+    """Raise the error of a non-finite torque from finite inputs, naming the term (``st``:
+    the controller's state of the step)."""
+    terms = {
+        "D qdd (mass matrix times the commanded acceleration)": st.D @ out.qdd_command,
+        "H (Coriolis, centrifugal and gravity terms, quadratic in v)": st.H,
+        "the commanded acceleration qdd": out.qdd_command,
+        "the desired wrench": out.wrench_desired,
+    }
+    if w is not None:
+        terms["the wrench term (measured wrench times K_F)"] = out.wrench_gain @ w
+    bad = [name for name, arr in terms.items() if not all_finite(np.asarray(arr))]
+    big = {
+        "q": float(np.max(np.abs(st.q))),
+        "v": float(np.max(np.abs(st.v))),
+    }
+    if w is not None:
+        big["wrench"] = float(np.max(np.abs(w)))
+    sizes = ", ".join(f"max|{k}| = {x:.3g}" for k, x in big.items())
+    raise InvalidReferenceError(
+        f"the control law produced a non-finite torque {tau.tolist()} at t = {t} from "
+        f"finite inputs ({sizes}): "
+        + (f"{', '.join(bad)} overflowed double precision. " if bad else "")
+        + "An input is far too large to be a physical measurement (e.g. v in rad/s "
+        "of order 1e150): check the sensor values and their units; if they are right, "
+        "check the reference (q_D, qd_D, qdd_D) and the gains for huge values."
+    )
+
+
+def checked_sample(motion: MotionReference, robot: Robot, ref: Any, t: float) -> JointSample:
+    """The motion reference's sample, validated (a reference defined outside the
+    package, or one whose sample has the wrong sizes)."""
+    nq, nv = robot.nq, robot.nv
+    if not isinstance(ref, JointSample):
+        raise InvalidReferenceError(
+            f"{type(motion).__name__}.sample({t}) returned {type(ref).__name__}; a "
+            "MotionReference must return a motionforce.JointSample(q, v, a)."
+        )
+    hint = f"The robot {robot.name!r} has nq = {nq}, nv = {nv}; fix {type(motion).__name__}.sample."
+    err = InvalidReferenceError
+    return JointSample(
+        as_vector(ref.q, nq, f"the motion reference's q_D at t = {t}", error=err, hint=hint),
+        as_vector(ref.v, nv, f"the motion reference's qd_D at t = {t}", error=err, hint=hint),
+        as_vector(ref.a, nv, f"the motion reference's qdd_D at t = {t}", error=err, hint=hint),
+    )
+
+
+def compiled_step_refusal(
+    built: bool,
+    constraint: Constraint | None,
+    force: ForceReference,
+    k: int,
+    nq: int,
+    nv: int,
+    scalar_kf_no_integral: bool,
+    torque_limits: bool,
+    other_friction: bool,
+) -> str | None:
+    """Why the compiled step cannot run this controller, or None when it can."""
+    from .constraints.plane import Plane
+
+    if not built:
+        return "motionforce._cstep is not built for this pinocchio (or MOTIONFORCE_NO_COMPILED)"
+    if not isinstance(constraint, Plane) or type(constraint) is not Plane:
+        return "the compiled step covers a Plane constraint only"
+    if k != 6 or nq != nv:
+        return "the compiled step needs the 6-D workspace and nq == nv"
+    if not isinstance(force, ConstraintForce) or force.magnitudes.size != 1:
+        return "the compiled step needs a ConstraintForce force reference"
+    if not scalar_kf_no_integral:
+        return "the compiled step needs a scalar K_F and no force integral"
+    if torque_limits:
+        return "the compiled step does not implement torque limits"
+    if other_friction:
+        return (
+            "the compiled step implements friction='measured' or None only (not a "
+            "MeasuredFriction filter or a model-based feed-forward)"
+        )
+    return None
+
+
+def warn_projection(w_raw: FloatArray, w_des: FloatArray, t: float, stacklevel: int = 2) -> bool:
+    """Warn (:class:`~motionforce.errors.ForceReferenceWarning`) if the desired wrench
+    ``w_raw`` had a motion-subspace part (``w_des = Pi_f w_raw``); True if it warned."""
+    d = w_raw - w_des
+    leak = math.sqrt(float(d @ d))
+    if leak <= 1e-6 * max(1.0, math.sqrt(float(w_raw @ w_raw))):
+        return False
+    warnings.warn(
+        f"the desired wrench {np.round(w_raw, 6).tolist()} at t = {t} has a component "
+        f"of norm {leak:.3g} in the motion subspace; it was projected onto the force "
+        "subspace (a wrench there would fight the motion, eqn 4.6). Define omega_cD "
+        "along the constraint normals (e.g. ConstraintForce) to silence this.",
+        ForceReferenceWarning,
+        stacklevel=stacklevel,
+    )
+    return True
