@@ -37,6 +37,9 @@ class TimeScaling(ABC):
         """Interior times where ``s''`` is discontinuous (none for a C2 scaling)."""
         return ()
 
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._T!r})"
+
     @abstractmethod
     def __call__(self, t: float) -> tuple[float, float, float]:
         """``(s, s', s'')`` at time ``t`` (1/s, 1/s^2 for the derivatives)."""
@@ -83,6 +86,10 @@ class TrapezoidalScaling(TimeScaling):
         # cruise speed v: v (T - ta) = 1
         self._v = 1.0 / (self._T - self._ta)
         self._a = self._v / self._ta
+        self._fraction = accel_fraction
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._T!r}, accel_fraction={self._fraction!r})"
 
     @property
     def breakpoints(self) -> tuple[float, ...]:

@@ -122,3 +122,11 @@ def test_trapezoid_cruise_speed_and_breakpoints(T: float, fraction: float) -> No
 def test_bad_inputs_raise(make: object) -> None:
     with pytest.raises(InvalidReferenceError):
         make()  # type: ignore[operator]
+
+
+@pytest.mark.parametrize("scaling", SCALINGS, ids=repr)
+def test_repr_rebuilds_the_same_scaling(scaling: TimeScaling) -> None:
+    namespace = {"QuinticScaling": QuinticScaling, "TrapezoidalScaling": TrapezoidalScaling}
+    twin = eval(repr(scaling), namespace)
+    for t in np.linspace(0.0, scaling.duration, 17):
+        assert twin(float(t)) == scaling(float(t))
