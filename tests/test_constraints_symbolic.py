@@ -9,6 +9,7 @@ finite differences (tests/_fd.py, whose tolerances follow from its error budget)
 from __future__ import annotations
 
 import math
+import pickle
 import subprocess
 import sys
 
@@ -108,6 +109,20 @@ def test_oscillating_plane_with_explicit_t_matches_moving() -> None:
     reference = Moving(Plane(C0, N0), Oscillation(N0, a, w, phase))
     assert not c.is_stationary
     for M, t, nu in _samples(2):
+        _assert_same_terms(c.evaluate(M, t, nu), reference.evaluate(M, t, nu))
+
+
+def test_a_pickled_copy_keeps_the_exact_terms_and_settings() -> None:
+    # what a Dask worker receives: bytes only (CasADi's serialized h; derivatives rebuilt)
+    a, w = 0.05, 2.0
+
+    def h(p, R, t):
+        return ca.dot(_dm(N0), p - _dm(C0)) - a * ca.sin(w * t)
+
+    c = pickle.loads(pickle.dumps(SymbolicConstraint(h, unilateral=False, name="floor")))
+    reference = Moving(Plane(C0, N0), Oscillation(N0, a, w))
+    assert (c.name, c.dim, c.unilateral, c.is_stationary) == ("floor", 1, (False,), False)
+    for M, t, nu in _samples(4):
         _assert_same_terms(c.evaluate(M, t, nu), reference.evaluate(M, t, nu))
 
 

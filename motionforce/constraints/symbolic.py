@@ -174,8 +174,13 @@ class SymbolicConstraint(Constraint):
         self._stationary = not bool(ca.depends_on(expr, t))
         self._unilateral = parse_unilateral(unilateral, n, "SymbolicConstraint")
         self._expression = str(expr) if n == 1 else str(expr.T)
+        self._compile(ca, expr, X)
 
-        # ---- exact terms by automatic differentiation
+    def _compile(self, ca: Any, expr: Any, X: Any) -> None:
+        """The exact terms of ``h = expr(X)``, ``X = [vec R, p, t]`` (SX), by automatic
+        differentiation, as CasADi functions writing into preallocated buffers."""
+        n = self._m
+        R = ca.reshape(X[0:9], 3, 3)
         J = ca.jacobian(expr, X)  # n x 13, columns [vec R, p, t]
         B = ca.horzcat(*[ca.vec(_skew(ca, ca.DM(np.eye(3)[:, k])) @ R) for k in range(3)])
         G = ca.horzcat(J[:, 9:12], ca.mtimes(J[:, 0:9], B))
@@ -206,6 +211,30 @@ class SymbolicConstraint(Constraint):
         self._eval_value = self._bind(self._f_value, self._x[:13], self._out_value)
         self._eval_first = self._bind(self._f_first, self._x[:13], self._out_first)
         self._eval_all = self._bind(self._f_all, self._x, self._out_all)
+
+    # ---------------------------------------------------------------- pickling
+    def __getstate__(self) -> dict[str, Any]:
+        """What a copy in another process needs (e.g. a Dask worker): ``h`` as CasADi's
+        serialized function, and the settings. The derivatives are rebuilt on load."""
+        return {
+            "h": self._f_value.serialize(),
+            "m": self._m,
+            "unilateral": self._unilateral,
+            "name": self._name,
+            "stationary": self._stationary,
+            "expression": self._expression,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        ca = import_casadi()
+        f = ca.Function.deserialize(state["h"])
+        self._m = int(state["m"])
+        self._unilateral = tuple(state["unilateral"])
+        self._name = str(state["name"])
+        self._stationary = bool(state["stationary"])
+        self._expression = str(state["expression"])
+        X = ca.SX.sym("x", 13)
+        self._compile(ca, f(X), X)
 
     def _bind(self, f: Any, x: FloatArray, out: FloatArray) -> Callable[[], None]:
         """``f`` reading ``x`` and writing ``out`` in place: a call without arguments."""
