@@ -26,8 +26,12 @@ Tables:
    ``m_eff``, for ``k`` from 1e4 to 1e7 N/m. A run (0.5 N force step) is unstable when the
    tool lifts off or its force error grows (the last 50 periods' peak above the 50 before).
 3. **Saturation**: a 0.4 rad step of every joint's reference with fast poles
-   (``[-60, -60, -60]``) under the URDF's effort limits (``torque_limits="urdf"``): the largest
-   normal-force overshoot over 10 N, the smallest motion scale ``s`` and the saturated steps.
+   (``[-60, -60, -60]``) under the URDF's effort and velocity limits
+   (``torque_limits="urdf"``, ``velocity_limits="urdf"``) on the Simulator and on MuJoCo
+   (solimp dmin 0.5, see ``SAT_SOLIMP``): the largest normal-force overshoot over 10 N, the
+   smallest motion scale ``s``, the saturated and governed steps, the lift-off steps, the
+   largest joint speed over its limit and the tool's largest velocity-product normal
+   acceleration ``c``; with effort limits only and MuJoCo's default contact for the record.
 
 Run::
 
@@ -403,16 +407,62 @@ def stiffness_sweep(names: list[str], periods: int) -> bool:
 
 
 # ---------------------------------------------------------------- saturation step
+#: MuJoCo's contact for the saturation rows: solimp dmin 0.5 (not the default 0.99). MuJoCo
+#: constrains ``J qacc``, not ``J qacc + Jdot v``: a sliding tool's velocity-product normal
+#: acceleration ``c`` moves its soft contact's rest point by ``c / k`` and lifts the tool once
+#: ``c > (1 - d) / d F / m_eff`` (motionforce.saturation; 0.03 m/s^2 at d = 0.99). At
+#: d = 0.5 the threshold is ``F / m_eff`` ~ 2.7 m/s^2 and the contact stiffness at 10 N is
+#: ~1e6 N/m, that of table 1b's compliant Simulator.
+SAT_SOLIMP = (0.5, 0.95, 0.001, 0.5, 2.0)
+#: the stiffness of MuJoCo's default contact at 10 N (0.28 um): the Simulator's check row
+SAT_STIFFNESS = 3e7
+
+
+def _normal_drift(robot: Robot, plane: Plane, log: Any) -> np.ndarray:
+    """``c = n' Jdot v`` (m/s^2) at each logged state: the tool's normal acceleration at
+    ``qdd = 0`` (Pinocchio's classical acceleration), > 0 away from the surface."""
+    model, data, n = robot.model, robot.model.createData(), np.asarray(plane.normal, float)
+    out = np.zeros(len(log.t))
+    a0 = np.zeros(model.nv)
+    for i, (q, v) in enumerate(zip(log.q, log.v, strict=True)):
+        pin.forwardKinematics(model, data, q, v, a0)
+        pin.updateFramePlacements(model, data)
+        acc = pin.getFrameClassicalAcceleration(
+            model, data, robot.ee_frame_id, pin.LOCAL_WORLD_ALIGNED
+        )
+        out[i] = float(n @ acc.linear)
+    return out
+
+
 def saturation_step(names: list[str]) -> bool:
+    """A 0.4 rad step of every joint, poles [-60]*3, the force preset, 10 N (ramp 50 ms).
+
+    The must-show rows (``limits = effort+velocity``): ``torque_limits="urdf"`` and
+    ``velocity_limits="urdf"`` (the velocity governor of motionforce.saturation) on the
+    Simulator (rigid, 1 kHz) and on MuJoCo (``SAT_SOLIMP``). The other rows are the record:
+    effort limits only (the joints reach 2.4 times their velocity limits), MuJoCo's default
+    contact (the hop), and a Kelvin-Voigt Simulator contact at MuJoCo's stiffness (a contact
+    that includes ``Jdot v``: no lift-off at the same speeds).
+    """
     print(
-        "\n### 3. Saturation: 0.4 rad step, poles [-60]*3, torque_limits='urdf'\n\n"
-        "| robot | plant | force overshoot (%) | saturated steps | contact-loss steps "
-        "| final error (rad) |\n|---|---|---|---|---|---|"
+        "\n### 3. Saturation: 0.4 rad step, poles [-60]*3, URDF limits\n\n"
+        "| robot | plant | limits | force overshoot (%) | min s | saturated steps "
+        "| governed steps | lift-off steps | max v / V | max c (m/s^2) | final error (rad) |"
+        "\n|---|---|---|---|---|---|---|---|---|---|---|"
     )
     from motionforce import ConstraintManifold, Simulator
+    from motionforce.contact_models import CompliantContact
     from motionforce.plants import ContactSettings, ToolSphere
     from motionforce.plants.mujoco import MujocoPlant
 
+    rows = (  # (plant, contact, velocity limits, must-show)
+        ("Simulator (rigid)", None, "urdf", True),
+        ("MuJoCo (dmin 0.5)", SAT_SOLIMP, "urdf", True),
+        ("Simulator (rigid)", None, None, False),
+        ("Simulator (Kelvin-Voigt 3e7 N/m)", None, None, False),
+        ("MuJoCo (default)", None, None, False),
+        ("MuJoCo (dmin 0.5)", SAT_SOLIMP, None, False),
+    )
     ok = True
     for name in names:
         robot, plane, q_start = _press_case(name)
@@ -420,7 +470,8 @@ def saturation_step(names: list[str]) -> bool:
         q0 = man.project(q_start, 0.0)[0]
         target = man.project(q0 + 0.4, 0.0)[0]
         n = np.asarray(plane.normal, dtype=float)
-        for plant_name in ("Simulator (rigid, 1 kHz)", "MuJoCo"):
+        vmax = np.array(robot.model.velocityLimit, dtype=float)
+        for plant_name, solimp, vlim, must in rows:
             ctrl = MotionForceController(
                 robot,
                 plane,
@@ -428,16 +479,42 @@ def saturation_step(names: list[str]) -> bool:
                 ConstraintForce(10.0, ramp_time=0.05),
                 Gains.from_poles([-60.0] * 3, force="robust"),
                 torque_limits="urdf",
+                velocity_limits=vlim,
                 control_period=PERIOD,
             )
+            scales: list[float] = []
+            sigmas: list[float] = []
+
+            def logged(
+                *args: Any, _c: Any = ctrl.compute, _o: Any = ctrl, _s: Any = scales,
+                _g: Any = sigmas,
+            ) -> np.ndarray:  # fmt: skip
+                tau = _c(*args)
+                _s.append(_o.last_output.saturation)
+                _g.append(_o.last_output.velocity_scale)
+                return tau
+
+            ctrl.compute = logged  # type: ignore[method-assign]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                if plant_name == "MuJoCo":
-                    plant = MujocoPlant(robot, plane, ToolSphere(0.015), contact=ContactSettings())
+                if plant_name.startswith("MuJoCo"):
+                    contact = (
+                        ContactSettings() if solimp is None else ContactSettings(solimp=solimp)
+                    )
+                    plant = MujocoPlant(robot, plane, ToolSphere(0.015), contact=contact)
                     log: Any = plant.run(
                         ctrl, 1.0, control_period=PERIOD, q0=q0, v0=np.zeros(robot.nv)
                     )
                     losses = int(log.contact_loss_steps)
+                elif "Kelvin" in plant_name:
+                    m_eff = 3.5  # ~ both arms' normal effective mass here
+                    kv = CompliantContact(SAT_STIFFNESS, 2 * 0.7 * math.sqrt(SAT_STIFFNESS * m_eff))
+                    sim = Simulator(
+                        ctrl, mode="sampled", control_period=PERIOD, substeps=8, contact=kv,
+                        contact_check="ignore",
+                    )  # fmt: skip
+                    log = sim.run(q0, np.zeros(robot.nv), 1.0)
+                    losses = int(log.lift_offs)
                 else:
                     sim = Simulator(ctrl, mode="sampled", control_period=PERIOD, substeps=2)
                     log = sim.run(q0, np.zeros(robot.nv), 1.0)
@@ -446,12 +523,18 @@ def saturation_step(names: list[str]) -> bool:
             w = log.t >= 0.05
             overshoot = max(0.0, float(np.max(f[w])) / 10.0 - 1.0)
             sat = int(np.count_nonzero(np.any(log.saturated, axis=1)))
+            governed = int(np.count_nonzero(np.array(sigmas) < 1.0))
             e = float(np.max(np.abs(log.e[-1])))
+            c = float(np.max(_normal_drift(robot, plane, log)))
+            vv = float(np.max(np.abs(log.v) / vmax))
             met = overshoot <= 0.5 and e < 0.05
-            ok &= met
+            if must:
+                ok &= met
+            limits = "effort+velocity" if vlim else "effort"
+            flag = ("" if met else " NOT met") if must else " (record)"
             print(
-                f"| {name} | {plant_name} | {100 * overshoot:.1f} | {sat} | {losses} | {e:.2g} |"
-                + ("" if met else " NOT met")
+                f"| {name} | {plant_name} | {limits} | {100 * overshoot:.1f} | {min(scales):.3f} "
+                f"| {sat} | {governed} | {losses} | {vv:.2f} | {c:.2f} | {e:.2g} |{flag}"
             )
     return ok
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -29,6 +31,7 @@ from .gains import Gains
 from .manifold import ConstraintManifold
 from .references import ConstraintForce, ForceReference, JointSample, MotionReference
 from .robot import Robot, RobotState
+from .saturation import velocity_governor
 from .task_space import TaskReference
 
 __all__ = [
@@ -106,37 +109,59 @@ def check_friction(
     )
 
 
-def check_limits(torque_limits: Any, robot: Robot) -> FloatArray | None:
-    """The effort limits (nv,) of the ``torque_limits`` option, or None."""
-    if torque_limits is None:
-        return None
+def _limit_vector(value: Any, robot: Robot, name: str, field: str, unit: str) -> FloatArray:
+    """One joint-limit option (``"urdf"`` or nv values > 0, ``inf``: none), read-only."""
     nv = robot.nv
-    if isinstance(torque_limits, str):
-        if torque_limits != "urdf":
+    if isinstance(value, str):
+        if value != "urdf":
             raise TorqueLimitError(
-                f"torque_limits must be None, 'urdf' or {nv} limits (N m / N), got "
-                f"{torque_limits!r}; e.g. torque_limits='urdf' for the model's effortLimit."
+                f"{name} must be None, 'urdf' or {nv} limits ({unit}), got {value!r}; e.g. "
+                f"{name}='urdf' for the model's {field}."
             )
-        eff = np.array(robot.model.effortLimit, dtype=float)[:nv]
-        lim = np.where(eff > 0, eff, np.inf)
+        raw = np.array(getattr(robot.model, field), dtype=float)[:nv]
+        lim = np.where(raw > 0, raw, np.inf)
         if not np.any(np.isfinite(lim)):
             raise TorqueLimitError(
-                f"torque_limits='urdf' but the model of {robot.name!r} has no effort limit "
-                f"(effortLimit = {eff.tolist()}); give the limits as an array of {nv} values."
+                f"{name}='urdf' but the model of {robot.name!r} has no {field} "
+                f"({field} = {raw.tolist()}); give the limits as an array of {nv} values."
             )
     else:
         try:
-            lim = np.array(torque_limits, dtype=float)
+            lim = np.array(value, dtype=float)
         except (TypeError, ValueError):
             lim = np.array([np.nan])
         if lim.shape != (nv,) or np.any(np.isnan(lim)) or np.any(lim <= 0):
             raise TorqueLimitError(
-                f"torque_limits must be {nv} numbers > 0 (N m / N; inf for none), got "
-                f"{torque_limits!r}; e.g. torque_limits='urdf' or np.full({nv}, 80.0)."
+                f"{name} must be {nv} numbers > 0 ({unit}; inf for none), got {value!r}; "
+                f"e.g. {name}='urdf' or np.full({nv}, {80.0 if field == 'effortLimit' else 2.0})."
             )
     lim = lim.copy()
     lim.flags.writeable = False
     return lim
+
+
+def check_limits(
+    torque_limits: Any, robot: Robot, velocity_limits: Any = None
+) -> tuple[FloatArray | None, Callable[..., Any] | None]:
+    """The effort limits (nv,) of ``torque_limits`` (None if not given) and the velocity
+    governor of ``velocity_limits`` (``velocity_governor`` with the limits bound, or None;
+    :mod:`motionforce.saturation`). Velocity limits alone give infinite effort limits (the
+    controller's Python step then runs: the compiled one implements neither; the governor's
+    velocity loop has ``K_D > 0``, which :class:`~motionforce.Gains` guarantees)."""
+    effort = (
+        None
+        if torque_limits is None
+        else _limit_vector(torque_limits, robot, "torque_limits", "effortLimit", "N m / N")
+    )
+    if velocity_limits is None:
+        return effort, None
+    velocity = _limit_vector(
+        velocity_limits, robot, "velocity_limits", "velocityLimit", "rad/s / m/s"
+    )
+    if effort is None:
+        effort = np.full(robot.nv, np.inf)
+        effort.flags.writeable = False
+    return effort, partial(velocity_governor, limits=velocity)
 
 
 def check_constraint_force(force: ConstraintForce, man: ConstraintManifold) -> None:
@@ -254,7 +279,7 @@ def compiled_step_refusal(
     if not scalar_kf_no_integral:
         return "the compiled step needs a scalar K_F and no force integral"
     if torque_limits:
-        return "the compiled step does not implement torque limits"
+        return "the compiled step does not implement torque or velocity limits"
     if other_friction:
         return (
             "the compiled step implements friction='measured' or None only (not a "

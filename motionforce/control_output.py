@@ -6,17 +6,12 @@ one, and :attr:`~motionforce.MotionForceController.last_output` keeps the last o
 wrench (eqn 4.24), so a simulator can close the force loop exactly. Shapes and frames per
 :mod:`motionforce.conventions`.
 
-**Torque limits** (controller option ``torque_limits``). When the affine torque
-``tau_free + wrench_gain @ omega_c`` exceeds the effort limits ``L``, :meth:`ControlOutput.torque`
-applies the saturation rule: the torque is split into the motion part ``tau_m = D J_g u``
-(the feedback-and-feed-forward acceleration of the independent coordinates) and the rest
-(``H``, the drift ``D (Jdot_g qd1 + d gbar/dt)``, the force loop and the friction
-compensation), and the motion part is scaled by the largest ``s`` in ``[0, 1]`` with
-``|tau - (1 - s) tau_m| <= L`` in every joint. If even ``s = 0`` does not fit in a joint,
-``s`` is the largest value that fits in the other joints and the result is clipped to
-``L`` (``clipped``). The force loop therefore keeps its authority as long as it can. The
-torque is then no longer affine in the wrench: a simulator that closes the force loop
-through ``wrench_gain`` must re-solve with :meth:`torque`'s result (``saturated``).
+**Torque and velocity limits** (controller options ``torque_limits``, ``velocity_limits``):
+:meth:`ControlOutput.torque` applies the saturation rule of :mod:`motionforce.saturation`
+(the motion part ``tau_motion = D J_g u`` is scaled until the torque fits; ``H``, the drift,
+the force loop and the friction compensation are kept whole). The torque is then no longer
+affine in the wrench: a simulator that closes the force loop through ``wrench_gain`` must
+re-solve with :meth:`torque`'s result (``saturated``).
 """
 
 from __future__ import annotations
@@ -27,6 +22,7 @@ import numpy as np
 
 from ._validation import FloatArray
 from .manifold import ManifoldState
+from .saturation import motion_scale
 
 __all__ = ["ControlOutput"]
 
@@ -58,6 +54,8 @@ class ControlOutput:
         saturation: the motion scale ``s`` of the last :meth:`torque` call (1: not saturated).
         saturated: the last :meth:`torque` call hit the limits (``s < 1`` or clipped).
         clipped: the last :meth:`torque` call had to clip (even ``s = 0`` did not fit).
+        velocity_scale: the velocity governor's ``sigma`` (1: not governed; see
+            :mod:`motionforce.saturation`).
     """
 
     t: float
@@ -77,6 +75,7 @@ class ControlOutput:
     saturation: float = 1.0
     saturated: bool = False
     clipped: bool = False
+    velocity_scale: float = 1.0
 
     def torque(self, wrench: FloatArray) -> FloatArray:
         """``tau`` for the measured wrench ``omega_c`` (k,), with the saturation rule of the
@@ -91,16 +90,8 @@ class ControlOutput:
             return tau
         b = self.tau_motion if self.tau_motion is not None else np.zeros_like(tau)
         a = tau - b  # the part kept whole
-        fits = np.abs(a) <= L
-        s = 1.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            hi = np.where(b > 0, (L - a) / b, np.where(b < 0, (-L - a) / b, np.inf))
-        if np.any(fits):
-            s = float(min(1.0, max(0.0, float(np.min(hi[fits])))))
-        else:
-            s = 0.0
+        s, clipped = motion_scale(a, b, L)
         out = a + s * b
-        clipped = not bool(np.all(fits))
         if clipped:
             out = np.clip(out, -L, L)
         self.saturation, self.saturated, self.clipped = s, True, clipped

@@ -22,8 +22,7 @@ any tangential wrench) is compensated by the last term (``friction="measured"``,
 default; :mod:`motionforce.friction` for the derivation and the model-based alternative).
 On a frictionless rigid contact ``Pi_m omega_c = 0`` and the law is the paper's.
 
-**Torque limits** (``torque_limits``): the motion part ``D J_g u`` is scaled down until
-the torque fits (:mod:`motionforce.control_output`); the integrals stop while saturated.
+**Torque and velocity limits**: the saturation rule of :mod:`motionforce.saturation`.
 
 **Sampled time.** With the wrench measured at each sample of a digital loop (period
 ``T``), the force error is multiplied by ``-K_F`` every period: ``K_F >= 1`` is unstable
@@ -124,9 +123,9 @@ class MotionForceController:
             :class:`~motionforce.friction.FrictionEstimator` (estimated online in
             :meth:`compute`) adds the model's friction feed-forward instead; ``None``:
             none (the paper's law).
-        torque_limits: effort limits of the saturation rule (:mod:`motionforce.control_output`):
-            ``None`` (default: no limits), ``"urdf"`` (the model's ``effortLimit``; entries
-            <= 0 mean none), or one value per joint (nv,), N m / N, > 0 (``inf``: none).
+        torque_limits, velocity_limits: effort (N m / N) and velocity (rad/s, m/s) limits of
+            the saturation rule (:mod:`motionforce.saturation`): ``None`` (default: none),
+            ``"urdf"`` (``effortLimit`` / ``velocityLimit``; entries <= 0: none) or nv values.
         compiled: use the compiled step (:mod:`motionforce._compiled`) in :meth:`compute`
             for the case it covers: a :class:`~motionforce.constraints.Plane`, 6-D
             workspace, ``nq == nv``, :class:`~motionforce.references.ConstraintForce`,
@@ -143,7 +142,7 @@ class MotionForceController:
             ``ConstraintForce`` whose magnitudes do not match ``m``, a ``TaskReference`` on
             another constraint.
         FrictionModelError: a bad ``friction`` option.
-        TorqueLimitError: bad ``torque_limits``.
+        TorqueLimitError: bad ``torque_limits`` or ``velocity_limits``.
     """
 
     def __init__(
@@ -161,13 +160,14 @@ class MotionForceController:
         manifold_options: dict[str, Any] | None = None,
         friction: str | MeasuredFriction | CoulombViscous | FrictionEstimator | None = "measured",
         torque_limits: str | npt.ArrayLike | None = None,
+        velocity_limits: str | npt.ArrayLike | None = None,
         compiled: bool | None = None,
     ) -> None:
         check_arguments(robot, constraint, motion, force, gains)
         check_task_reference(robot, constraint, motion)
         check_options(manifold_options, wrench_filter, compiled)
         measured, model_friction = check_friction(friction, constraint)
-        limits = check_limits(torque_limits, robot)
+        self._limits, govern = check_limits(torque_limits, robot, velocity_limits)
         self._robot = robot
         self._model = robot.model
         self._state: RobotState = robot.create_state()
@@ -214,7 +214,6 @@ class MotionForceController:
         self._eye_k = np.eye(self._k)
         self._model_friction = model_friction if self._manifold is not None else None
         self._estimator = model_friction if isinstance(model_friction, FrictionEstimator) else None
-        self._limits = limits
         self._lin = np.flatnonzero(robot.workspace_rows < 3)
         self._surface_rows = (
             np.flatnonzero(np.array(self._manifold.constraint.unilateral, dtype=bool))
@@ -244,6 +243,8 @@ class MotionForceController:
         self._hint_q = f"The robot {robot.name!r} has nq={robot.nq}."
         self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
         self._fast = self._compiled_step(compiled, constraint)
+        if govern is not None:  # the velocity governor wraps the law (motionforce.saturation)
+            self._evaluate = govern(self._evaluate, self)  # type: ignore[method-assign]
         if self._period is not None:
             self.check_sampled_stability(self._period)
 
