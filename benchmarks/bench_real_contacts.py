@@ -494,7 +494,7 @@ def saturation_step(names: list[str]) -> bool:
                 _g.append(_o.last_output.velocity_scale)
                 return tau
 
-            ctrl.compute = logged  # type: ignore[method-assign]
+            ctrl.compute = logged  # type: ignore[method-assign,assignment]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 if plant_name.startswith("MuJoCo"):
