@@ -31,7 +31,7 @@ from .gains import Gains
 from .manifold import ConstraintManifold
 from .references import ConstraintForce, ForceReference, JointSample, MotionReference
 from .robot import Robot, RobotState
-from .saturation import velocity_governor
+from .saturation import VelocityGovernor
 from .task_space import TaskReference
 
 __all__ = [
@@ -144,7 +144,7 @@ def check_limits(
     torque_limits: Any, robot: Robot, velocity_limits: Any = None
 ) -> tuple[FloatArray | None, Callable[..., Any] | None]:
     """The effort limits (nv,) of ``torque_limits`` (None if not given) and the velocity
-    governor of ``velocity_limits`` (``velocity_governor`` with the limits bound, or None;
+    governor of ``velocity_limits`` (``VelocityGovernor`` with the limits bound, or None;
     :mod:`motionforce.saturation`). Velocity limits alone give infinite effort limits (the
     controller's Python step then runs: the compiled one implements neither; the governor's
     velocity loop has ``K_D > 0``, which :class:`~motionforce.Gains` guarantees)."""
@@ -161,7 +161,7 @@ def check_limits(
     if effort is None:
         effort = np.full(robot.nv, np.inf)
         effort.flags.writeable = False
-    return effort, partial(velocity_governor, limits=velocity)
+    return effort, partial(VelocityGovernor, limits=velocity)
 
 
 def check_constraint_force(force: ConstraintForce, man: ConstraintManifold) -> None:

@@ -244,7 +244,7 @@ class MotionForceController:
         self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
         self._fast = self._compiled_step(compiled, constraint)
         if govern is not None:  # the velocity governor wraps the law (motionforce.saturation)
-            self._evaluate = govern(self._evaluate, self)  # type: ignore[method-assign]
+            self._evaluate = govern(type(self)._evaluate, self)  # type: ignore[method-assign]
         if self._period is not None:
             self.check_sampled_stability(self._period)
 

@@ -23,7 +23,7 @@ in a joint, ``s`` is the largest value that fits the other joints and the torque
 clipped (``ControlOutput.clipped``): the force is no longer guaranteed. The integrals do not
 advance while saturated (anti-windup).
 
-**Velocity limits** (:func:`velocity_governor`). Torque scaling alone lets a large step
+**Velocity limits** (:class:`VelocityGovernor`). Torque scaling alone lets a large step
 accelerate at the torque limit until the error is nearly gone: a 0.4 rad step with poles
 -60 drives the Panda's and the UR5's joints to 2.4 times their URDF ``velocityLimit``
 (5.3 and 7.7 rad/s). The governor writes the motion command as a velocity loop,
@@ -57,7 +57,7 @@ from ._validation import FloatArray
 if TYPE_CHECKING:  # pragma: no cover
     from .control_output import ControlOutput
 
-__all__ = ["motion_scale", "velocity_governor"]
+__all__ = ["VelocityGovernor", "motion_scale"]
 
 
 def motion_scale(kept: FloatArray, scaled: FloatArray, limits: FloatArray) -> tuple[float, bool]:
@@ -83,37 +83,41 @@ def motion_scale(kept: FloatArray, scaled: FloatArray, limits: FloatArray) -> tu
     return s, not bool(np.all(fits))
 
 
-def velocity_governor(
-    evaluate: Callable[..., ControlOutput], controller: Any, limits: FloatArray
-) -> Callable[..., ControlOutput]:
-    """Wrap a controller's law evaluation with the velocity governor (module docstring).
+class VelocityGovernor:
+    """A controller's law evaluation with the velocity governor (module docstring).
 
     Args:
-        evaluate: the law, ``evaluate(t, q, v, integral, force_integral) -> ControlOutput``,
+        evaluate: the law as a function of the controller,
+            ``evaluate(controller, t, q, v, integral, force_integral) -> ControlOutput``,
             evaluated at the controller's ``state`` (updated in place).
         controller: the :class:`~motionforce.MotionForceController` (its public
             ``state``, ``manifold`` and ``gains`` are read at each call).
         limits: joint velocity limits ``V`` (nv,), rad/s or m/s, > 0 (``inf``: none).
 
-    Returns:
-        The governed law: ``u``, ``qdd_command``, ``tau_free`` and ``tau_motion`` follow the
-        governed command, ``integral_rate`` is zero while governed and
-        ``ControlOutput.velocity_scale`` is ``sigma``.
+    Calling it evaluates the governed law: ``u``, ``qdd_command``, ``tau_free`` and
+    ``tau_motion`` follow the governed command, ``integral_rate`` is zero while governed
+    and ``ControlOutput.velocity_scale`` is ``sigma``.
     """
-    kd = np.asarray(controller.gains.kd, dtype=float)
 
-    def governed(*args: Any) -> ControlOutput:
-        out = evaluate(*args)
-        state, ms = controller.state, out.manifold
+    def __init__(
+        self, evaluate: Callable[..., ControlOutput], controller: Any, limits: FloatArray
+    ) -> None:
+        self._law, self._ctrl, self._limits = evaluate, controller, limits
+        self._kd = np.asarray(controller.gains.kd, dtype=float)
+
+    def __call__(self, *args: Any) -> ControlOutput:
+        ctrl, kd = self._ctrl, self._kd
+        out = self._law(ctrl, *args)
+        state, ms = ctrl.state, out.manifold
         v = state.v
         if ms is None:
             qd1, ju, jw = v, out.u, v + out.u / kd
             gbar = np.zeros_like(v)
         else:
-            qd1 = v[controller.manifold.partition_indices(ms.partition)[0]]
+            qd1 = v[ctrl.manifold.partition_indices(ms.partition)[0]]
             J_g, gbar = ms.J_g, ms.gbar
             ju, jw = J_g @ out.u, J_g @ (qd1 + out.u / kd)
-        sigma, _ = motion_scale(gbar, jw, limits)
+        sigma, _ = motion_scale(gbar, jw, self._limits)
         if sigma < 1.0:
             u = sigma * out.u - (1.0 - sigma) * kd * qd1
             du = (u - out.u) if ms is None else ms.J_g @ u - ju
@@ -126,5 +130,3 @@ def velocity_governor(
             out.integral_rate = np.zeros_like(out.integral_rate)
             out.velocity_scale = sigma
         return out
-
-    return governed

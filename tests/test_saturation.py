@@ -121,3 +121,17 @@ def test_a_governed_step_stays_within_the_urdf_effort_and_velocity_limits(ur5: R
     assert peak[None] > 1.5  # torque limits alone: far past the velocity limits
     assert peak["urdf"] <= 1.0 + 2e-3  # the governor: at most the limit (one step's lag)
     assert np.max(-log.wrench[:, 2]) <= 15.0
+
+
+def test_the_governor_bounds_free_motion_too(ur5: Robot) -> None:
+    """Without a constraint (computed torque, Remark 4.1) the joints are the coordinates."""
+    V = np.array(ur5.model.velocityLimit)
+    ctrl = MotionForceController(
+        ur5, None, FixedJoint(UR5_Q + 0.4), None, Gains.from_poles([-60.0] * 3),
+        velocity_limits="urdf",
+    )  # fmt: skip
+    v = np.full(6, 0.5)
+    out = ctrl.evaluate(0.0, UR5_Q, v)
+    assert out.velocity_scale < 1.0
+    ahead = v + out.qdd_command / float(ctrl.gains.kd[0])
+    assert np.max(np.abs(ahead) / V) == pytest.approx(1.0, abs=1e-9)
