@@ -9,9 +9,12 @@ gradient out of the surface) is that of :mod:`motionforce.constraints.base`.
   exactly by a multiplier (the KKT plant of :mod:`motionforce.simulation`). The contact is
   bilateral in the dynamics; a pull on a surface row is reported (``contact_check``).
 * :class:`CompliantContact`: each *surface* (unilateral) row is a Kelvin-Voigt spring-damper
-  along its normal, ``F_i = max(0, k d_i + c d_i')`` with the first-order penetration
-  ``d_i = -h_i / |grad h_i|`` (m): the force is zero while the tool is above the surface
-  (lift-off, approach) and the contact is re-made when it comes back. Bilateral rows (e.g.
+  along its normal, ``F_i = max(0, k d_i + c d_i')`` where the tool touches (``d_i > 0``),
+  with the first-order penetration ``d_i = -h_i / |grad h_i|`` (m), and ``F_i = 0`` above
+  the surface (``d_i <= 0``: lift-off, approach; the damper never acts at a distance on an
+  approaching tool); the contact is re-made when the tool comes back. The force also drops
+  to zero, before the tool is out, when a fast rebound makes ``k d_i + c d_i' < 0`` (the
+  surface cannot pull). Bilateral rows (e.g.
   the orientation rows of ``FlatFaceOnPlane``) stay rigid.
 * :class:`Friction`: regularised Coulomb plus viscous friction at the end-effector frame
   origin (which the package's constraints put on the surface). On each surface row in

@@ -92,3 +92,25 @@ def test_rk4_stability_region_on_the_axes() -> None:
     # |R(z)| <= 1: imaginary axis up to 2 sqrt(2), real axis down to about -2.785
     assert rk4_stable(2.82j) and not rk4_stable(2.84j)
     assert rk4_stable(-2.78) and not rk4_stable(-2.79)
+
+
+def test_compliant_force_is_zero_above_the_surface_whatever_the_approach_speed() -> None:
+    # 0.1 mm above the plane, approaching at ~1 m/s: k d + c d' = -10 + c v > 0, yet the tool
+    # does not touch, so no force acts (a damper acts only in contact): free motion (aba)
+    arm, plane, q, _ = _setup(4)
+    k, c = 1e5, 2000.0
+    st = arm.state_at(q)
+    n = np.array([0.0, 1.0, 0.0])
+    v = np.linalg.pinv(st.J6[:2]) @ (-1.0 * n[:2])  # the tool moves straight down at 1 m/s
+    dyn = ContactDynamics(arm, plane, contact=CompliantContact(k, c), friction=Friction(MU))
+    P = dyn.terms(q, v, 0.0)
+    assert P.depth is not None and P.depth[0] == pytest.approx(-1e-4, rel=1e-9)
+    assert -k * 1e-4 + c * 1.0 > 1000.0  # the spring-damper expression alone would press
+    tau = np.array([1.0, -2.0, 0.5])
+    sol = dyn.solve(P, tau)
+    model = arm.model
+    free = pin.aba(model, model.createData(), q, v, tau)
+    np.testing.assert_allclose(sol.qdd, free, rtol=1e-10, atol=1e-10)
+    np.testing.assert_array_equal(sol.wrench, np.zeros(2))
+    summary = dyn.summary(P, sol)
+    assert not summary.in_contact and summary.normal_force == 0.0

@@ -165,6 +165,57 @@ def test_bounce_lasts_half_a_spring_period_and_keeps_the_speed() -> None:
     assert up == pytest.approx(speed, rel=2e-3)
 
 
+def _kelvin_voigt_release(k: float, c: float, m: float, v0: float) -> tuple[float, float]:
+    """Closed form of a mass ``m`` hitting ``F = max(0, k d + c d')`` at ``v0`` (no other
+    force): ``d = v0 / wd e^(-z wn t) sin(wd t)`` until ``k d + c d' = 0`` (bisection on its
+    first root); returns ``(contact time, exit speed)``."""
+    wn = math.sqrt(k / m)
+    z = c / (2.0 * math.sqrt(k * m))
+    wd = wn * math.sqrt(1.0 - z * z)
+
+    def d(t: float) -> float:
+        return v0 / wd * math.exp(-z * wn * t) * math.sin(wd * t)
+
+    def dd(t: float) -> float:
+        return v0 * math.exp(-z * wn * t) * (math.cos(wd * t) - z * wn / wd * math.sin(wd * t))
+
+    lo, hi = 1e-9, math.pi / wd  # F(0+) = c v0 > 0 and F(pi / wd) = c d' < 0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if k * d(mid) + c * dd(mid) > 0 else (lo, mid)
+    return lo, -dd(lo)
+
+
+def test_damped_impact_matches_the_kelvin_voigt_closed_form() -> None:
+    # the block falls on a damped spring, gravity cancelled by the y force: free flight at
+    # v0 to the surface (no force at a distance: c v0 / k = 0.8 mm > the 0.2 mm gap), then
+    # the linear spring-damper until its force k d + c d' reaches zero, then free flight up
+    k, zeta, v0, gap, h = 1e5, 0.3, 0.3, 2e-4, 4e-5
+    c = 2.0 * zeta * math.sqrt(k * M2)
+    plant = PinocchioPlant(
+        block(), FLOOR, contact=CompliantContact(k, c), step=h, contact_check="ignore"
+    )
+    plant.reset([0.0, gap], [0.0, -v0])
+    hold = [0.0, M2 * G]
+    t_touch = gap / v0
+    n_before = int(t_touch / h) - 1
+    plant.advance(hold, n_before * h)  # just before touching: untouched, full speed
+    q, v = plant.state()
+    assert v[1] == pytest.approx(-v0, rel=1e-12) and plant.summary().normal_force == 0.0
+    assert q[1] == pytest.approx(gap - v0 * n_before * h, rel=1e-12)
+    t_contact, v_exit = _kelvin_voigt_release(k, c, M2, v0)
+    times, pressing = [], []
+    while plant.time < t_touch + t_contact + 2e-3:
+        plant.advance(hold, h)
+        times.append(plant.time)
+        pressing.append(plant.summary().normal_force > 0.0)
+    on = np.array(times)[np.array(pressing)]
+    assert on[-1] - on[0] == pytest.approx(t_contact, abs=3 * h)
+    assert on[0] == pytest.approx(t_touch, abs=2 * h)
+    assert plant.state()[1][1] == pytest.approx(v_exit, rel=2e-3)  # restitution of the law
+    assert 0.05 < v_exit / v0 < 0.9  # damped, not vacuous
+
+
 def test_lift_off_raises_by_default_and_warns_on_request() -> None:
     k = 1e4
     contact = CompliantContact(k, damping=2.0 * math.sqrt(k * M2))

@@ -19,8 +19,10 @@ Rigid rows ``R`` (every row with :class:`~motionforce.contact_models.RigidContac
 bilateral rows with :class:`~motionforce.contact_models.CompliantContact`) are held by their
 multipliers ``lambda_R``: ``A_R qdd = -gamma_R - 2 a hdot_R - a^2 h_R`` (Baumgarte rate
 ``a``). Compliant surface rows ``C`` carry the known Kelvin-Voigt force ``F_i = max(0, k d_i
-+ c d_i')``, ``d_i = -h_i / g_i`` with ``g_i = |dh_i/dp|``, i.e. the known multiplier
-``lambda_i = -F_i / g_i`` (the pressing force is ``-lambda_i g_i``, as for a rigid row).
++ c d_i')`` while the tool touches (``d_i > 0``) and ``F_i = 0`` above the surface
+(``d_i <= 0``, whatever ``d_i'``: no damper force at a distance), ``d_i = -h_i / g_i`` with
+``g_i = |dh_i/dp|``, i.e. the known multiplier ``lambda_i = -F_i / g_i`` (the pressing force
+is ``-lambda_i g_i``, as for a rigid row).
 
 **Friction** (``J_lin`` the linear rows of the frame Jacobian, ``n_i = (dh_i/dp) / g_i`` the
 outward normal, ``v_t,i`` the sliding velocity of the end-effector origin relative to the
@@ -438,8 +440,11 @@ class ContactDynamics:
                 tau0=J_lin.T @ f0, w0=-(self._E_w @ f0), F=F, f0=f0, depth=depth,
             )  # fmt: skip
         cm = cast(CompliantContact, self._contact)
-        # Kelvin-Voigt on surface rows: F_i = max(0, k d_i + c d_i'), d_i = -h_i / g_i
-        force = self._uni_f * np.maximum(0.0, (cm.stiffness * depth - cm.damping * hdot * inv_g))
+        # Kelvin-Voigt on surface rows: F_i = max(0, k d_i + c d_i') where the tool touches
+        # (d_i > 0), zero above the surface (d_i = -h_i / g_i <= 0): the damper acts only in
+        # contact, never on an approaching tool at a distance
+        kv = cm.stiffness * depth - cm.damping * hdot * inv_g
+        force = self._uni_f * np.where(depth > 0.0, np.maximum(0.0, kv), 0.0)
         lam_known = -force * inv_g
         f0 = np.zeros(3)
         if fr is not None and vt is not None:
