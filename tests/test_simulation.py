@@ -892,3 +892,45 @@ def test_bad_contact_options_are_rejected() -> None:
         Simulator(_block_ctrl(), contact="soft")  # type: ignore[arg-type]
     with pytest.raises(SimulationOptionError, match="friction must be"):
         Simulator(_block_ctrl(), friction=0.3)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("scale", [1.2, 0.8])
+def test_mass_error_force_integral_settles_at_the_projected_gravity_mismatch(
+    planar: Robot, scale: float
+) -> None:
+    # the plant's links `scale` times the model's: at rest the controller's gravity torque is
+    # off by dtau = g_model - g_plant. The law's torque splits it into the motion range
+    # D J_g u and the contact normal A' x (A J_g = 0), so the force integral must hold the
+    # normal part x = (A D^-1 dtau) / (A D^-1 A'), computed here with Pinocchio's own
+    # gravity and mass matrix of the two models
+    table, q_on, _ = _arm_on_table(planar, gap=0.0)
+    plant = planar.with_scaled_inertias(scale)
+    gains = Gains.from_poles([-20.0] * 3, force="robust")
+    ctrl = MotionForceController(
+        planar, table, FixedJoint(q_on), ConstraintForce(10.0, ramp_time=0.05), gains,
+        control_period=1e-3,
+    )  # fmt: skip
+    k = 1e5
+    sim = Simulator(
+        ctrl, plant=plant, mode="sampled", control_period=1e-3, substeps=2,
+        contact=CompliantContact(k, damping=600.0), contact_check="ignore",
+    )  # fmt: skip
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the lighter plant lifts off at the start
+        log = sim.run(q_on, np.zeros(2), 0.4)
+    q = log.q[-1]
+    n = np.array([0.0, 1.0, 0.0])
+    model, pm = planar.model, plant.model
+    dtau = pin.computeGeneralizedGravity(model, model.createData(), q) - (
+        pin.computeGeneralizedGravity(pm, pm.createData(), q)
+    )
+    data = pm.createData()
+    D = pin.crba(pm, data, q)
+    J = pin.computeFrameJacobian(pm, data, q, pm.getFrameId("ee"), pin.LOCAL_WORLD_ALIGNED)
+    A = n @ J[:3]
+    lift = float(A @ np.linalg.solve(D, dtau)) / float(A @ np.linalg.solve(D, A))
+    assert abs(lift) > 1.0  # the mismatch is not negligible (sign: + lifts the tool)
+    pressing = -float(ctrl.force_integral_state[:2] @ n[:2]) * float(gains.kfi[0])
+    assert pressing == pytest.approx(lift, rel=1e-3)
+    assert log.normal_force[-1] == pytest.approx(10.0, rel=1e-4)
+    assert log.penetration[-1] == pytest.approx(10.0 / k, rel=1e-3)

@@ -447,7 +447,7 @@ class ContactDynamics:
         force = self._uni_f * np.where(depth > 0.0, np.maximum(0.0, kv), 0.0)
         lam_known = -force * inv_g
         f0 = np.zeros(3)
-        if fr is not None and vt is not None:
+        if fr is not None and vt is not None and inv_nrm is not None:
             touching = (force > 0.0).astype(float)
             f0 = -(fr.mu * force * inv_nrm) @ vt - fr.viscous * (touching @ vt)
         R = self._rigid
