@@ -18,6 +18,11 @@ Tables:
    error RMS (mN, true contact force, along the normal), contact-loss steps. The paper's
    default gains (``K_F = 0.5``, no integral, no compensation: ``friction=None``) are
    printed next to them.
+1b. **Must show on the package's Simulator** (``--tables simulator``): the rows of table 1
+   on :class:`~motionforce.Simulator`, sampled at 1 kHz with 4 RK4 substeps, a critically
+   damped ``CompliantContact(1e6 N/m, 4000 N s/m)`` and ``Friction(mu)``, with the lift-offs;
+   an info row with the damping ratio 0.5 (2000 N s/m), where the -20% arms hop after the
+   start's lift-off (docs/contacts.md).
 2. **Compliant contact, largest stable K_F**: the predicted value
    (:meth:`MotionForceController.check_sampled_stability`, ZOH analysis of
    :mod:`motionforce.force_loop` with ``m_eff`` at the start) next to the one measured by
