@@ -46,7 +46,7 @@ def _extensions() -> list[Extension]:
                 ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
                 ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
-                ("BOOST_PYTHON_MAX_ARITY", "24"),  # PlaneStep.step takes 19 arguments
+                ("BOOST_PYTHON_MAX_ARITY", "24"),  # PlaneStep.step takes 21 arguments
                 ("MOTIONFORCE_PIN_VERSION", f'"{pinocchio.__version__}"'),
             ],
             extra_compile_args=["-std=c++17", "-O3", "-g0", "-fvisibility=hidden", "-w"],

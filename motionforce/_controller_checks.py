@@ -87,17 +87,17 @@ def check_options(manifold_options: Any, wrench_filter: Any, compiled: Any) -> N
 
 def check_friction(
     friction: Any, constraint: Constraint | None
-) -> tuple[float, CoulombViscous | FrictionEstimator | None]:
-    """``(alpha of the measured compensation (0: off), model)`` from the ``friction``
-    option (see the class docstring)."""
+) -> tuple[MeasuredFriction | None, CoulombViscous | FrictionEstimator | None]:
+    """``(measured compensation or None, model or None)`` from the ``friction`` option
+    (see the class docstring); ``"measured"`` is ``MeasuredFriction()``."""
     if friction is None:
-        return 0.0, None
+        return None, None
     if isinstance(friction, str) and friction == "measured":
-        return 1.0, None
+        return MeasuredFriction(), None
     if isinstance(friction, MeasuredFriction):
-        return friction.alpha, None
+        return friction, None
     if isinstance(friction, (CoulombViscous, FrictionEstimator)):
-        return 0.0, friction
+        return None, friction
     raise FrictionModelError(
         f"friction must be 'measured', None, a motionforce.friction.MeasuredFriction, "
         f"CoulombViscous or "
@@ -257,8 +257,8 @@ def compiled_step_refusal(
         return "the compiled step does not implement torque limits"
     if other_friction:
         return (
-            "the compiled step implements friction='measured' or None only (not a "
-            "MeasuredFriction filter or a model-based feed-forward)"
+            "the compiled step implements the measured friction compensation (any "
+            "MeasuredFriction) or None only, not a model-based feed-forward"
         )
     return None
 

@@ -6,7 +6,7 @@ For ``n`` joints, ``m`` constraint equations and ``l = n - m`` independent coord
     u   = q1D_dd + K_P e + K_D e_d + K_I int e,       e = q1D - q1          (eqn 4.17)
     tau = D (J_g u + Jdot_g qd1 + d gbar/dt) + H
           + J_E' Pi_f { omega_cD + K_F (omega_cD - Pi_f omega_c) + K_FI int (...) }
-          + J_E' Pi_m omega_c                                     (eqns 4.24, 16'; issue 13)
+          + J_E' omega_f,  omega_f = Pi_m [f_m; r x f_m]           (eqns 4.24, 16'; issue 13)
 
 With an exact model and a stiff contact, ``e'' + K_D e' + K_P e + K_I int e = 0``
 (eqn 4.20, decoupled, LTI, poles assignable: :meth:`Gains.from_poles`) and the contact
@@ -17,10 +17,11 @@ wrench tracks ``omega_cD`` with error ``(omega_cD - omega_c)`` decaying through 
 The measured wrench ``omega_c`` is the wrench the end-effector exerts ON the surface,
 workspace components, ``LOCAL_WORLD_ALIGNED`` axes (:mod:`motionforce.conventions`). It is
 projected on the force subspace before use, so friction and noise in motion directions do
-not enter the force loop (eqn 4.6). Its motion-subspace part ``Pi_m omega_c`` (friction,
-any tangential wrench) is compensated by the last term (``friction="measured"``, the
-default; :mod:`motionforce.friction` for the derivation and the model-based alternative).
-On a frictionless rigid contact ``Pi_m omega_c = 0`` and the law is the paper's.
+not enter the force loop (eqn 4.6). Its motion-subspace part (friction: the linear force
+``f_m`` of ``Pi_m omega_c`` and its moment about the contact point ``r``) is compensated by
+the last term, its constraint-force part low-passed (``friction="measured"``, the default;
+:class:`~motionforce.friction.MeasuredFriction`, ``docs/real-contacts.md``). On a
+frictionless rigid contact ``Pi_m omega_c = 0`` and the law is the paper's.
 
 **Torque limits** (``torque_limits``): the motion part ``D J_g u`` is scaled down until
 the torque fits (:mod:`motionforce.control_output`); the integrals stop while saturated.
@@ -69,7 +70,9 @@ from .force_loop import SampledForceLoop, least_stable_row, sampled_force_loop, 
 from .friction import (
     CoulombViscous,
     FrictionEstimator,
+    MeasuredCompensation,
     MeasuredFriction,
+    compensation_state,
     friction_feedforward,
     update_estimator,
 )
@@ -117,9 +120,10 @@ class MotionForceController:
             with ``K_F >= 1`` and no filter this warns (see the module docstring).
         manifold_options: keyword arguments for :class:`ConstraintManifold`.
         friction: compensation of the motion-subspace part of the contact wrench
-            (:mod:`motionforce.friction`): ``"measured"`` (default) adds
-            ``J_E' Pi_m omega_c`` with the measured wrench (a
-            :class:`~motionforce.friction.MeasuredFriction` low-passes it first); a
+            (:mod:`motionforce.friction`): ``"measured"`` (default, ``MeasuredFriction()``)
+            adds ``J_E' omega_f`` with the measured friction force (a
+            :class:`~motionforce.friction.MeasuredFriction` sets its parts, the contact
+            point and the low-pass of its constraint-force part); a
             :class:`~motionforce.friction.CoulombViscous` (coefficients given) or a
             :class:`~motionforce.friction.FrictionEstimator` (estimated online in
             :meth:`compute`) adds the model's friction feed-forward instead; ``None``:
@@ -130,8 +134,8 @@ class MotionForceController:
         compiled: use the compiled step (:mod:`motionforce._compiled`) in :meth:`compute`
             for the case it covers: a :class:`~motionforce.constraints.Plane`, 6-D
             workspace, ``nq == nv``, :class:`~motionforce.references.ConstraintForce`,
-            scalar ``K_F``, no force integral, ``friction`` ``"measured"`` or None, no
-            torque limits. ``None`` (default): when available and
+            scalar ``K_F``, no force integral, ``friction`` a ``MeasuredFriction`` (or
+            ``"measured"``) or None, no torque limits. ``None`` (default): when available and
             applicable; ``False``: never; ``True``: required (raises if it cannot be used).
             Both steps give the same torque to round-off; the Python one handles every
             step the compiled one declines (a re-partition, a singular partition).
@@ -207,11 +211,10 @@ class MotionForceController:
         with np.errstate(divide="ignore"):
             self._w_lim = np.where(self._kfi > 0, gains.kfi_limit / self._kfi, np.inf)
         self._clamp_w = self._has_kfi and math.isfinite(gains.kfi_limit)
-        self._measured = measured > 0.0 and self._manifold is not None
-        self._fric_alpha = measured
-        self._fric_filtered = self._measured and measured < 1.0
-        self._fric_state: FloatArray | None = None  # y_{k-1} of MeasuredFriction
-        self._eye_k = np.eye(self._k)
+        self._measured = (  # the measured friction compensation and its filter state
+            None if measured is None or self._manifold is None
+            else MeasuredCompensation(measured, robot.workspace_rows)
+        )  # fmt: skip
         self._model_friction = model_friction if self._manifold is not None else None
         self._estimator = model_friction if isinstance(model_friction, FrictionEstimator) else None
         self._limits = limits
@@ -235,7 +238,8 @@ class MotionForceController:
         self._force_integral = np.zeros(self._k)
         self._last: tuple[float, FloatArray, FloatArray, bool] | None = None
         self._last_output: ControlOutput | None = None
-        self._pending: tuple[float, FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        self._pending: tuple[float, FloatArray, FloatArray, FloatArray, FloatArray, Any] | None
+        self._pending = None  # a compiled step's inputs (and friction state) for last_output
         self._warned_projection = False
         self._nq = robot.nq
         # the package's references validate their own outputs; others are checked each step
@@ -314,7 +318,7 @@ class MotionForceController:
         why = compiled_step_refusal(
             module is not None, constraint, force, self._k, self._robot.nq, self._nv,
             kf is not None and not self._has_kfi, self._limits is not None,
-            self._model_friction is not None or self._fric_filtered,
+            self._model_friction is not None,
         )  # fmt: skip
         if (
             why is not None
@@ -338,10 +342,10 @@ class MotionForceController:
             float(kf),
             man.repartition_threshold,
             man.singular_threshold,
-            bool(self._measured),
+            *(self._measured.compiled_options() if self._measured else (0, np.zeros(3), False)),
         )
         self._fast_force = float(force.magnitudes[0])
-        self._zero_nv, self._zero_6 = np.zeros(self._nv), np.zeros(6)
+        self._zero_nv, self._zero_6, self._fast_y = np.zeros(self._nv), np.zeros(6), np.zeros(1)
         return step
 
     @property
@@ -355,8 +359,9 @@ class MotionForceController:
             InvalidReferenceError: before the first :meth:`compute` (or after :meth:`reset`).
         """
         if self._last_output is None and self._pending is not None:
-            t, q, v, Z, W = self._pending
-            self._last_output = self._evaluate(t, q, v, Z, W)
+            t, q, v, Z, W, fs = self._pending
+            with compensation_state(self._measured, fs):  # the state the step started from
+                self._last_output = self._evaluate(t, q, v, Z, W)
             self._pending = None
         if self._last_output is None:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
@@ -394,7 +399,8 @@ class MotionForceController:
             self._filter.reset()
         if self._estimator is not None:
             self._estimator.reset()
-        self._fric_state = None
+        if self._measured is not None:
+            self._measured.reset()
 
     def check_sampled_stability(
         self,
@@ -574,26 +580,15 @@ class MotionForceController:
             if self._has_kfi:
                 f0 = f0 + Pi_f @ self._integral_term(Pi_f @ Wi)
             tau_free = D @ qdd + H + J_E.T @ f0
-            if self._measured:
-                # J_E' (Pi_m - K_F Pi_f) = J_E' (I - (1 + K_F) Pi_f)
-                wrench_gain = J_E.T @ (self._eye_k - (1.0 + kf) * Pi_f)
-            else:
-                wrench_gain = (-kf) * (J_E.T @ Pi_f)
+            wrench_gain = (-kf) * (J_E.T @ Pi_f)
         else:
             f0 = (1.0 + self._kf) * w_des
             if self._has_kfi:
                 f0 = f0 + self._integral_term(Pi_f @ Wi)
             tau_free = D @ qdd + H + J_E.T @ (Pi_f @ f0)
             wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
-            if self._measured:
-                wrench_gain += J_E.T @ ms.Pi_m
-        if self._fric_filtered:
-            # MeasuredFriction(alpha): J_E' Pi_m {(1 - alpha) y_{k-1} + alpha omega_k}, with
-            # the gain J_E' Pi_m (I - (1 + K_F) Pi_f) above scaled on its Pi_m part
-            a = self._fric_alpha
-            wrench_gain = wrench_gain - (1.0 - a) * (J_E.T @ ms.Pi_m)
-            if self._fric_state is not None:
-                tau_free = tau_free + (1.0 - a) * (J_E.T @ (ms.Pi_m @ self._fric_state))
+        if self._measured is not None:  # J_E' omega_f, its constraint-force part low-passed
+            tau_free, wrench_gain = self._measured.terms(state, ms, t, tau_free, wrench_gain)
         if self._model_friction is not None:
             tau_free, wrench_gain = friction_feedforward(
                 self._model_friction,
@@ -739,11 +734,8 @@ class MotionForceController:
                 update_estimator(
                     self._estimator, self._state, out.manifold, self._surface_rows, self._lin, w
                 )
-        if self._fric_filtered and out.manifold is not None:
-            y = out.manifold.Pi_m @ w
-            if self._fric_state is not None:
-                y = self._fric_state + self._fric_alpha * (y - self._fric_state)
-            self._fric_state = y
+        if self._measured is not None:
+            self._measured.commit(t, w)
         return tau
 
     def _compute_compiled(self, t: float, q: Any, v: Any, wrench: Any) -> FloatArray | None:
@@ -784,16 +776,22 @@ class MotionForceController:
         tau, rate, Z = np.empty(nv), np.empty(nv), np.empty(nv)
         ferr, W = np.empty(6), np.empty(6)
         force = self._fast_force * self._force.scale(t)  # type: ignore[attr-defined]
+        comp, y = self._measured, self._fast_y
+        fs = comp.state if comp is not None else None
+        y[0] = fs[1][0] if fs is not None and fs[1] is not None else 0.0
         d = self._fast.step(
             q, v, ref.q, ref.v, ref.a, self._integral, self._force_integral,
             rate_prev, ferr_prev, dt, wrench, force, dep, tau, rate, ferr, Z, W,
+            comp.alpha(t) if comp is not None else 1.0, y,
         )  # fmt: skip
         if d < 0:
             return None
+        if comp is not None and comp.filtered:
+            comp.state = (t, y.copy())
         if part is None or part.dependent[0] != d:
             man.set_partition([int(d)])  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
         self._last = (t, rate, ferr, False)
         self._last_output = None
-        self._pending = (t, q.copy(), v.copy(), Z, W)
+        self._pending = (t, q.copy(), v.copy(), Z, W, fs)
         return tau

@@ -35,6 +35,8 @@ surface (:mod:`motionforce.conventions`).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -49,9 +51,12 @@ if TYPE_CHECKING:  # annotations only (the controller imports this module)
     from .robot import RobotState
 
 __all__ = [
+    "WRENCH_PARTS",
     "CoulombViscous",
     "FrictionEstimator",
+    "MeasuredCompensation",
     "MeasuredFriction",
+    "compensation_state",
     "coulomb_viscous_force",
     "friction_feedforward",
     "sliding",
@@ -77,44 +82,73 @@ def coulomb_viscous_force(
     return (mu * normal_force / math.sqrt(speed2 + regularization**2) + viscous) * v_t
 
 
+#: the parts of the measured wrench :class:`MeasuredFriction` can compensate
+WRENCH_PARTS = ("contact", "all")
+
+
 @dataclass(frozen=True)
 class MeasuredFriction:
-    """Compensation of the measured motion-subspace wrench, optionally low-passed.
+    """The measured friction compensation; ``friction="measured"`` is ``MeasuredFriction()``.
 
-    The controller adds ``J_E' Pi_m y_k`` with ``y_k = (1 - alpha) y_{k-1} + alpha Pi_m
-    omega_k`` (``y`` starts at the first sample's value): affine in the measured wrench
-    with the gain ``alpha J_E' Pi_m``. In :meth:`~motionforce.MotionForceController.evaluate`
-    (a continuous-time simulator) ``y_{k-1}`` is the state of the last ``compute``.
+    The controller adds ``J_E' omega_f`` with ``omega_f = S omega_c`` the part of the measured
+    wrench friction can be (``wrench``), and low-passes the part of that torque that acts
+    through the constraint force (``force_cutoff``)::
+
+        tau_c = J_E' omega_f - A' (lambda_k - y_k),   lambda_k = (A D^-1 A')^-1 A D^-1 J_E' omega_f
+        y_k = y_{k-1} + alpha_k (lambda_k - y_{k-1}),  alpha_k = 1 - exp(-2 pi f_c dt_k)
+
+    ``A' lambda_k`` is the constraint-force part of ``J_E' omega_f`` in the dynamically
+    consistent split ``I = D J_g (J_g' D J_g)^-1 J_g' + A' (A D^-1 A')^-1 A D^-1``: the
+    motion part (which cancels the friction's effect on ``q1``) is applied unfiltered, the
+    part that would change the contact force (m numbers, one per constraint row) filtered.
+    ``y`` starts at the first sample's ``lambda``; ``dt_k`` is the time since the previous
+    :meth:`~motionforce.MotionForceController.compute`. Derivation, assumptions and
+    measurements: ``docs/real-contacts.md``.
 
     Attributes:
-        alpha: filter coefficient in (0, 1]; 1: no filter (``friction="measured"``).
+        wrench: ``"contact"`` (default): the friction of a contact point: the linear force
+            ``f_m`` of the motion-subspace wrench ``Pi_m omega_c`` (the tangential force of a
+            surface contact) with its moment ``r x f_m`` about the end-effector origin,
+            ``omega_f = Pi_m [f_m; r x f_m]``; the measured moments are not used, so their
+            noise never enters. ``"all"``: the whole ``Pi_m omega_c``, measured moments
+            included (a tool that takes tangential moments: a face's torsional friction, a
+            dragged cable).
+        contact_point: ``r`` in the end-effector frame (3,), m: where the tool touches the
+            surface (the tip of a sphere, ``(0, 0, radius)`` with the frame's z axis into
+            the surface). Default: the frame origin. Used with ``wrench="contact"``.
+        force_cutoff: ``f_c``, Hz (> 0): the low-pass of the constraint-force part; None:
+            unfiltered (``tau_c = J_E' omega_f``). ``MeasuredFriction("all", force_cutoff=None)``
+            is the plain ``J_E' Pi_m omega_c``.
 
     Raises:
-        FrictionModelError: ``alpha`` out of (0, 1].
+        FrictionModelError: an option out of range.
     """
 
-    alpha: float = 1.0
+    wrench: str = "contact"
+    contact_point: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    force_cutoff: float | None = 10.0
 
     def __post_init__(self) -> None:
-        a = as_real(self.alpha, "alpha", error=FrictionModelError)
-        if not 0.0 < a <= 1.0:
+        if not (isinstance(self.wrench, str) and self.wrench in WRENCH_PARTS):
             raise FrictionModelError(
-                f"alpha must be in (0, 1], got {self.alpha!r}; 1 means no filter, "
-                "MeasuredFriction.from_cutoff(10.0, 0.001) a 10 Hz low-pass at 1 kHz."
+                f"MeasuredFriction wrench must be 'contact' or 'all', got {self.wrench!r}; "
+                "'contact' compensates the measured linear friction force with its moment "
+                "about contact_point, 'all' the whole measured motion-subspace wrench."
             )
-        object.__setattr__(self, "alpha", a)
-
-    @classmethod
-    def from_cutoff(cls, cutoff_hz: float, period: float) -> MeasuredFriction:
-        """``alpha = 1 - exp(-2 pi f_c T)`` for a cutoff ``f_c`` (Hz) at period ``T`` (s)."""
-        fc = as_real(cutoff_hz, "cutoff_hz", error=FrictionModelError)
-        T = as_real(period, "period", error=FrictionModelError)
-        if not (fc > 0 and T > 0):
-            raise FrictionModelError(
-                f"cutoff_hz and period must be > 0, got {cutoff_hz!r} Hz and {period!r} s; "
-                "e.g. MeasuredFriction.from_cutoff(10.0, 0.001)."
-            )
-        return cls(1.0 - math.exp(-2.0 * math.pi * fc * T))
+        r = as_vector(
+            self.contact_point, 3, "MeasuredFriction contact_point", error=FrictionModelError,
+            hint="Give the contact point in the end-effector frame, m, e.g. (0.0, 0.0, 0.015).",
+        )  # fmt: skip
+        object.__setattr__(self, "contact_point", tuple(float(x) for x in r))
+        fc = self.force_cutoff
+        if fc is not None:
+            x = as_real(fc, "MeasuredFriction force_cutoff", error=FrictionModelError)
+            if not (x > 0.0 and math.isfinite(x)):
+                raise FrictionModelError(
+                    f"MeasuredFriction force_cutoff must be a finite number > 0 (Hz) or None "
+                    f"(no filter), got {fc!r}; e.g. 10.0."
+                )
+            object.__setattr__(self, "force_cutoff", x)
 
 
 @dataclass(frozen=True)
@@ -356,3 +390,138 @@ def update_estimator(
     v3, f3 = np.zeros(3), np.zeros(3)
     v3[: v_t.size], f3[: f_t.size] = v_t, f_t
     estimator.update(fn, v3, f3)
+
+
+def _skew(r: FloatArray) -> FloatArray:
+    """``[r]_x`` (3, 3): ``[r]_x f = r x f``."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+#: the compensation's filter state: ``(t of the last compute, y (m,))``; y None: no sample yet
+CompensationState = tuple[float, "FloatArray | None"]
+
+
+class MeasuredCompensation:
+    """The controller's terms of :class:`MeasuredFriction` and its filter state.
+
+    :meth:`terms` adds the compensation to the affine law ``tau = tau_free + gain omega``
+    (``gain += J_E' S - (1 - alpha) A' L``, ``tau_free += (1 - alpha) A' y_{k-1}``, with
+    ``L = (A D^-1 A')^-1 A D^-1 J_E' S`` (m, k) so that ``lambda = L omega``); :meth:`commit`
+    advances ``y`` with the measured wrench once the step has succeeded (the controller's
+    :meth:`~motionforce.MotionForceController.compute` calls it; ``evaluate`` does not).
+
+    Args:
+        options: the :class:`MeasuredFriction`.
+        workspace_rows: the robot's workspace rows (k,) among the 6 twist axes.
+    """
+
+    def __init__(self, options: MeasuredFriction, workspace_rows: npt.ArrayLike) -> None:
+        rows = np.asarray(workspace_rows, dtype=int)
+        self.options = options
+        self._lin = np.flatnonzero(rows < 3)
+        self._ang = np.flatnonzero(rows >= 3)
+        self._axes_lin = rows[self._lin]
+        self._axes_ang = rows[self._ang] - 3
+        self._k = rows.size
+        self._r = np.array(options.contact_point, dtype=float)
+        self._contact = options.wrench == "contact"
+        self._moment = self._contact and bool(np.any(self._r)) and self._ang.size > 0
+        fc = options.force_cutoff
+        self._rate = None if fc is None else 2.0 * math.pi * fc  # 1/s
+        self._t = 0.0
+        self._y: FloatArray | None = None
+        self._L: FloatArray | None = None  # (m, k) of the last terms()
+        self._alpha = 1.0
+
+    @property
+    def filtered(self) -> bool:
+        """True when the constraint-force part is low-passed (``force_cutoff`` set)."""
+        return self._rate is not None
+
+    @property
+    def state(self) -> CompensationState:
+        """``(t, y)``: the time of the last committed step and ``y`` (a copy)."""
+        return self._t, None if self._y is None else self._y.copy()
+
+    @state.setter
+    def state(self, value: CompensationState) -> None:
+        t, y = value
+        self._t, self._y = float(t), None if y is None else np.array(y, dtype=float)
+
+    def reset(self) -> None:
+        """Forget the filter state (the next step is unfiltered and starts it)."""
+        self._t, self._y = 0.0, None
+
+    def alpha(self, t: float) -> float:
+        """``alpha`` of a step at ``t`` (s): 1 before the first sample."""
+        if self._y is None or self._rate is None:
+            return 1.0
+        return 1.0 - math.exp(-self._rate * max(t - self._t, 0.0))
+
+    def shape(self, state: RobotState, ms: ManifoldState) -> FloatArray:
+        """``S`` (k, k): ``omega_f = S omega_c`` (``Pi_m``, or ``Pi_m [f_m; r x f_m]``)."""
+        P = ms.Pi_m
+        if not self._contact:
+            return P
+        X = np.zeros((self._k, self._k))
+        X[self._lin] = P[self._lin]
+        if self._moment:
+            F3 = np.zeros((3, self._k))
+            F3[self._axes_lin] = P[self._lin]
+            X[self._ang] = _skew(state.rotation @ self._r)[self._axes_ang] @ F3
+        return P @ X
+
+    def terms(
+        self,
+        state: RobotState,
+        ms: ManifoldState,
+        t: float,
+        tau_free: FloatArray,
+        gain: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """``(tau_free, gain)`` with the compensation added (new arrays)."""
+        JS = state.J_E.T @ self.shape(state, ms)
+        gain = gain + JS
+        if self._rate is None:
+            return tau_free, gain
+        A = ms.A
+        DiA = np.linalg.solve(state.D, A.T)
+        L = np.linalg.solve(A @ DiA, DiA.T @ JS)
+        a = self.alpha(t)
+        self._L, self._alpha = L, a
+        if a < 1.0:
+            gain = gain - (1.0 - a) * (A.T @ L)
+            if self._y is not None:
+                tau_free = tau_free + (1.0 - a) * (A.T @ self._y)
+        return tau_free, gain
+
+    def commit(self, t: float, wrench: FloatArray) -> None:
+        """Advance ``y`` with this step's measured wrench (after a successful step whose
+        :meth:`terms` were the last ones computed)."""
+        if self._L is None:
+            return
+        lam = self._L @ wrench
+        self._y = lam if self._y is None else self._y + self._alpha * (lam - self._y)
+        self._t = float(t)
+
+    def compiled_options(self) -> tuple[int, FloatArray, bool]:
+        """``(mode, contact point (3,), filtered)`` for the compiled plane step: mode 1 is
+        ``"all"``, 2 ``"contact"``."""
+        return (2 if self._contact else 1), self._r.copy(), self.filtered
+
+
+@contextmanager
+def compensation_state(
+    comp: MeasuredCompensation | None, state: CompensationState | None
+) -> Iterator[None]:
+    """Evaluate with ``comp`` temporarily in ``state`` (the compiled step's lazy
+    ``last_output`` replays the step from the state it started from)."""
+    if comp is None or state is None:
+        yield
+        return
+    now = comp.state
+    comp.state = state
+    try:
+        yield
+    finally:
+        comp.state = now

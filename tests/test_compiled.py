@@ -64,7 +64,15 @@ def _controllers(
 
 @pytest.mark.parametrize(
     ("kp", "friction"),
-    [(100.0, "measured"), ([100.0, 90.0, 80.0, 70.0, 60.0, 50.0], "measured"), (100.0, None)],
+    [
+        (100.0, "measured"),
+        ([100.0, 90.0, 80.0, 70.0, 60.0, 50.0], "measured"),
+        (100.0, None),
+        (100.0, MeasuredFriction(contact_point=(0.01, -0.02, 0.05), force_cutoff=3.0)),
+        (100.0, MeasuredFriction("all")),
+        (100.0, MeasuredFriction("all", force_cutoff=None)),
+        (100.0, MeasuredFriction(contact_point=(0.0, 0.0, 0.015), force_cutoff=None)),
+    ],
 )
 def test_compiled_step_equals_the_python_law(panda: mf.Robot, kp: object, friction: object) -> None:
     fast, slow, q0 = _controllers(panda, kp, friction)  # type: ignore[arg-type]
@@ -90,6 +98,15 @@ def test_compiled_step_equals_the_python_law(panda: mf.Robot, kp: object, fricti
     )
     a, b = fast.last_output, slow.last_output  # type: ignore[attr-defined]
     np.testing.assert_allclose(a.tau_free, b.tau_free, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(a.wrench_gain, b.wrench_gain, rtol=0, atol=1e-10)
+    # the friction filter state continues alike: one more step on each
+    t += 1e-3
+    np.testing.assert_allclose(
+        fast.compute(t, q, v, w),  # type: ignore[attr-defined]
+        slow.compute(t, q, v, w),  # type: ignore[attr-defined]
+        rtol=0,
+        atol=1e-10,
+    )
     assert fast.manifold.partition == slow.manifold.partition  # type: ignore[attr-defined]
 
 
@@ -141,7 +158,6 @@ def test_compiled_true_where_it_does_not_apply_raises(panda: mf.Robot) -> None:
     ("option", "word"),
     [
         ({"torque_limits": "urdf"}, "torque limits"),
-        ({"friction": MeasuredFriction(0.5)}, "MeasuredFriction"),
         ({"friction": CoulombViscous(0.1)}, "model-based"),
         ({"gains": mf.Gains(100.0, 20.0, kf=0.5, kfi=10.0)}, "force integral"),
     ],

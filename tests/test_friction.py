@@ -1,5 +1,8 @@
 """motionforce.friction: the friction model against its closed form, the RLS estimator on
-synthetic data, and the controller's feed-forward against J_E' of the analytic wrench."""
+synthetic data, the controller's feed-forward against J_E' of the analytic wrench, and the
+measured compensation against its closed form (J_E' of the friction force and its moment),
+the rigid constrained dynamics (what reaches the contact force and the motion) and the
+sampled first-order low-pass."""
 
 from __future__ import annotations
 
@@ -74,8 +77,13 @@ def test_rls_does_not_update_below_min_speed() -> None:
         (lambda: CoulombViscous(0.1, regularization=0.0), "regularization"),
         (lambda: FrictionEstimator(forgetting=1.5), "forgetting"),
         (lambda: FrictionEstimator(covariance=0.0), "covariance"),
-        (lambda: MeasuredFriction(0.0), "alpha"),
-        (lambda: MeasuredFriction.from_cutoff(-1.0, 1e-3), "cutoff_hz"),
+        (lambda: MeasuredFriction("tangential"), "'tangential'"),
+        (lambda: MeasuredFriction(0.5), "wrench must be 'contact' or 'all'"),  # type: ignore[arg-type]
+        (lambda: MeasuredFriction(contact_point=(0.0, 0.01)), "contact_point"),  # type: ignore[arg-type]
+        (lambda: MeasuredFriction(contact_point=(0.0, 0.0, math.nan)), "contact_point"),
+        (lambda: MeasuredFriction(force_cutoff=0.0), "force_cutoff"),
+        (lambda: MeasuredFriction(force_cutoff=-10.0), "force_cutoff"),
+        (lambda: MeasuredFriction(force_cutoff=math.inf), "force_cutoff"),
     ],
 )
 def test_bad_coefficients_raise_friction_model_error(make, word: str) -> None:  # type: ignore[no-untyped-def]
@@ -140,3 +148,101 @@ def test_the_estimator_learns_in_compute(ur5: Robot) -> None:
 def test_bad_friction_option_raises_and_names_the_value(ur5: Robot) -> None:
     with pytest.raises(FrictionModelError, match="'coulomb'"):
         _ctrl(ur5, "coulomb")
+
+
+# ---------------------------------------------------------------- the measured compensation
+R_TIP = np.array([0.01, -0.02, 0.05])  # a contact point in the tool frame, m
+
+
+def _compensation(
+    ur5: Robot, friction: object, t: float, w: np.ndarray, v: np.ndarray | None = None
+) -> np.ndarray:
+    """The torque the compensation adds at one first step (``friction`` minus None)."""
+    v = np.zeros(6) if v is None else v
+    with_c, _ = _ctrl(ur5, friction)
+    without, _ = _ctrl(ur5, None)
+    return with_c.compute(t, Q, v, w) - without.compute(t, Q, v, w)
+
+
+def test_default_compensation_is_j_transpose_of_the_friction_force_and_its_moment(
+    ur5: Robot,
+) -> None:
+    rng = np.random.default_rng(11)
+    w = np.concatenate([rng.uniform(-3, 3, 2), [-12.0], rng.uniform(-0.5, 0.5, 3)])
+    tau = _compensation(ur5, MeasuredFriction(contact_point=tuple(R_TIP)), 0.0, w)
+    data = ur5.model.createData()
+    J = pin.computeFrameJacobian(ur5.model, data, Q, ur5.ee_frame_id, LWA)
+    pin.updateFramePlacements(ur5.model, data)
+    r = data.oMf[ur5.ee_frame_id].rotation @ R_TIP  # world axes
+    f_t = np.array([w[0], w[1], 0.0])  # the plane's normal is z; the moments are not used
+    np.testing.assert_allclose(tau, J[:3].T @ f_t + J[3:].T @ np.cross(r, f_t), atol=1e-10)
+
+
+def test_a_frictionless_wrench_and_any_moment_add_nothing(ur5: Robot) -> None:
+    # a normal force and measured moments are not friction: the law is the paper's
+    w = np.array([0.0, 0.0, -12.0, 0.4, -0.3, 0.2])
+    tau = _compensation(ur5, "measured", 0.0, w, np.full(6, 0.3))
+    np.testing.assert_allclose(tau, np.zeros(6), rtol=0, atol=1e-12)
+
+
+def _constrained_response(ur5: Robot, dtau: np.ndarray) -> tuple[float, np.ndarray]:
+    """What a torque change does on the rigid plane (z normal) at rest: the contact force
+    change ``(A D^-1 A')^-1 A D^-1 dtau`` and the generalised force on the motions the
+    plane allows, ``N' dtau`` (N an orthonormal basis of the null space of A)."""
+    data = ur5.model.createData()
+    D = pin.crba(ur5.model, data, Q)
+    D = np.triu(D) + np.triu(D, 1).T
+    A = pin.computeFrameJacobian(ur5.model, data, Q, ur5.ee_frame_id, LWA)[2:3]
+    DiA = np.linalg.solve(D, A.T)
+    force = float((DiA.T @ dtau)[0] / (A @ DiA)[0, 0])
+    N = np.linalg.svd(A)[2][1:].T  # (6, 5)
+    return force, N.T @ dtau
+
+
+def test_wrench_noise_reaches_the_motion_in_full_and_the_contact_force_low_passed(
+    ur5: Robot,
+) -> None:
+    fc, T = 10.0, 1e-3
+    ctrl, _ = _ctrl(ur5, MeasuredFriction(force_cutoff=fc))
+    w0 = np.array([1.0, -0.5, -10.0, 0.0, 0.0, 0.0])
+    ctrl.compute(0.0, Q, np.zeros(6), w0)  # starts the filter
+    out = ctrl.evaluate(T, Q, np.zeros(6))
+    plain, _ = _ctrl(ur5, None)
+    gain = out.wrench_gain - plain.evaluate(T, Q, np.zeros(6)).wrench_gain
+    rng = np.random.default_rng(12)
+    noise = rng.normal(0.0, 0.2, 6)  # white noise on every axis of the sensor
+    force, motion = _constrained_response(ur5, gain @ noise)
+    data = ur5.model.createData()
+    J = pin.computeFrameJacobian(ur5.model, data, Q, ur5.ee_frame_id, LWA)
+    friction = J[:3].T @ np.array([noise[0], noise[1], 0.0])  # J_E' of its tangential force
+    full_force, full_motion = _constrained_response(ur5, friction)
+    alpha = 1.0 - math.exp(-2.0 * math.pi * fc * T)
+    np.testing.assert_allclose(motion, full_motion, rtol=0, atol=1e-10)
+    assert force == pytest.approx(alpha * full_force, rel=1e-9)
+
+
+def test_the_constraint_force_part_follows_the_sampled_first_order_low_pass(
+    ur5: Robot,
+) -> None:
+    fc = 7.0
+    ctrl, _ = _ctrl(ur5, MeasuredFriction(force_cutoff=fc))
+    plain, _ = _ctrl(ur5, None)
+    v, w0 = np.zeros(6), np.array([0.0, 0.0, -10.0, 0.0, 0.0, 0.0])
+    w = np.array([2.0, -1.0, -10.0, 0.0, 0.0, 0.0])  # a friction force appears at t = 0
+    ctrl.compute(0.0, Q, v, w0)
+    plain.compute(0.0, Q, v, w0)
+    data = ur5.model.createData()
+    J = pin.computeFrameJacobian(ur5.model, data, Q, ur5.ee_frame_id, LWA)
+    full = J[:3].T @ np.array([2.0, -1.0, 0.0])
+    force_full = _constrained_response(ur5, full)[0]
+    times = np.cumsum(np.random.default_rng(13).uniform(2e-4, 3e-3, 40))  # uneven samples
+    for t in times:
+        dtau = ctrl.compute(float(t), Q, v, w) - plain.compute(float(t), Q, v, w)
+        force = _constrained_response(ur5, dtau)[0]
+        # the step response of 1 / (1 + s / (2 pi fc)), sampled exactly at uneven instants
+        expected = force_full * (1.0 - math.exp(-2.0 * math.pi * fc * t))
+        assert force == pytest.approx(expected, rel=1e-9, abs=1e-12)
+    ctrl.reset()
+    plain.reset()
+    dtau = ctrl.compute(0.0, Q, v, w) - plain.compute(0.0, Q, v, w)  # unfiltered again
+    np.testing.assert_allclose(dtau, full, rtol=0, atol=1e-10)

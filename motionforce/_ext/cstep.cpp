@@ -3,7 +3,9 @@
 // Covers the common case of MotionForceController.compute(): a Plane constraint (m = 1),
 // 6-D workspace, nq == nv, a joint reference sampled in Python, a constant-direction
 // normal force (ConstraintForce), scalar K_F, no force integral, no torque limits, and the
-// measured friction compensation J_E' Pi_m omega_c on or off (issue 13). Everything else, and
+// measured friction compensation of motionforce.friction.MeasuredFriction (issue 13): off,
+// J_E' Pi_m omega_c ("all") or J_E' [f_t; r x f_t] ("contact"), with its constraint-force
+// part A' lambda low-passed or not (the state y passed in and out). Everything else, and
 // any step where the partition must change or is singular, falls back to the Python path,
 // which stays the reference implementation (the two agree to round-off; tests check it).
 //
@@ -17,6 +19,7 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/frames.hpp>
 
+#include <Eigen/Cholesky>
 #include <eigenpy/eigenpy.hpp>
 #include <boost/python.hpp>
 
@@ -44,18 +47,26 @@ struct PlaneStep
   Eigen::Vector3d nhat;
   VectorXd kp, kd, ki; // per independent coordinate, size nv - 1
   double kf, rep_thr, sing_thr;
-  bool measured; // add J_E' Pi_m w = J_E' (I - Pi_f) w (friction="measured")
+  // the measured friction compensation: 0 off, 1 "all" (Pi_m w), 2 "contact" ([f_t; r x f_t]
+  // with r = R r_local); filtered: A' lambda low-passed (MeasuredFriction.force_cutoff)
+  int fric_mode;
+  Eigen::Vector3d r_local;
+  bool filtered;
   std::vector<int> ind;
   int ind_for = -2;
   MatrixXd J6, Jg;
-  VectorXd qdd, accel, u, e, zeros;
+  VectorXd qdd, accel, u, e, zeros, DiA, Jx;
+  Eigen::LLT<MatrixXd> llt;
 
   PlaneStep(const pinocchio::Model & m, int frame_id, const Eigen::Vector3d & normal,
             const VectorXd & kp_, const VectorXd & kd_, const VectorXd & ki_, double kf_,
-            double rep_thr_, double sing_thr_, bool measured_)
+            double rep_thr_, double sing_thr_, int fric_mode_,
+            const Eigen::Vector3d & contact_point, bool filtered_)
   : model(m), data(m), fid(static_cast<pinocchio::FrameIndex>(frame_id)), kp(kp_), kd(kd_),
-    ki(ki_), kf(kf_), rep_thr(rep_thr_), sing_thr(sing_thr_), measured(measured_)
+    ki(ki_), kf(kf_), rep_thr(rep_thr_), sing_thr(sing_thr_), fric_mode(fric_mode_),
+    r_local(contact_point), filtered(filtered_), llt(m.nv)
   {
+    if (fric_mode < 0 || fric_mode > 2) throw std::invalid_argument("friction mode 0, 1 or 2");
     const int nv = model.nv;
     if (model.nq != nv) throw std::invalid_argument("the compiled step needs nq == nv");
     if (frame_id < 0 || frame_id >= static_cast<int>(model.nframes))
@@ -66,6 +77,7 @@ struct PlaneStep
     J6 = MatrixXd::Zero(6, nv);
     Jg = MatrixXd::Zero(nv, nv - 1);
     qdd.resize(nv); accel.resize(nv); u.resize(nv - 1); e.resize(nv - 1);
+    DiA.resize(nv); Jx.resize(nv);
     zeros = VectorXd::Zero(nv);
   }
 
@@ -73,10 +85,11 @@ struct PlaneStep
   // Znew = Zprev + dt rate_prev, Wnew = Wprev + dt ferr_prev. Returns the dependent joint
   // used (>= 0); -1: no usable partition here (the Python law re-partitions or reports the
   // singularity); -2: a non-finite input or result (the Python law reports which).
+  // y: the friction filter state y_{k-1} in, y_k out (alpha: its coefficient this step).
   int step(const CRef & q, const CRef & v, const CRef & qD, const CRef & vD, const CRef & aD,
            const CRef & Zprev, const CRef & Wprev, const CRef & rate_prev,
            const CRef & ferr_prev, double dt, const CRef & w_meas, double force, int dep,
-           Out tau, Out rate, Out ferr, Out Znew, Out Wnew)
+           Out tau, Out rate, Out ferr, Out Znew, Out Wnew, double alpha, Out y)
   {
     using namespace pinocchio;
     const int nv = model.nv;
@@ -84,10 +97,11 @@ struct PlaneStep
         aD.size() != nv || Zprev.size() != nv || rate_prev.size() != nv ||
         Wprev.size() != 6 || ferr_prev.size() != 6 || w_meas.size() != 6 ||
         tau.size() != nv || rate.size() != nv || ferr.size() != 6 || Znew.size() != nv ||
-        Wnew.size() != 6)
+        Wnew.size() != 6 || y.size() != 1)
       throw std::invalid_argument("wrong input sizes");
     if (!q.allFinite() || !v.allFinite() || !w_meas.allFinite() || !qD.allFinite() ||
-        !vD.allFinite() || !aD.allFinite() || !std::isfinite(dt) || !std::isfinite(force))
+        !vD.allFinite() || !aD.allFinite() || !std::isfinite(dt) || !std::isfinite(force) ||
+        !std::isfinite(alpha) || !std::isfinite(y[0]))
       return -2;
     Znew = Zprev + dt * rate_prev;
     Wnew = Wprev + dt * ferr_prev;
@@ -135,11 +149,30 @@ struct PlaneStep
     Vec6 w_proj = Vec6::Zero();
     w_proj.head<3>() = nhat * nhat.dot(w_meas.head<3>());
     Vec6 f = (1.0 + kf) * w_des - kf * w_proj;
-    // Pi_m w = w - Pi_f w: the motion-subspace part of the measured wrench
-    if (measured) f += w_meas - w_proj;
+    // the friction wrench omega_f: Pi_m w = w - Pi_f w ("all"), or its force f_t with the
+    // moment r x f_t about the frame origin ("contact"; Pi_m leaves [f_t; r x f_t] as is)
+    Vec6 x = Vec6::Zero();
+    if (fric_mode == 1) x = w_meas - w_proj;
+    if (fric_mode == 2) {
+      x.head<3>() = w_meas.head<3>() - w_proj.head<3>();
+      const Eigen::Vector3d r = data.oMf[fid].rotation() * r_local;
+      x.tail<3>() = r.cross(Eigen::Vector3d(x.head<3>()));
+    }
+    f += x;
     tau.noalias() = data.M * qdd;
     tau += data.nle;
     tau.noalias() += J6.transpose() * f;
+    if (fric_mode != 0 && filtered) {
+      // lambda = (A D^-1 A')^-1 A D^-1 J6' x; tau_c = J6' x - A' (lambda - y_k)
+      llt.compute(data.M);
+      DiA = A.transpose();
+      llt.solveInPlace(DiA);
+      Jx.noalias() = J6.transpose() * x;
+      const double lambda = DiA.dot(Jx) / A.dot(DiA);
+      const double yk = y[0] + alpha * (lambda - y[0]);
+      tau.noalias() -= (lambda - yk) * A.transpose();
+      y[0] = yk;
+    }
     rate.noalias() = Jg * e;
     ferr = w_des - w_proj;
     if (!tau.allFinite()) return -2;
@@ -149,11 +182,13 @@ struct PlaneStep
 
 static PlaneStep * make_step(bp::object pymodel, int frame_id, const Eigen::Vector3d & normal,
                              const VectorXd & kp, const VectorXd & kd, const VectorXd & ki,
-                             double kf, double rep_thr, double sing_thr, bool measured)
+                             double kf, double rep_thr, double sing_thr, int fric_mode,
+                             const Eigen::Vector3d & contact_point, bool filtered)
 {
   bp::extract<const pinocchio::Model &> ex(pymodel);
   if (!ex.check()) throw std::invalid_argument("model is not a pinocchio.Model");
-  return new PlaneStep(ex(), frame_id, normal, kp, kd, ki, kf, rep_thr, sing_thr, measured);
+  return new PlaneStep(ex(), frame_id, normal, kp, kd, ki, kf, rep_thr, sing_thr, fric_mode,
+                       contact_point, filtered);
 }
 
 BOOST_PYTHON_MODULE(_cstep)
