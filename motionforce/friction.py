@@ -6,14 +6,15 @@ wrench it exerts ON the surface has a motion-subspace part ``Pi_m omega_c`` (fri
 any tangential wrench), whose reaction ``-J_E' Pi_m omega_c`` disturbs the motion.
 :class:`~motionforce.MotionForceController` offers two answers (``friction=``):
 
-* ``"measured"`` (default): add ``J_E' Pi_m omega_c`` with the measured wrench. It cancels
-  the reaction exactly as far as the measurement is the acting wrench (one period old in a
-  sampled loop); no model, no coefficient. See ``docs/real-contacts.md``.
-  :class:`MeasuredFriction` ``(alpha)`` low-passes the compensated wrench first
-  (``y_k = y_{k-1} + alpha (Pi_m omega_k - y_{k-1})``, state kept by
-  :meth:`~motionforce.MotionForceController.compute`): with a noisy sensor the unfiltered
-  compensation feeds the noise of five wrench axes straight into the torque. ``alpha = 1``
-  is ``"measured"``.
+* ``"measured"`` (default, :class:`MeasuredFriction` ``()``): add ``J_E' omega_f`` with
+  ``omega_f = Pi_m [f_m; r x f_m]``, the measured friction force ``f_m`` (the linear part of
+  ``Pi_m omega_c``) with its moment about the contact point ``r``; the part of that torque
+  which acts through the constraint force (``A' lambda_f`` in the dynamically consistent
+  split) is low-passed (10 Hz), the motion part is not. It cancels the friction's effect
+  on the motion as far as the measurement is the acting friction (one period old in a
+  sampled loop); no model, no coefficient, and the sensor's noise on the moments and on
+  the contact force does not enter. ``MeasuredFriction("all", force_cutoff=None)`` is the
+  plain ``J_E' Pi_m omega_c``. See ``docs/real-contacts.md`` (sections 1, 1b).
 * a model-based feed-forward, :class:`CoulombViscous` (coefficients given) or
   :class:`FrictionEstimator` (coefficients estimated online by recursive least squares):
   ``J_E' w_f`` with ``w_f`` the friction force the end-effector exerts on the surface::

@@ -7,6 +7,7 @@ sampled first-order low-pass."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pinocchio as pin
@@ -246,3 +247,36 @@ def test_the_constraint_force_part_follows_the_sampled_first_order_low_pass(
     plain.reset()
     dtau = ctrl.compute(0.0, Q, v, w) - plain.compute(0.0, Q, v, w)  # unfiltered again
     np.testing.assert_allclose(dtau, full, rtol=0, atol=1e-10)
+
+
+def test_on_mujoco_the_default_adds_no_normal_force_noise() -> None:
+    """0.2 N / N m of white noise on every sensor axis: the contact force's error is the
+    force loop's own floor (``friction=None``), not the plain term's ~0.9 N (docs)."""
+    pytest.importorskip("mujoco")
+    from motionforce import ConstraintManifold
+    from motionforce.plants import ToolSphere
+    from motionforce.plants.mujoco import MujocoPlant
+
+    robot = Robot.from_example(
+        "panda", "panda_hand", locked_joints=["panda_finger_joint1", "panda_finger_joint2"]
+    )
+    plane = Plane(robot.state_at(robot.q_ref).position.copy(), (0.0, 0.0, 1.0))
+    q0 = ConstraintManifold(robot, plane).project(robot.q_ref, 0.0)[0]
+
+    def normal_force_rms(friction: object) -> float:
+        ctrl = MotionForceController(
+            robot, plane, FixedJoint(q0), ConstraintForce(10.0, ramp_time=0.05),
+            Gains.from_poles([-30.0] * 3, force="robust"), friction=friction,
+            control_period=1e-3,
+        )  # fmt: skip
+        plant = MujocoPlant(robot, plane, ToolSphere(0.015), wrench_noise=0.2, noise_seed=5)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            log = plant.run(ctrl, 0.4, q0=q0, v0=np.zeros(robot.nv))
+        w = log.t >= 0.15
+        err = (log.wrench_desired - log.wrench)[w][:, :3] @ np.array([0.0, 0.0, 1.0])
+        return float(np.sqrt(np.mean(err**2)))
+
+    floor = normal_force_rms(None)
+    assert 0.01 < floor < 0.06  # K_F sigma / sqrt(1 - K_F^2) = 30 mN, and MuJoCo's contact
+    assert normal_force_rms("measured") < 1.2 * floor
