@@ -40,6 +40,7 @@ from motionforce import (
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane
+from motionforce.friction import MeasuredFriction
 from motionforce.errors import (
     GainError,
     InvalidReferenceError,
@@ -107,6 +108,12 @@ def test_free_motion_torque_is_rnea_of_the_computed_torque_acceleration(
 
 
 # ---------------------------------------------------------------------- planar arm, eqn 24
+#: the plain measured compensation J_E' Pi_m omega_c of the closed forms below (the default
+#: MeasuredFriction() drops the measured moments and low-passes its constraint-force part:
+#: tests/test_friction.py checks it)
+PLAIN = MeasuredFriction("all", force_cutoff=None)
+
+
 def _planar_case(planar: Robot, seed: int, kf: float = 0.7) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     q = np.array([rng.uniform(0.2, 1.8), Q2_ON_CIRCLE])
@@ -117,7 +124,7 @@ def _planar_case(planar: Robot, seed: int, kf: float = 0.7) -> dict[str, Any]:
     gains = Gains(kp=40.0, kd=11.0, ki=60.0, kf=kf)
     ref = _constant_ref(q_d, v_d, a_d)
     ctrl = MotionForceController(
-        planar, Circle(radius=1.0), ref, WrenchFunction(_paper_force), gains
+        planar, Circle(radius=1.0), ref, WrenchFunction(_paper_force), gains, friction=PLAIN
     )
     return {"q": q, "v": v, "q_d": q_d, "v_d": v_d, "a_d": a_d, "gains": gains, "ctrl": ctrl}
 
@@ -263,6 +270,7 @@ def test_time_going_backwards_raises(planar: Robot) -> None:
 # ---------------------------------------------------------------------- UR5, moving plane
 def _ur5_case(ur5: Robot, seed: int, kf: float = 0.8, **options: Any) -> dict[str, Any]:
     """A UR5 state on a tilted plane oscillating along its normal, with q2 = joint 1."""
+    options.setdefault("friction", PLAIN)
     model, data, fid = ur5.model, ur5.model.createData(), ur5.ee_frame_id
     rng = np.random.default_rng(seed)
     t = float(rng.uniform(0.0, 3.0))
