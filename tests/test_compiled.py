@@ -157,7 +157,7 @@ def test_compiled_true_where_it_does_not_apply_raises(panda: mf.Robot) -> None:
 @pytest.mark.parametrize(
     ("option", "word"),
     [
-        ({"torque_limits": "urdf"}, "torque limits"),
+        ({"torque_limits": "urdf"}, "torque or velocity limits"),
         ({"friction": CoulombViscous(0.1)}, "model-based"),
         ({"gains": mf.Gains(100.0, 20.0, kf=0.5, kfi=10.0)}, "force integral"),
     ],
