@@ -172,6 +172,7 @@ def run_simulator(
     mu: float = 0.0,
     mass_scale: float = 1.0,
     damping: float = SIM_DAMPING,
+    noise: float = 0.0,
     **options: Any,
 ) -> tuple[float, float, int]:
     """The case on the package's Simulator, sampled at 1 kHz (4 RK4 substeps), compliant
@@ -190,6 +191,8 @@ def run_simulator(
         contact=CompliantContact(SIM_STIFFNESS, damping),
         friction=Friction(mu) if mu > 0 else None,
         contact_check="ignore",
+        wrench_noise=noise if noise > 0 else None,
+        noise_seed=0,
     )
     q0, v0 = case.start()
     start = time.perf_counter()
@@ -208,6 +211,8 @@ SIM_ROWS = (
     ("masses x0.8", "mass", {"mass_scale": 0.8}),
     ("masses x0.8, zeta 0.5 (2000 N s/m)", "info",
      {"mass_scale": 0.8, "damping": SIM_DAMPING_LOW}),
+    ("noise 0.2 N", "noise", {"noise": 0.2}),
+    ("noise 0.2 N, mu = 0.1", "noise", {"noise": 0.2, "mu": 0.1}),
 )  # fmt: skip
 
 

@@ -270,3 +270,21 @@ def check_finite(
         "all entries must be finite numbers."
         + (f" {hint}" if hint else " Replace NaN/inf by finite values (check the source).")
     )
+
+
+def as_noise_std(value: Any, k: int, name: str, *, error: type[MotionForceError]) -> FloatArray:
+    """A white-noise standard deviation per workspace axis: one number (every axis) or ``k``
+    numbers, each finite and ``>= 0`` (N for forces, N m for moments); a new array."""
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.array(np.nan)
+    if arr.ndim == 0:
+        arr = np.full(k, float(arr))
+    if arr.shape != (k,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise error(
+            f"{name} must be one number >= 0 or {k} numbers >= 0 (standard deviations, one per "
+            f"workspace axis: N for forces, N m for moments), got {_short(value)}; e.g. "
+            f"{name}=0.2 for 0.2 N on every axis."
+        )
+    return arr

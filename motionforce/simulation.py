@@ -54,6 +54,7 @@ from ._validation import (
     all_finite,
     as_choice,
     as_int,
+    as_noise_std,
     as_positive,
     as_real,
     as_vector,
@@ -127,6 +128,24 @@ def _state_vector(value: ArrayLike, size: int, name: str, robot: Robot, what: st
 _OPT = SimulationOptionError
 
 
+def _check_noise(noise: object, seed: object, mode: str, k: int) -> FloatArray | None:
+    """``wrench_noise`` as ``k`` standard deviations (None: no noise), or the error."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
+        raise SimulationOptionError(
+            f"noise_seed must be an int, got {seed!r} (type {type(seed).__name__}); pass e.g. "
+            "noise_seed=0 for a reproducible noise sequence."
+        )
+    if noise is None:
+        return None
+    if mode != "sampled":
+        raise SimulationOptionError(
+            f"wrench_noise={noise!r} needs mode='sampled': the continuous mode closes the force "
+            "loop exactly and measures no wrench. Pass mode='sampled', or wrench_noise=None."
+        )
+    std = as_noise_std(noise, k, "wrench_noise", error=_OPT)
+    return std if np.any(std > 0.0) else None
+
+
 class Simulator:
     """Simulate a controller against the constrained plant (see the module docstring).
 
@@ -168,6 +187,14 @@ class Simulator:
             :attr:`SimulationLog.lift_offs`.
         friction: :class:`~motionforce.contact_models.Friction` (regularised Coulomb plus
             viscous at the end-effector origin), or None (frictionless).
+        wrench_noise: sampled mode: white Gaussian noise added to every wrench the
+            controller receives, standard deviation per workspace axis (a number for every
+            axis, or ``workspace_dim`` values; N for forces, N m for moments), or None (an
+            ideal sensor). The log's ``wrench_measured`` is the noisy reading; ``wrench``
+            stays the true contact wrench. :class:`motionforce.sensor.SensorSimulator` models
+            a whole sensor (rate, delay, frame, faults) for loops that read one.
+        noise_seed: seed of the noise, an int; every :meth:`run` restarts it, so two runs
+            see the same noise sequence.
 
     Raises:
         SimulationOptionError: an option of the wrong type or out of its range, or a plant
@@ -194,6 +221,8 @@ class Simulator:
         torque_limits: Literal["clip", "ignore"] = "clip",
         contact: ContactModel | None = None,
         friction: Friction | None = None,
+        wrench_noise: float | ArrayLike | None = None,
+        noise_seed: int = 0,
     ) -> None:
         # every check first: a rejected construction changes nothing
         if not isinstance(controller, MotionForceController):
@@ -258,6 +287,8 @@ class Simulator:
         r = controller.robot
         p = plant if plant is not None else r
         self._check_plant(p, r)
+        self._noise = _check_noise(wrench_noise, noise_seed, mode_, r.workspace_dim)
+        self._noise_seed = noise_seed
 
         self._ctrl = controller
         man = controller.manifold
@@ -657,6 +688,10 @@ class Simulator:
         # initial measurement: the consistent wrench of the continuous law at t0
         out0 = ctrl.evaluate(t, q, v)
         measured = self._dyn.solve(plant.terms(), out0.tau_free, out0.wrench_gain).wrench
+        std = self._noise
+        if std is not None:
+            rng = np.random.default_rng(self._noise_seed)
+            measured = measured + std * rng.standard_normal(std.size)
         for i in range(n + 1):
             tau_cmd = ctrl.compute(t, q, v, measured)
             tau = plant.clip(tau_cmd)
@@ -672,5 +707,7 @@ class Simulator:
             q, v = plant.state()
             t = plant.time
             measured = plant.contact_wrench()
+            if std is not None:
+                measured = measured + std * rng.standard_normal(std.size)
             if bar is not None:
                 bar.update(1)

@@ -40,7 +40,6 @@ from motionforce import (
     planar_arm_urdf,
 )
 from motionforce.constraints import Circle, Moving, Oscillation, Plane
-from motionforce.friction import MeasuredFriction
 from motionforce.errors import (
     GainError,
     InvalidReferenceError,
@@ -48,6 +47,7 @@ from motionforce.errors import (
     ShapeError,
     TorqueLimitError,
 )
+from motionforce.friction import MeasuredFriction
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 PANDA_FINGERS = ["panda_finger_joint1", "panda_finger_joint2"]

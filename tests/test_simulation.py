@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import re
 import warnings
 from pathlib import Path
 from typing import Any
@@ -934,3 +935,61 @@ def test_mass_error_force_integral_settles_at_the_projected_gravity_mismatch(
     assert pressing == pytest.approx(lift, rel=1e-3)
     assert log.normal_force[-1] == pytest.approx(10.0, rel=1e-4)
     assert log.penetration[-1] == pytest.approx(10.0 / k, rel=1e-3)
+
+
+# ---------------------------------------------------------------------- wrench noise
+NOISE = 0.2  # N, per axis
+
+
+def _noisy_run(planar: Robot, seed: int = 3) -> SimulationLog:
+    ctrl = MotionForceController(
+        planar,
+        Circle(radius=L),
+        JointFunction(_paper_ref, 2),
+        WrenchFunction(lambda M, t: 5.0 * _radial(M.translation[:2])),
+        Gains.from_poles([-5, -5, -5], kf=0.5),
+        friction=None,
+    )
+    sim = Simulator(
+        ctrl, mode="sampled", control_period=1e-3, substeps=2, wrench_noise=NOISE, noise_seed=seed
+    )
+    q0, v0, _ = _paper_ref(0.0)
+    return sim.run(q0, v0, 1.5)
+
+
+@pytest.fixture(scope="module")
+def noisy_log(planar: Robot) -> SimulationLog:
+    return _noisy_run(planar)
+
+
+def test_noise_force_error_is_kf_sigma_over_sqrt_one_minus_kf_squared(
+    noisy_log: SimulationLog,
+) -> None:
+    # stiff sampled loop: e_k = -K_F (e_{k-1} + n_{k-1}), so var e = K_F^2 s^2 / (1 - K_F^2)
+    keep = noisy_log.t > 0.05
+    radial = _radial(noisy_log.position[keep, :2])
+    e = np.einsum("ij,ij->i", noisy_log.force_error[keep, :2], radial)
+    predicted = 0.5 * NOISE / np.sqrt(1.0 - 0.25)
+    np.testing.assert_allclose(np.sqrt(np.mean(e**2)), predicted, rtol=0.05)  # 1450 samples: ~2.5%
+
+
+def test_the_same_noise_seed_gives_the_same_run(planar: Robot, noisy_log: SimulationLog) -> None:
+    short = _noisy_run(planar)
+    np.testing.assert_array_equal(short.wrench_measured, noisy_log.wrench_measured)
+
+
+@pytest.mark.parametrize(
+    ("options", "word"),
+    [
+        ({"wrench_noise": 0.2}, "mode='sampled'"),
+        ({"wrench_noise": -0.1, "mode": "sampled"}, ">= 0"),
+        ({"wrench_noise": [0.1] * 5, "mode": "sampled"}, "per workspace axis"),
+        ({"wrench_noise": 0.1, "mode": "sampled", "noise_seed": 1.5}, "noise_seed"),
+    ],
+)
+def test_bad_wrench_noise_is_a_simulation_option_error(
+    planar: Robot, options: dict[str, Any], word: str
+) -> None:
+    ctrl = _planar_ctrl(planar, WrenchFunction(lambda M, t: 5.0 * _radial(M.translation[:2])))
+    with pytest.raises(SimulationOptionError, match=re.escape(word)):
+        Simulator(ctrl, **options)

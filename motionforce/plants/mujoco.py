@@ -52,7 +52,7 @@ from typing import Any, Literal, cast
 
 import numpy as np
 
-from .._validation import FloatArray, as_scalar, as_vector
+from .._validation import FloatArray, as_noise_std, as_scalar, as_vector
 from ..constraints.base import Constraint
 from ..controller import MotionForceController
 from ..errors import (
@@ -111,21 +111,7 @@ class MujocoLog(SimulationLog):
 
 
 def _sigma(value: Any, k: int) -> FloatArray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise PlantOptionError(
-            f"wrench_noise must be a standard deviation (N, N m): one number or {k} numbers, "
-            f"got {value!r}."
-        ) from None
-    if arr.ndim == 0:
-        arr = np.full(k, float(arr))
-    if arr.shape != (k,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise PlantOptionError(
-            f"wrench_noise must be one number >= 0 or {k} numbers >= 0 (N for forces, N m for "
-            f"moments, one per workspace axis), got {value!r}."
-        )
-    return arr
+    return as_noise_std(value, k, "wrench_noise", error=PlantOptionError)
 
 
 def _multiple(value: float, unit: float, name: str, unit_name: str) -> int:
