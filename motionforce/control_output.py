@@ -21,7 +21,7 @@ through ``wrench_gain`` must re-solve with :meth:`torque`'s result (``saturated`
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
 
 import numpy as np
 
@@ -31,11 +31,13 @@ from .manifold import ManifoldState
 __all__ = ["ControlOutput"]
 
 
-@dataclass(slots=True)
 class ControlOutput:
     """One evaluation of the control law; the torque is affine in the measured wrench.
 
-    A plain record (not frozen, for speed in the control loop): treat it as read-only.
+    A plain record (for speed in the control loop): treat it as read-only. The controller
+    fills it with what its step computed; ``wrench_gain`` may be given as a function of no
+    arguments, which is called (once) on the first read, so a step that does not need the
+    matrix does not build it.
 
     ``tau = tau_free + wrench_gain @ omega_c`` for a measured wrench ``omega_c`` (k,).
 
@@ -60,23 +62,68 @@ class ControlOutput:
         clipped: the last :meth:`torque` call had to clip (even ``s = 0`` did not fit).
     """
 
-    t: float
-    tau_free: FloatArray
-    wrench_gain: FloatArray
-    e: FloatArray
-    e_dot: FloatArray
-    integral: FloatArray
-    integral_rate: FloatArray
-    u: FloatArray
-    qdd_command: FloatArray
-    wrench_desired: FloatArray
-    wrench_desired_raw: FloatArray
-    manifold: ManifoldState | None
-    tau_motion: FloatArray | None = None
-    limits: FloatArray | None = None
-    saturation: float = 1.0
-    saturated: bool = False
-    clipped: bool = False
+    __slots__ = (
+        "t", "tau_free", "_wrench_gain", "e", "e_dot", "integral", "integral_rate", "u",
+        "qdd_command", "wrench_desired", "wrench_desired_raw", "manifold", "tau_motion",
+        "limits", "saturation", "saturated", "clipped",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        t: float,
+        tau_free: FloatArray,
+        wrench_gain: FloatArray | Callable[[], FloatArray],
+        e: FloatArray,
+        e_dot: FloatArray,
+        integral: FloatArray,
+        integral_rate: FloatArray,
+        u: FloatArray,
+        qdd_command: FloatArray,
+        wrench_desired: FloatArray,
+        wrench_desired_raw: FloatArray,
+        manifold: ManifoldState | None,
+        tau_motion: FloatArray | None = None,
+        limits: FloatArray | None = None,
+        saturation: float = 1.0,
+        saturated: bool = False,
+        clipped: bool = False,
+    ) -> None:
+        self.t = t
+        self.tau_free = tau_free
+        self._wrench_gain = wrench_gain
+        self.e = e
+        self.e_dot = e_dot
+        self.integral = integral
+        self.integral_rate = integral_rate
+        self.u = u
+        self.qdd_command = qdd_command
+        self.wrench_desired = wrench_desired
+        self.wrench_desired_raw = wrench_desired_raw
+        self.manifold = manifold
+        self.tau_motion = tau_motion
+        self.limits = limits
+        self.saturation = saturation
+        self.saturated = saturated
+        self.clipped = clipped
+
+    @property
+    def wrench_gain(self) -> FloatArray:
+        """``d tau / d omega_c`` (nv, k) (built on first read when the step deferred it)."""
+        gain = self._wrench_gain
+        if callable(gain):
+            gain = gain()
+            self._wrench_gain = gain
+        return gain
+
+    @wrench_gain.setter
+    def wrench_gain(self, value: FloatArray) -> None:
+        self._wrench_gain = value
+
+    def __repr__(self) -> str:
+        return (
+            f"ControlOutput(t={self.t!r}, tau_free={self.tau_free!r}, "
+            f"wrench_desired={self.wrench_desired!r}, saturated={self.saturated!r})"
+        )
 
     def torque(self, wrench: FloatArray) -> FloatArray:
         """``tau`` for the measured wrench ``omega_c`` (k,), with the saturation rule of the

@@ -44,6 +44,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from ._compiled_step import make_compiled_step
 from ._controller_checks import (
     check_arguments,
     check_constraint_force,
@@ -52,7 +53,6 @@ from ._controller_checks import (
     check_options,
     check_task_reference,
     checked_sample,
-    compiled_step_refusal,
     raise_non_finite,
     warn_projection,
 )
@@ -243,7 +243,18 @@ class MotionForceController:
         self._trusted_force = type(self._force) in (WrenchFunction, ConstraintForce, ZeroForce)
         self._hint_q = f"The robot {robot.name!r} has nq={robot.nq}."
         self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
-        self._fast = self._compiled_step(compiled, constraint)
+        self._fast = make_compiled_step(
+            compiled, robot, constraint, self._force, self._manifold, gains, self._kf_scalar,
+            has_kfi=self._has_kfi, has_limits=limits is not None, measured=self._measured,
+            other_friction=self._model_friction is not None or self._fric_filtered,
+        )  # fmt: skip
+        # a caller that reads last_output gets the Python law's own record of each step
+        self._record_steps = False
+        # the lean law (no deferred terms) applies without friction models and limits
+        self._direct = limits is None and self._model_friction is None and not self._fric_filtered
+        # a ConstraintForce (or no force) lies in the force subspace by construction
+        self._force_in_range = type(self._force) in (ConstraintForce, ZeroForce)
+        self._has_ki = bool(np.any(gains.ki))
         if self._period is not None:
             self.check_sampled_stability(self._period)
 
@@ -303,53 +314,15 @@ class MotionForceController:
         """True when :meth:`compute` runs the compiled step (see ``compiled``)."""
         return self._fast is not None
 
-    def _compiled_step(self, compiled: bool | None, constraint: Constraint | None) -> Any:
-        from ._compiled import compiled_step_module
-        from .constraints.plane import Plane
-
-        if compiled is False:
-            return None
-        module = compiled_step_module()
-        force, man, kf = self._force, self._manifold, self._kf_scalar
-        why = compiled_step_refusal(
-            module is not None, constraint, force, self._k, self._robot.nq, self._nv,
-            kf is not None and not self._has_kfi, self._limits is not None,
-            self._model_friction is not None or self._fric_filtered,
-        )  # fmt: skip
-        if (
-            why is not None
-            or module is None
-            or man is None
-            or kf is None
-            or not isinstance(constraint, Plane)
-            or not isinstance(force, ConstraintForce)
-        ):
-            if compiled:
-                raise InvalidReferenceError(f"compiled=True but {why}.")
-            return None
-        g = self._gains
-        l = self._l  # noqa: E741
-        gains = [np.broadcast_to(x, (l,)).astype(float) for x in (g.kp, g.kd, g.ki)]
-        step = module.PlaneStep(
-            self._model,
-            self._robot.ee_frame_id,
-            constraint.normal,
-            *gains,
-            float(kf),
-            man.repartition_threshold,
-            man.singular_threshold,
-            bool(self._measured),
-        )
-        self._fast_force = float(force.magnitudes[0])
-        self._zero_nv, self._zero_6 = np.zeros(self._nv), np.zeros(6)
-        return step
-
     @property
     def last_output(self) -> ControlOutput:
         """The :class:`ControlOutput` of the last successful :meth:`compute` call.
 
-        After a compiled step it is evaluated (by the Python law, same inputs) on first
-        access; :attr:`state` is up to date after that.
+        A read of what the step computed. The compiled step does not build the record: the
+        first read after a compiled step evaluates it (the Python law, same inputs; then
+        :attr:`state` is up to date too), and from then on :meth:`compute` runs the Python
+        law, whose record is the output (a caller that reads the record at every step pays
+        for one law per step, not two).
 
         Raises:
             InvalidReferenceError: before the first :meth:`compute` (or after :meth:`reset`).
@@ -358,6 +331,7 @@ class MotionForceController:
             t, q, v, Z, W = self._pending
             self._last_output = self._evaluate(t, q, v, Z, W)
             self._pending = None
+            self._record_steps = True
         if self._last_output is None:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
         return self._last_output
@@ -524,36 +498,27 @@ class MotionForceController:
         man = self._manifold
         if man is None:
             e, ed, z = err_full, errd_full, Z
-            u = ref.a + g.kp * e + g.kd * ed + g.ki * z
-            qdd = u
-            rate = e
-            tau_free = D @ qdd + H
+            u = ref.a + g.kp * e + g.kd * ed
+            if self._has_ki:
+                u = u + g.ki * z
+            tau_free = D.dot(u) + H
             return ControlOutput(
-                t=t,
-                tau_free=tau_free,
-                wrench_gain=np.zeros((self._nv, self._k)),
-                e=e,
-                e_dot=ed,
-                integral=np.array(z),
-                integral_rate=rate,
-                u=u,
-                qdd_command=qdd,
-                wrench_desired=np.zeros(self._k),
-                wrench_desired_raw=np.zeros(self._k),
-                manifold=None,
-                tau_motion=None if self._limits is None else tau_free - H,
-                limits=self._limits,
-            )
+                t, tau_free, np.zeros((self._nv, self._k)), e, ed, np.array(z), e, u, u,
+                np.zeros(self._k), np.zeros(self._k), None,
+                None if self._limits is None else tau_free - H, self._limits,
+            )  # fmt: skip
         ms = man.evaluate(state, t, commit=False)
         accel = ms.accel_drift if self._surface_terms else self._frozen_drift(man, state, ms, t)
         ind = man.partition_indices(ms.partition)[0]
         e = err_full[ind]
         ed = errd_full[ind]
         z = Z[ind]
-        u = ref.a[ind] + g.kp * e + g.kd * ed + g.ki * z
-        qdd = ms.J_g @ u + accel
-        placement = state.placement
-        w_raw = self._force.wrench(placement, t, ms.G_w)
+        u = ref.a[ind] + g.kp * e + g.kd * ed
+        if self._has_ki:  # (adding K_I z = 0 would change nothing)
+            u = u + g.ki * z
+        J_g = ms.J_g
+        qdd = J_g.dot(u) + accel
+        w_raw = self._force.wrench(state.placement, t, ms.G_w)
         if not self._trusted_force:
             w_raw = as_vector(
                 w_raw,
@@ -564,29 +529,25 @@ class MotionForceController:
                 "coordinate, [force; torque]).",
             )
         Pi_f = ms.Pi_f
-        w_des = Pi_f @ w_raw
-        self._warn_projection(w_raw, w_des, t)
+        w_des = Pi_f.dot(w_raw)
+        if not (self._warned_projection or self._force_in_range):
+            self._warn_projection(w_raw, w_des, t)
         J_E = state.J_E
         if self._kf_scalar is not None:
             # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
-            kf = self._kf_scalar
-            f0 = (1.0 + kf) * w_des
+            f0 = (1.0 + self._kf_scalar) * w_des
             if self._has_kfi:
-                f0 = f0 + Pi_f @ self._integral_term(Pi_f @ Wi)
-            tau_free = D @ qdd + H + J_E.T @ f0
-            if self._measured:
-                # J_E' (Pi_m - K_F Pi_f) = J_E' (I - (1 + K_F) Pi_f)
-                wrench_gain = J_E.T @ (self._eye_k - (1.0 + kf) * Pi_f)
-            else:
-                wrench_gain = (-kf) * (J_E.T @ Pi_f)
+                f0 = f0 + Pi_f.dot(self._integral_term(Pi_f.dot(Wi)))
+            tau_free = D.dot(qdd) + H + J_E.T.dot(f0)
         else:
             f0 = (1.0 + self._kf) * w_des
             if self._has_kfi:
-                f0 = f0 + self._integral_term(Pi_f @ Wi)
-            tau_free = D @ qdd + H + J_E.T @ (Pi_f @ f0)
-            wrench_gain = -(J_E.T @ (Pi_f * self._kf) @ Pi_f)
-            if self._measured:
-                wrench_gain += J_E.T @ ms.Pi_m
+                f0 = f0 + self._integral_term(Pi_f.dot(Wi))
+            tau_free = D.dot(qdd) + H + J_E.T.dot(Pi_f.dot(f0))
+        if self._direct:  # the gain is built only if someone reads it
+            wrench_gain: Any = lambda: self._wrench_gain(J_E, ms)  # noqa: E731
+        else:
+            wrench_gain = self._wrench_gain(J_E, ms)
         if self._fric_filtered:
             # MeasuredFriction(alpha): J_E' Pi_m {(1 - alpha) y_{k-1} + alpha omega_k}, with
             # the gain J_E' Pi_m (I - (1 + K_F) Pi_f) above scaled on its Pi_m part
@@ -605,21 +566,37 @@ class MotionForceController:
                 wrench_gain,
             )
         return ControlOutput(
-            t=t,
-            tau_free=tau_free,
-            wrench_gain=wrench_gain,
-            e=e,
-            e_dot=ed,
-            integral=z,
-            integral_rate=ms.J_g @ e,
-            u=u,
-            qdd_command=qdd,
-            wrench_desired=w_des,
-            wrench_desired_raw=w_raw,
-            manifold=ms,
-            tau_motion=None if self._limits is None else D @ (ms.J_g @ u),
-            limits=self._limits,
-        )
+            t, tau_free, wrench_gain, e, ed, z, J_g.dot(e), u, qdd, w_des, w_raw, ms,
+            None if self._limits is None else D.dot(J_g.dot(u)), self._limits,
+        )  # fmt: skip
+
+    def _wrench_gain(self, J_E: FloatArray, ms: ManifoldState) -> FloatArray:
+        """``d tau / d omega_c`` of the force loop and the measured friction term (nv, k)."""
+        Pi_f = ms.Pi_f
+        kf = self._kf_scalar
+        if kf is not None:
+            if self._measured:
+                # J_E' (Pi_m - K_F Pi_f) = J_E' (I - (1 + K_F) Pi_f)
+                return J_E.T.dot(self._eye_k - (1.0 + kf) * Pi_f)
+            return (-kf) * J_E.T.dot(Pi_f)
+        gain = -(J_E.T.dot(Pi_f * self._kf).dot(Pi_f))
+        if self._measured:
+            gain += J_E.T.dot(ms.Pi_m)
+        return gain
+
+    def _wrench_torque(
+        self, J_E: FloatArray, ms: ManifoldState, Pfw: FloatArray, w: FloatArray
+    ) -> FloatArray:
+        """``wrench_gain @ w`` without the matrix (``Pfw = Pi_f w``; the lean law)."""
+        kf = self._kf_scalar
+        if kf is not None:
+            if self._measured:
+                return J_E.T.dot(w - (1.0 + kf) * Pfw)
+            return (-kf) * J_E.T.dot(Pfw)
+        x = -ms.Pi_f.dot(self._kf * Pfw)
+        if self._measured:
+            x += w - Pfw
+        return J_E.T.dot(x)
 
     def _integral_term(self, W: FloatArray) -> FloatArray:
         """``K_FI W`` clipped to ``[-kfi_limit, kfi_limit]`` (the anti-windup clamp)."""
@@ -681,7 +658,7 @@ class MotionForceController:
                 finite inputs so large that the torque overflows.
             SingularPartitionError: the configuration is at a singular partition.
         """
-        if self._fast is not None and self._filter is None:
+        if self._fast is not None and self._filter is None and not self._record_steps:
             tau_fast = self._compute_compiled(t, q, v, wrench)
             if tau_fast is not None:
                 return tau_fast
@@ -721,18 +698,25 @@ class MotionForceController:
             if self._filter is not None:
                 w = self._filter.update(w)
             out = self._evaluate(t, q, v, Z, W)
-            tau = out.torque(w)
+            ms = out.manifold
+            if not self._direct:
+                tau, ferr = out.torque(w), out.force_error(w)
+            elif ms is None:
+                tau, ferr = out.tau_free.copy(), out.wrench_desired
+            else:
+                Pfw = ms.Pi_f.dot(w)
+                tau = out.tau_free + self._wrench_torque(self._state.J_E, ms, Pfw, w)
+                ferr = out.wrench_desired - Pfw
             if not all_finite(tau):  # inputs were finite: report loudly
                 raise_non_finite(self._state, tau, t, out, w)
         except BaseException:
             if self._filter is not None:
                 self._filter.state = saved
             raise
-        ms = out.manifold
         if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
             self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
-        self._last = (t, out.integral_rate, out.force_error(w), out.saturated)
+        self._last = (t, out.integral_rate, ferr, out.saturated)
         self._last_output, self._pending = out, None
         if self._estimator is not None:
             if out.manifold is not None:
@@ -747,53 +731,25 @@ class MotionForceController:
         return tau
 
     def _compute_compiled(self, t: float, q: Any, v: Any, wrench: Any) -> FloatArray | None:
-        """The compiled step (all state updates included); None when it declines: inputs
-        that are not plain float arrays, time going back, a non-finite value, a partition
-        that must change. :meth:`compute` then runs the Python law, which reports errors."""
-        nq, nv = self._nq, self._nv
-        if not (
-            type(t) is float
-            and math.isfinite(t)
-            and type(q) is np.ndarray
-            and type(v) is np.ndarray
-            and type(wrench) is np.ndarray
-            and q.dtype == np.float64
-            and v.dtype == np.float64
-            and wrench.dtype == np.float64
-            and q.shape == (nq,)
-            and v.shape == (nv,)
-            and wrench.shape == (6,)
-        ):
-            return None
-        last = self._last
-        if last is None:
-            dt, rate_prev, ferr_prev = 0.0, self._zero_nv, self._zero_6
-        else:
-            t_prev, rate_prev, ferr_prev, _ = last
-            dt = t - t_prev
-            if not dt >= 0.0:
-                return None
-        if not self._trusted_motion:
-            return None
-        ref = self._motion.sample(t)
-        if ref.q.shape != (nq,) or ref.v.shape != (nv,) or ref.a.shape != (nv,):
+        """The compiled step (all state updates included); None when it declines (see
+        :class:`~motionforce._compiled_step.CompiledPlaneStep`): :meth:`compute` then runs
+        the Python law, which reports errors."""
+        fast = self._fast
+        if not (self._trusted_motion and fast.accepts(t, q, v, wrench)):  # type: ignore[union-attr]
             return None
         man = self._manifold
         part = man.partition  # type: ignore[union-attr]
         dep = part.dependent[0] if part is not None else -1
-        tau, rate, Z = np.empty(nv), np.empty(nv), np.empty(nv)
-        ferr, W = np.empty(6), np.empty(6)
-        force = self._fast_force * self._force.scale(t)  # type: ignore[attr-defined]
-        d = self._fast.step(
-            q, v, ref.q, ref.v, ref.a, self._integral, self._force_integral,
-            rate_prev, ferr_prev, dt, wrench, force, dep, tau, rate, ferr, Z, W,
+        res = fast.run(  # type: ignore[union-attr]
+            t, q, v, wrench, self._motion.sample(t), self._last, self._integral,
+            self._force_integral, dep,
         )  # fmt: skip
-        if d < 0:
+        if res is None:
             return None
-        if part is None or part.dependent[0] != d:
-            man.set_partition([int(d)])  # type: ignore[union-attr]
-        self._integral, self._force_integral = Z, W
-        self._last = (t, rate, ferr, False)
+        if part is None or part.dependent[0] != res.dependent:
+            man.set_partition([res.dependent])  # type: ignore[union-attr]
+        self._integral, self._force_integral = res.integral, res.force_integral
+        self._last = (t, res.rate, res.force_error, False)
         self._last_output = None
-        self._pending = (t, q.copy(), v.copy(), Z, W)
-        return tau
+        self._pending = (t, q.copy(), v.copy(), res.integral, res.force_integral)
+        return res.tau

@@ -65,6 +65,23 @@ __all__ = [
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def _shape_safe() -> tuple[type, ...]:
+    from .constraints import (
+        AxisAlignment,
+        Circle,
+        Cylinder,
+        FixedOrientation,
+        FlatFaceOnPlane,
+        Plane,
+        Sphere,
+    )
+
+    return (AxisAlignment, Circle, Cylinder, FixedOrientation, FlatFaceOnPlane, Plane, Sphere)
+
+
+_SHAPE_SAFE = _shape_safe()
+
+
 @dataclass(frozen=True)
 class Partition:
     """Which velocity indices are independent (``q1``) and dependent (``q2``).
@@ -310,6 +327,11 @@ class ConstraintManifold:
         self._arange_l = np.arange(nv - m)
         self._eye_k = np.eye(len(rows))
         self._eye_k.flags.writeable = False
+        self._zero_nv = np.zeros(nv)  # gbar of a stationary surface (shared, read-only)
+        self._zero_nv.flags.writeable = False
+        # the built-in surfaces return terms of the right shapes by construction (a
+        # structural fact): only other constraints get the shape test at each step
+        self._trusted_shapes = type(constraint) in _SHAPE_SAFE
 
     # ------------------------------------------------------------------ properties
     @property
@@ -533,23 +555,31 @@ class ConstraintManifold:
             ConstraintError: the constraint depends on coordinates outside the workspace.
         """
         placement = state.placement
-        terms = self._terms(placement, t, state.twist6)
-        G = terms.G
-        if self._off_rows.size and not self._workspace_checked:
-            self._check_workspace(G)  # structural (G's columns): checked on first use
-            self._workspace_checked = True
-        J6 = state.J6
-        A = G @ J6
-        gamma = G @ state.drift6 + terms.drift
-        if not all_finite(gamma):
-            raise NonFiniteError(
-                f"the constraint's acceleration drift gamma = {gamma.tolist()} is not finite at "
-                f"t = {t}, q = {np.round(state.q, 6).tolist()}: the end-effector's velocity "
-                f"terms overflow with v = {state.v.tolist()} (max |v| = "
-                f"{float(np.max(np.abs(state.v))):.3g}). No physical joint velocity is this "
-                "large: check the velocity measurement and its units (rad/s, m/s)."
+        twist6 = state.twist6
+        terms = self._constraint.evaluate(placement, t, twist6)
+        m = self._m
+        try:
+            G, h, h_t, c = terms.G, terms.h, terms.h_t, terms.drift
+            shapes_ok = self._trusted_shapes or (
+                G.shape == (m, 6) and h.shape == (m,) and h_t.shape == (m,) and c.shape == (m,)
             )
-        scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
+        except AttributeError:
+            shapes_ok = False
+        if not shapes_ok:
+            self._diagnose(terms, placement, t, twist6)
+        J6 = state.J6
+        # gamma = G nudot_drift + c is non-finite whenever G or c is: one test covers the
+        # constraint's terms and the drift; the full diagnosis runs only when it fails
+        gamma = G.dot(state.drift6) + c
+        if m == 1:
+            finite = math.isfinite(float(h[0]) + float(h_t[0]) + float(gamma[0]))
+        else:
+            finite = math.isfinite(sum(h.tolist()) + sum(h_t.tolist()) + sum(gamma.tolist()))
+        if not finite or not self._workspace_checked:
+            self._check_terms(terms, placement, t, twist6, G, gamma, state)
+        A = G.dot(J6)
+        J6f, Gf = J6.ravel(), G.ravel()
+        scale = math.sqrt(float(Gf.dot(Gf)) * float(J6f.dot(J6f)))
         repartitioned = False
         part = self._partition
         if part is None:
@@ -564,7 +594,7 @@ class ConstraintManifold:
                     repartitioned = True
         if cond == np.inf:
             singular = np.inf
-        elif self._m == 1:
+        elif m == 1:
             singular = scale * abs(float(A2inv[0, 0]))
         else:
             singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv)))
@@ -581,52 +611,75 @@ class ConstraintManifold:
         ind, dep = self._index_arrays(part)
         J_g = self._J_g_template(part).copy()
         nv = self._nv
-        gbar = np.zeros(nv)
         accel = np.zeros(nv)
-        if self._m == 1:  # scalar A2: no small matrix products
+        if m == 1:  # scalar A2: no small matrix products
             d0, inv = part.dependent[0], float(A2inv[0, 0])
             grad_g = A[:, ind] * (-inv)
             J_g[d0] = grad_g[0]
-            if not self._stationary:
-                gbar[d0] = -inv * float(terms.h_t[0])
+            if self._stationary:
+                gbar = self._zero_nv
+            else:
+                gbar = np.zeros(nv)
+                gbar[d0] = -inv * float(h_t[0])
             accel[d0] = -inv * float(gamma[0])
         else:
-            grad_g = -A2inv @ A[:, ind]
+            grad_g = -A2inv.dot(A[:, ind])
             J_g[dep] = grad_g
-            if not self._stationary:
-                gbar[dep] = -A2inv @ terms.h_t
-            accel[dep] = -A2inv @ gamma
-        J = state.J_E @ J_g
+            if self._stationary:
+                gbar = self._zero_nv
+            else:
+                gbar = np.zeros(nv)
+                gbar[dep] = -A2inv.dot(h_t)
+            accel[dep] = -A2inv.dot(gamma)
+        J = state.J_E.dot(J_g)
         G_w = G if self._G_cols is None else G[:, self._G_cols]
         # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
         # I - J (J'J)^-1 J' whenever J has rank k - m (see projectors_from_motion_jacobian).
-        if self._m == 1:
+        if m == 1:
             g0 = G_w[0]
-            Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0 @ g0)))
+            Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0.dot(g0))))
         else:
-            Pi_f = G_w.T @ np.linalg.solve(G_w @ G_w.T, G_w)
+            Pi_f = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
         Pi_m = self._eye_k - Pi_f
         if commit:
             self._partition = part
         return ManifoldState(
-            t=t,
-            h=terms.h,
-            G=G,
-            G_w=G_w,
-            h_t=terms.h_t,
-            A=A,
-            gamma=gamma,
-            partition=part,
-            grad_g=grad_g,
-            J_g=J_g,
-            gbar=gbar,
-            accel_drift=accel,
-            J=J,
-            Pi_m=Pi_m,
-            Pi_f=Pi_f,
-            conditioning=cond,
-            repartitioned=repartitioned,
-        )
+            t, h, G, G_w, h_t, A, gamma, part, grad_g, J_g, gbar, accel, J, Pi_m, Pi_f, cond,
+            repartitioned,
+        )  # fmt: skip
+
+    def _check_terms(
+        self,
+        terms: Any,
+        placement: pin.SE3,
+        t: float,
+        twist6: FloatArray,
+        G: FloatArray,
+        gamma: FloatArray,
+        state: RobotState,
+    ) -> None:
+        """The checks of :meth:`evaluate` in full, in their order: finite terms (the
+        diagnosis names the bad one), the workspace columns of ``G`` (structural, once),
+        then a finite drift ``gamma``."""
+        if not (
+            all_finite(terms.h)
+            and all_finite(G)
+            and all_finite(terms.h_t)
+            and all_finite(terms.drift)
+        ):
+            self._diagnose(terms, placement, t, twist6)
+        if not self._workspace_checked:
+            if self._off_rows.size:
+                self._check_workspace(G)  # structural (G's columns): checked on first use
+            self._workspace_checked = True
+        if not all_finite(gamma):
+            raise NonFiniteError(
+                f"the constraint's acceleration drift gamma = {gamma.tolist()} is not finite at "
+                f"t = {t}, q = {np.round(state.q, 6).tolist()}: the end-effector's velocity "
+                f"terms overflow with v = {state.v.tolist()} (max |v| = "
+                f"{float(np.max(np.abs(state.v))):.3g}). No physical joint velocity is this "
+                "large: check the velocity measurement and its units (rad/s, m/s)."
+            )
 
     def _choose(self, A: FloatArray, scale: float, state: RobotState, t: float) -> Partition:
         """:func:`choose_partition`, its error completed with the configuration."""

@@ -574,30 +574,12 @@ class RobotState:
         rows = robot.workspace_rows
         self._rows = rows
         k = len(rows)
-        # writable buffers (internal) and read-only views of them (what getters return)
-        self._buf = {
-            "q": np.zeros(nq),
-            "v": np.zeros(nv),
-            "D": np.zeros((nv, nv)),
-            "H": np.zeros(nv),
-            "J6": np.zeros((6, nv)),
-            "drift6": np.zeros(6),
-            "twist6": np.zeros(6),
-        }
-        # workspace rows: a slice (no copy per step) when they are contiguous
+        # workspace rows: a slice (a view, no copy per step) when they are contiguous
         contiguous = bool(np.all(np.diff(rows) == 1)) if k > 1 else True
         self._row_slice = slice(int(rows[0]), int(rows[-1]) + 1) if contiguous else None
-        if not contiguous:
-            self._buf.update(J_E=np.zeros((k, nv)), drift=np.zeros(k), twist=np.zeros(k))
-        self._view = {}
-        for key, arr in self._buf.items():
-            view = arr.view()
-            view.flags.writeable = False
-            self._view[key] = view
-        if contiguous:
-            sl = self._row_slice
-            for key, src in (("J_E", "J6"), ("drift", "drift6"), ("twist", "twist6")):
-                self._view[key] = self._view[src][sl]
+        self._q = self._v = self._H = self._drift6 = self._twist6 = np.zeros(0)
+        self._D = self._J6 = self._J_E = np.zeros((0, 0))
+        self._drift = self._twist = np.zeros(0)
         self._nv1 = nv == 1
         self._placement = pin.SE3.Identity()
         self._zero_a = np.zeros(nv)
@@ -624,27 +606,39 @@ class RobotState:
             ShapeError: ``q`` or ``v`` of the wrong length.
             NonFiniteError: NaN or inf in ``q`` or ``v``.
         """
-        model, data, b, fid = self._model, self._data, self._buf, self._fid
+        model, data, fid = self._model, self._data, self._fid
         q = as_vector(q, model.nq, "q", hint=self._hint_q)
         v = as_vector(v, model.nv, "v", hint=self._hint_v)
-        b["q"][:] = q
-        b["v"][:] = v
-        b["D"][:, :] = pin.crba(model, data, q)
-        b["H"][:] = pin.nonLinearEffects(model, data, q, v)
+        # Pinocchio's bindings return fresh arrays (crba's D full and symmetric): they are
+        # kept as they are, read-only, so a term read after the next update is still this
+        # state's (no copy into shared buffers)
+        q, v = q.copy(), v.copy()
+        D = pin.crba(model, data, q)
+        H = pin.nonLinearEffects(model, data, q, v)
         pin.forwardKinematics(model, data, q, v, self._zero_a)
         pin.computeJointJacobians(model, data)
         pin.updateFramePlacement(model, data, fid)
-        J6 = b["J6"]
+        J6 = pin.getFrameJacobian(model, data, fid, _LWA)
         if self._nv1:  # for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
-            J6[:, 0] = pin.getFrameJacobian(model, data, fid, _LWA).reshape(6)
+            J6 = J6.reshape(6, 1)
+        drift6 = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        twist6 = J6.dot(v)
+        for arr in (q, v, D, H, J6, drift6, twist6):
+            arr.flags.writeable = False
+        sl = self._row_slice
+        if sl is None:
+            rows = self._rows
+            J_E, drift, twist = J6[rows], drift6[rows], twist6[rows]
+            for arr in (J_E, drift, twist):
+                arr.flags.writeable = False
+        elif sl.stop - sl.start == 6:
+            J_E, drift, twist = J6, drift6, twist6
         else:
-            J6[:, :] = pin.getFrameJacobian(model, data, fid, _LWA)
-        b["drift6"][:] = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        np.dot(J6, v, out=b["twist6"])
-        if self._row_slice is None:
-            np.take(J6, self._rows, axis=0, out=b["J_E"])
-            np.take(b["drift6"], self._rows, out=b["drift"])
-            np.take(b["twist6"], self._rows, out=b["twist"])
+            J_E, drift, twist = J6[sl], drift6[sl], twist6[sl]
+        self._q, self._v, self._D, self._H, self._J6 = q, v, D, H, J6
+        self._drift6, self._twist6, self._J_E, self._drift, self._twist = (
+            drift6, twist6, J_E, drift, twist
+        )
         self._placement = data.oMf[fid]  # a reference into data, refreshed by each update
         self._updated = True
         return self
@@ -656,24 +650,24 @@ class RobotState:
     @property
     def q(self) -> FloatArray:
         self._check()
-        return self._view["q"]
+        return self._q
 
     @property
     def v(self) -> FloatArray:
         self._check()
-        return self._view["v"]
+        return self._v
 
     @property
     def D(self) -> FloatArray:
         """Mass matrix ``D(q)``, (nv, nv)."""
         self._check()
-        return self._view["D"]
+        return self._D
 
     @property
     def H(self) -> FloatArray:
         """``H(q, qd)``: Coriolis + centrifugal + gravity, (nv,)."""
         self._check()
-        return self._view["H"]
+        return self._H
 
     @property
     def placement(self) -> pin.SE3:
@@ -701,37 +695,37 @@ class RobotState:
     def J6(self) -> FloatArray:
         """Frame Jacobian, ``LOCAL_WORLD_ALIGNED``, (6, nv)."""
         self._check()
-        return self._view["J6"]
+        return self._J6
 
     @property
     def J_E(self) -> FloatArray:
         """Workspace rows of the frame Jacobian, (k, nv) (eqn 2.5)."""
         self._check()
-        return self._view["J_E"]
+        return self._J_E
 
     @property
     def drift6(self) -> FloatArray:
         """Classical drift ``Jdot_E qd``, (6,)."""
         self._check()
-        return self._view["drift6"]
+        return self._drift6
 
     @property
     def drift(self) -> FloatArray:
         """Workspace rows of the classical drift, (k,)."""
         self._check()
-        return self._view["drift"]
+        return self._drift
 
     @property
     def twist6(self) -> FloatArray:
         """End-effector twist ``nu = J6 v``, (6,)."""
         self._check()
-        return self._view["twist6"]
+        return self._twist6
 
     @property
     def twist(self) -> FloatArray:
         """Workspace rows of the twist, (k,)."""
         self._check()
-        return self._view["twist"]
+        return self._twist
 
     def workspace_dynamics(self) -> WorkspaceDynamics:
         """``M`` and ``V`` of eqns 2.3-2.4, computed on this call from the stored terms.

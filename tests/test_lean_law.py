@@ -1,0 +1,273 @@
+"""The lean Python law (``compiled=False``) against eqn 4.24 re-derived here from Pinocchio.
+
+For every built-in constraint kind, 1000 seeded random states ``(t, q, v, omega_c, int e)``
+(not on the manifold: the law is defined everywhere) and the torque of
+``MotionForceController.compute`` is compared, to 1e-10 relative, with the law written out
+in this file from ``pinocchio.crba``, ``nonLinearEffects``, the frame Jacobian and the
+classical drift, and the constraint's own terms ``(G, h_t, c)``:
+
+* ``A = G J6``, ``gamma = G Jdot qd + c``; ``J_g = [I; -A2^-1 A1]``, drift ``[0; -A2^-1 gamma]``
+  (eqns 3.5, 3.7'');
+* ``Pi_m`` the orthogonal projector on the range of ``J = J_E J_g`` (eqn 3.8, by SVD: the
+  package builds ``Pi_f`` from ``G`` instead), ``Pi_f = I - Pi_m``;
+* ``tau = D (J_g u + drift) + H + J_E' Pi_f (w_D + K_F (w_D - Pi_f w)) + J_E' Pi_m w``.
+
+Only the partition (which joints are ``q2``) is read from the controller: it is a choice
+of the law (column-pivoted QR with hysteresis), not a computation. The same states also
+check ``evaluate()`` (``tau_free + wrench_gain @ w``) and that ``last_output`` is the
+record of the step (the same object, no re-evaluation).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import motionforce as mf
+from motionforce.constraints import (
+    AxisAlignment,
+    Circle,
+    Constraint,
+    Cylinder,
+    FixedOrientation,
+    FlatFaceOnPlane,
+    FunctionMotion,
+    Moving,
+    Oscillation,
+    Plane,
+    Rotation,
+    Sphere,
+    Stack,
+)
+
+LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
+LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+N_STATES = 1000
+KF = 0.5
+
+
+@pytest.fixture(scope="module")
+def panda() -> mf.Robot:
+    return mf.Robot.from_example("panda", "panda_hand", locked_joints=LOCK)
+
+
+@pytest.fixture(scope="module")
+def planar() -> mf.Robot:
+    return mf.Robot.from_urdf(
+        str(mf.__path__[0]) + "/data/planar_2dof.urdf", "ee", workspace="xy", gravity=(0, -9.81, 0)
+    )
+
+
+def _lift(t: float) -> pin.SE3:
+    return pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.01 * np.sin(2.0 * t)]))
+
+
+def _constraints(robot: mf.Robot) -> dict[str, Constraint]:
+    M = robot.state_at(robot.q_ref).placement
+    p, R = M.translation.copy(), M.rotation.copy()
+    n = R[:, 2]
+    plane = Plane(p, (0.0, 0.0, 1.0))
+    return {
+        "Plane": plane,
+        "Sphere": Sphere(p - 0.3 * n, 0.3),
+        "Cylinder": Cylinder(p - np.array([0.0, 0.25, 0.0]), (1.0, 0.0, 0.0), 0.25),
+        "AxisAlignment": AxisAlignment((0.0, 0.0, 1.0), n),
+        "FixedOrientation": FixedOrientation(R),
+        "FlatFaceOnPlane": FlatFaceOnPlane(p, -n),
+        "Stack": Stack(Plane(p, (0.0, 0.0, 1.0)), Plane(p, (0.0, 1.0, 0.0))),
+        "Moving(Oscillation)": Moving(plane, Oscillation((0.0, 0.0, 1.0), 0.02, 3.0)),
+        "Moving(Rotation)": Moving(Sphere(p - 0.3 * n, 0.3), Rotation((0, 0, 1), p, 0.5)),
+        "Moving(FunctionMotion)": Moving(plane, FunctionMotion(_lift)),
+    }
+
+
+def _magnitudes(constraint: Constraint) -> list[float]:
+    """10 N on each surface row, 0 N m on orientation rows."""
+    return [10.0 if u else 0.0 for u in constraint.unilateral]
+
+
+def _desired(kind: str, constraint: Constraint, G_w: np.ndarray, M: pin.SE3, t: float) -> Any:
+    """omega_cD: ConstraintForce pushes f_i against row i (``-sum f_i G_i / |G_i|``);
+    WrenchFunction is _wrench_fn."""
+    if kind == "ConstraintForce":
+        f = _magnitudes(constraint)
+        return -sum(fi * g / np.linalg.norm(g) for fi, g in zip(f, G_w, strict=True))
+    return _wrench_fn(M, t)
+
+
+def _wrench_fn(M: pin.SE3, t: float) -> np.ndarray:
+    w = np.array([0.0, 0.0, -8.0 - M.translation[2], 0.1 * t, 0.0, 0.0])
+    return w[:2] if M.translation[2] == 0.0 else w  # the planar arm: workspace xy
+
+
+def _reference(
+    robot: mf.Robot,
+    constraint: Constraint,
+    gains: mf.Gains,
+    part: Any,
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    qd: tuple[np.ndarray, np.ndarray, np.ndarray],
+    w: np.ndarray,
+    Z: np.ndarray,
+    force: str,
+    data: pin.Data,
+) -> np.ndarray:
+    """Eqn 4.24 written out (see the module docstring)."""
+    model = robot.model
+    rows = list(robot.workspace_rows)
+    fid = robot.ee_frame_id
+    D = pin.crba(model, data, q)  # the Python binding returns the full symmetric matrix
+    H = pin.nonLinearEffects(model, data, q, v)
+    pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    pin.updateFramePlacements(model, data)
+    J6 = pin.computeFrameJacobian(model, data, q, fid, LWA).reshape(6, model.nv)
+    drift6 = pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector
+    M = data.oMf[fid]
+    terms = constraint.evaluate(M, t, J6 @ v)
+    G = np.asarray(terms.G)
+    A = G @ J6
+    gamma = G @ drift6 + terms.drift
+    ind, dep = list(part.independent), list(part.dependent)
+    A2 = A[:, dep]
+    J_g = np.zeros((model.nv, len(ind)))
+    J_g[ind, np.arange(len(ind))] = 1.0
+    J_g[dep] = -np.linalg.solve(A2, A[:, ind])
+    drift = np.zeros(model.nv)
+    drift[dep] = -np.linalg.solve(A2, gamma)
+    J_E = J6[rows]
+    J = J_E @ J_g
+    U, s, _ = np.linalg.svd(J)
+    r = int(np.sum(s > 1e-9 * s[0]))
+    Pi_m = U[:, :r] @ U[:, :r].T
+    Pi_f = np.eye(len(rows)) - Pi_m
+    qD, vD, aD = qd
+    e = pin.difference(model, q, qD)[ind]
+    ed = (vD - v)[ind]
+    u = aD[ind] + gains.kp * e + gains.kd * ed + gains.ki * Z[ind]
+    w_D = Pi_f @ _desired(force, constraint, G[:, rows], M, t)
+    return np.asarray(
+        D @ (J_g @ u + drift)
+        + H
+        + J_E.T @ (Pi_f @ (w_D + KF * (w_D - Pi_f @ w)))
+        + J_E.T @ (Pi_m @ w)
+    )
+
+
+def _states(
+    robot: mf.Robot, seed: int, n: int
+) -> list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        q = pin.integrate(robot.model, robot.q_ref, 0.15 * rng.standard_normal(robot.nv))
+        v = rng.standard_normal(robot.nv)
+        w = rng.standard_normal(robot.workspace_dim) * 5.0
+        Z = 0.01 * rng.standard_normal(robot.nv)
+        out.append((float(rng.uniform(0.0, 3.0)), q, v, w, Z))
+    return out
+
+
+def _check_kind(
+    robot: mf.Robot, constraint: Constraint, force: str, seed: int, n: int = N_STATES
+) -> None:
+    l = robot.nv - constraint.dim  # noqa: E741
+    gains = mf.Gains(kp=np.linspace(90.0, 60.0, l), kd=15.0, ki=np.linspace(1.0, 2.0, l), kf=KF)
+    qD = pin.integrate(robot.model, robot.q_ref, np.full(robot.nv, 0.05))
+    vD, aD = np.linspace(-0.2, 0.2, robot.nv), np.linspace(0.3, -0.1, robot.nv)
+    motion = mf.JointFunction(lambda t: (qD, vD, aD), robot.nq, robot.nv)
+    ref: mf.ForceReference = (
+        mf.ConstraintForce(_magnitudes(constraint))
+        if force == "ConstraintForce"
+        else mf.WrenchFunction(_wrench_fn)
+    )
+    data = robot.model.createData()
+    ctrl = mf.MotionForceController(robot, constraint, motion, ref, gains, compiled=False)
+    worst = 0.0
+    for i, (t, q, v, w, Z) in enumerate(_states(robot, seed, n)):
+        ctrl.reset()
+        ctrl.integral_state = Z
+        tau = ctrl.compute(t, q, v, w)
+        out = ctrl.last_output
+        assert ctrl.last_output is out  # a read, not an evaluation
+        part = out.manifold.partition  # type: ignore[union-attr]
+        expect = _reference(robot, constraint, gains, part, t, q, v, (qD, vD, aD), w, Z, force,
+                            data)  # fmt: skip
+        scale = float(np.max(np.abs(expect)))
+        worst = max(worst, float(np.max(np.abs(tau - expect))) / scale)
+        if i % 10:
+            continue
+        ev = ctrl.evaluate(t, q, v, Z)
+        assert float(np.max(np.abs(ev.tau_free + ev.wrench_gain @ w - tau))) <= 1e-10 * scale
+    assert worst <= 1e-10, worst
+
+
+CASES: list[tuple[str, str]] = [
+    (name, force)
+    for name in (
+        "Plane",
+        "Sphere",
+        "Cylinder",
+        "AxisAlignment",
+        "FixedOrientation",
+        "FlatFaceOnPlane",
+        "Stack",
+        "Moving(Oscillation)",
+        "Moving(Rotation)",
+        "Moving(FunctionMotion)",
+    )
+    for force in ("ConstraintForce", "WrenchFunction")
+]
+
+
+@pytest.mark.filterwarnings("ignore::motionforce.ForceReferenceWarning")
+@pytest.mark.parametrize(("name", "force"), CASES)
+def test_lean_law_equals_eqn_24_written_out_on_the_panda(
+    panda: mf.Robot, name: str, force: str
+) -> None:
+    seed = sum(map(ord, name + force))
+    # the WrenchFunction rows re-use the constraint with fewer states (only the desired
+    # wrench differs)
+    n = N_STATES if force == "ConstraintForce" else N_STATES // 10
+    _check_kind(panda, _constraints(panda)[name], force, seed, n)
+
+
+@pytest.mark.filterwarnings("ignore::motionforce.ForceReferenceWarning")
+@pytest.mark.parametrize("force", ["ConstraintForce", "WrenchFunction"])
+def test_lean_law_equals_eqn_24_on_the_planar_arms_circle(planar: mf.Robot, force: str) -> None:
+    _check_kind(planar, Circle(radius=1.0), force, 11, N_STATES if force == "ConstraintForce"
+                else N_STATES // 10)  # fmt: skip
+
+
+def _free_reference(robot: mf.Robot, gains: mf.Gains) -> Callable[..., np.ndarray]:
+    def tau(t: float, q: np.ndarray, v: np.ndarray, qd: Any, Z: np.ndarray) -> np.ndarray:
+        data = robot.model.createData()
+        qD, vD, aD = qd
+        u = aD + gains.kp * pin.difference(robot.model, q, qD) + gains.kd * (vD - v) + gains.ki * Z
+        D = pin.crba(robot.model, data, q)
+        return np.asarray(D @ u + pin.nonLinearEffects(robot.model, data, q, v))
+
+    return tau
+
+
+def test_free_motion_is_computed_torque(panda: mf.Robot) -> None:
+    """``constraint=None``: ``tau = D u + H`` (Remark 4.1)."""
+    gains = mf.Gains(kp=80.0, kd=12.0, ki=3.0)
+    qD = pin.integrate(panda.model, panda.q_ref, np.full(panda.nv, 0.05))
+    vD, aD = np.linspace(-0.2, 0.2, panda.nv), np.linspace(0.3, -0.1, panda.nv)
+    ctrl = mf.MotionForceController(
+        panda, None, mf.JointFunction(lambda t: (qD, vD, aD), panda.nq, panda.nv), None, gains,
+        compiled=False,
+    )  # fmt: skip
+    ref = _free_reference(panda, gains)
+    for t, q, v, _, Z in _states(panda, 5, 200):
+        ctrl.reset()
+        ctrl.integral_state = Z
+        expect = ref(t, q, v, (qD, vD, aD), Z)
+        got = ctrl.compute(t, q, v)
+        assert float(np.max(np.abs(got - expect))) <= 1e-10 * float(np.max(np.abs(expect)))
