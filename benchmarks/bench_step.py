@@ -15,13 +15,26 @@ differences; also with ``stencil=5``, the scheme before issue 11). A second tabl
 the constraint's ``evaluate()`` alone, the part of ``compute()`` a compiled law would still
 call back into Python for.
 
-Run: ``python benchmarks/bench_step.py [--repeat N]``.
+The Python-law table (issue 11) times ``compute()`` with ``compiled=False`` for every
+built-in constraint kind (Plane, Sphere, Cylinder, Circle on the planar arm,
+AxisAlignment, FixedOrientation, FlatFaceOnPlane, Stack, Moving with each motion) on the
+UR5 and the Panda, with a :class:`~motionforce.references.ConstraintForce` and with a
+:class:`~motionforce.references.WrenchFunction`, each next to the floor timed just before
+it. The tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over
+``--calls`` calls (default 100k), compiled and Python.
+
+The machine is shared: every figure is the best of ``--repeat`` batches of ``--number``
+calls (the floor too), and the tail table is the distribution of single calls, which a
+busy machine stretches (read p99 / p50 with that in mind).
+
+Run: ``python benchmarks/bench_step.py [--repeat N] [--number N] [--calls N] [--quick]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import time
 import timeit
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -30,7 +43,22 @@ import numpy as np
 import pinocchio as pin
 
 import motionforce as mf
-from motionforce.constraints import Circle, Constraint, FunctionConstraint, Plane
+from motionforce.constraints import (
+    AxisAlignment,
+    Circle,
+    Constraint,
+    Cylinder,
+    FixedOrientation,
+    FlatFaceOnPlane,
+    FunctionConstraint,
+    FunctionMotion,
+    Moving,
+    Oscillation,
+    Plane,
+    Rotation,
+    Sphere,
+    Stack,
+)
 from motionforce.paths import circle_on_plane
 
 PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -120,6 +148,97 @@ def _user_surface_case(name: str, robot: mf.Robot, surface: Constraint) -> Case:
     return Case(name, robot, ctrl, q0, v0, np.array([0, 0, -10.0, 0, 0, 0]))
 
 
+def _start(robot: mf.Robot) -> np.ndarray:
+    """A bent configuration (the UR5's and the planar arm's ``q_ref`` are stretched out)."""
+    if robot.nv == 2:
+        return np.array([1.0, -2.0])
+    if robot.nv == 6:
+        return np.array([0.0, -1.2, 1.5, -1.9, -1.57, 0.0])
+    return np.array(robot.q_ref, dtype=float)
+
+
+def _kinds(robot: mf.Robot) -> list[tuple[str, Constraint]]:
+    """Every built-in constraint kind, placed through the hand at :func:`_start`."""
+    M = robot.state_at(_start(robot)).placement
+    p, R = M.translation.copy(), M.rotation.copy()
+    n = R[:, 2]
+    plane = Plane(p, (0.0, 0.0, 1.0))
+
+    def lift(t: float) -> pin.SE3:
+        return pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.01 * math.sin(2.0 * t)]))
+
+    return [
+        ("Plane", plane),
+        ("Sphere", Sphere(p - 0.3 * n, 0.3)),
+        ("Cylinder", Cylinder(p - np.array([0.0, 0.25, 0.0]), (1.0, 0.0, 0.0), 0.25)),
+        ("AxisAlignment (m=2)", AxisAlignment((0.0, 0.0, 1.0), n)),
+        ("FixedOrientation (m=3)", FixedOrientation(R)),
+        ("FlatFaceOnPlane (m=3)", FlatFaceOnPlane(p, -n)),
+        ("Stack(2 planes)", Stack(plane, Plane(p, (0.0, 1.0, 0.0)))),
+        ("Moving(Plane, Oscillation)", Moving(plane, Oscillation((0, 0, 1), 0.02, 3.0))),
+        ("Moving(Sphere, Rotation)", Moving(Sphere(p - 0.3 * n, 0.3), Rotation((0, 0, 1), p, 0.5))),
+        ("Moving(Plane, FunctionMotion)", Moving(plane, FunctionMotion(lift))),
+    ]
+
+
+def _kind_case(name: str, robot: mf.Robot, c: Constraint, force: str, compiled: bool) -> Case:
+    q0, v0 = mf.ConstraintManifold(robot, c).project(_start(robot), 0.0, np.full(robot.nv, 0.1))
+    f = [10.0 if u else 0.0 for u in c.unilateral]
+    k = robot.workspace_dim
+    ref: mf.ForceReference = (
+        mf.ConstraintForce(f)
+        if force == "ConstraintForce"
+        else mf.WrenchFunction(lambda M, t: -10.0 * np.eye(k)[2 if k == 6 else 1])
+    )
+    ctrl = mf.MotionForceController(
+        robot, c, mf.FixedJoint(q0, robot.nv), ref,
+        mf.Gains.from_poles([-10, -10, -10], kf=0.5), compiled=compiled,
+    )  # fmt: skip
+    w = np.zeros(k)
+    w[2 if k == 6 else 1] = -10.0
+    return Case(name, robot, ctrl, q0, v0, w)
+
+
+def _python_table(cases: list[tuple[str, Case]], repeat: int, number: int) -> None:
+    print(f"\n{'Python law (compiled=False)':<34}{'robot':<7}{'force':<17}"
+          f"{'floor [us]':>11}{'compute() [us]':>16}{'ratio':>7}")  # fmt: skip
+    for force_name, c in cases:
+        floor = _time(_floor(c.robot, c.q, c.v), repeat, number)
+        cost = _time(_stepper(c), repeat, number)
+        print(f"{c.name:<34}{c.robot.name[:6]:<7}{force_name:<17}{floor:>11.2f}{cost:>16.1f}"
+              f"{cost / floor:>7.1f}")  # fmt: skip
+
+
+def _stepper(c: Case) -> Callable[[], None]:
+    clock = [0.0]
+
+    def step() -> None:
+        clock[0] += 1e-3
+        c.controller.compute(clock[0], c.q, c.v, c.wrench)
+
+    return step
+
+
+def _tail(c: Case, calls: int) -> tuple[float, float, float, float]:
+    """p50, p99, p99.9 of single compute() calls (us) and the floor's p50."""
+    step = _stepper(c)
+    floor = _floor(c.robot, c.q, c.v)
+    clock = time.perf_counter_ns
+    for _ in range(1000):
+        step()
+    cost = np.empty(calls)
+    base = np.empty(calls)
+    for i in range(calls):
+        t0 = clock()
+        step()
+        t1 = clock()
+        floor()
+        t2 = clock()
+        cost[i], base[i] = t1 - t0, t2 - t1
+    p50, p99, p999 = np.percentile(cost, [50.0, 99.0, 99.9]) * 1e-3
+    return float(p50), float(p99), float(p999), float(np.median(base)) * 1e-3
+
+
 def _floor(robot: mf.Robot, q: np.ndarray, v: np.ndarray) -> Callable[[], None]:
     model = robot.model
     data = model.createData()
@@ -147,9 +266,37 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=5, help="timing repeats (best is kept)")
     parser.add_argument("--number", type=int, default=2000, help="calls per repeat")
+    parser.add_argument("--calls", type=int, default=100_000, help="calls of the tail table")
+    parser.add_argument(
+        "--quick", action="store_true", help="the Python-law and tail tables only"
+    )
     args = parser.parse_args(argv)
     ur5 = mf.Robot.from_example("ur5", "tool0")
     panda = mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK)
+    planar = _planar_case().robot
+    kinds: list[tuple[str, Case]] = []
+    for force in ("ConstraintForce", "WrenchFunction"):
+        for robot in (panda, ur5):
+            for name, c in _kinds(robot):
+                kinds.append((force, _kind_case(name, robot, c, force, False)))
+        kinds.append((force, _kind_case("Circle (planar 2-DOF)", planar, Circle(radius=1.0),
+                                        force, False)))  # fmt: skip
+    _python_table(kinds, args.repeat, args.number)
+    sphere = dict(_kinds(panda))["Sphere"]
+    tails = [
+        ("Panda on plane, compiled", _plane_case("Panda on plane", panda)),
+        ("Panda on sphere, Python", _kind_case("Sphere", panda, sphere, "ConstraintForce", False)),
+        ("Panda on plane, Python", _plane_case("Panda on plane", panda, compiled=False)),
+    ]
+    print(f"\n{'single compute() calls':<30}{'calls':>8}{'p50 [us]':>10}{'p99':>9}{'p99.9':>9}"
+          f"{'p99/p50':>9}{'floor p50':>11}")  # fmt: skip
+    for label, c in tails:
+        p50, p99, p999, fl = _tail(c, args.calls)
+        print(f"{label:<30}{args.calls:>8}{p50:>10.1f}{p99:>9.1f}{p999:>9.1f}{p99 / p50:>9.2f}"
+              f"{fl:>11.2f}")  # fmt: skip
+    if args.quick:
+        return 0
+    print()
     cases = [
         _planar_case(),
         _plane_case("UR5 on plane", ur5),

@@ -688,7 +688,7 @@ class MotionForceController:
                 W = W + dt * ferr_prev
                 if self._clamp_w:
                     W = np.clip(W, -self._w_lim, self._w_lim)
-            if not (all_finite(Z) and all_finite(W)):
+            if not all_finite(Z) or not all_finite(W):
                 raise InvalidReferenceError(
                     f"the integral state overflows at t = {t} (dt = {dt} s after t = {t_prev}): "
                     "the time step is too large for the error; pass the real sample times."

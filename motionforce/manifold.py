@@ -173,11 +173,11 @@ def projectors_from_motion_jacobian(
     return Pm, np.eye(k) - Pm, r
 
 
-@dataclass(slots=True)
 class ManifoldState:
     """All manifold terms at one ``(q, v, t)`` (shapes: m equations, k workspace, l = nv - m).
 
-    A plain record (not frozen, for speed in the control loop): treat it as read-only.
+    A plain record (for speed in the control loop): treat it as read-only. ``J`` and
+    ``Pi_m``, which the control law itself does not need, are computed on first read.
 
     Attributes:
         t: time, s.
@@ -199,23 +199,65 @@ class ManifoldState:
         repartitioned: True if this evaluation changed the partition.
     """
 
-    t: float
-    h: FloatArray
-    G: FloatArray
-    G_w: FloatArray
-    h_t: FloatArray
-    A: FloatArray
-    gamma: FloatArray
-    partition: Partition
-    grad_g: FloatArray
-    J_g: FloatArray
-    gbar: FloatArray
-    accel_drift: FloatArray
-    J: FloatArray
-    Pi_m: FloatArray
-    Pi_f: FloatArray
-    conditioning: float
-    repartitioned: bool
+    __slots__ = (
+        "t", "h", "G", "G_w", "h_t", "A", "gamma", "partition", "grad_g", "J_g", "gbar",
+        "accel_drift", "_J_E", "_J", "_Pi_m", "Pi_f", "conditioning", "repartitioned",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        t: float,
+        h: FloatArray,
+        G: FloatArray,
+        G_w: FloatArray,
+        h_t: FloatArray,
+        A: FloatArray,
+        gamma: FloatArray,
+        partition: Partition,
+        grad_g: FloatArray,
+        J_g: FloatArray,
+        gbar: FloatArray,
+        accel_drift: FloatArray,
+        J_E: FloatArray,
+        Pi_f: FloatArray,
+        conditioning: float,
+        repartitioned: bool,
+    ) -> None:
+        """``J_E`` (k, nv) is the workspace Jacobian the terms were computed with (not
+        modified afterwards: :class:`~motionforce.robot.RobotState` makes new arrays at each
+        update); ``J = J_E J_g`` and ``Pi_m = I - Pi_f`` are built from it on first read."""
+        self.t = t
+        self.h = h
+        self.G = G
+        self.G_w = G_w
+        self.h_t = h_t
+        self.A = A
+        self.gamma = gamma
+        self.partition = partition
+        self.grad_g = grad_g
+        self.J_g = J_g
+        self.gbar = gbar
+        self.accel_drift = accel_drift
+        self._J_E = J_E
+        self._J: FloatArray | None = None
+        self._Pi_m: FloatArray | None = None
+        self.Pi_f = Pi_f
+        self.conditioning = conditioning
+        self.repartitioned = repartitioned
+
+    @property
+    def J(self) -> FloatArray:
+        """``J_E J_g`` (k, l) (eqn 3.6)."""
+        if self._J is None:
+            self._J = self._J_E.dot(self.J_g)
+        return self._J
+
+    @property
+    def Pi_m(self) -> FloatArray:
+        """Motion-subspace projector ``I - Pi_f`` (k, k) (eqn 3.8)."""
+        if self._Pi_m is None:
+            self._Pi_m = np.eye(self.Pi_f.shape[0]) - self.Pi_f
+        return self._Pi_m
 
     def q1(self, v_or_q_tangent: FloatArray) -> FloatArray:
         """The ``q1`` components of a velocity-sized vector."""
@@ -631,7 +673,6 @@ class ConstraintManifold:
                 gbar = np.zeros(nv)
                 gbar[dep] = -A2inv.dot(h_t)
             accel[dep] = -A2inv.dot(gamma)
-        J = state.J_E.dot(J_g)
         G_w = G if self._G_cols is None else G[:, self._G_cols]
         # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
         # I - J (J'J)^-1 J' whenever J has rank k - m (see projectors_from_motion_jacobian).
@@ -640,11 +681,10 @@ class ConstraintManifold:
             Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0.dot(g0))))
         else:
             Pi_f = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
-        Pi_m = self._eye_k - Pi_f
         if commit:
             self._partition = part
         return ManifoldState(
-            t, h, G, G_w, h_t, A, gamma, part, grad_g, J_g, gbar, accel, J, Pi_m, Pi_f, cond,
+            t, h, G, G_w, h_t, A, gamma, part, grad_g, J_g, gbar, accel, state.J_E, Pi_f, cond,
             repartitioned,
         )  # fmt: skip
 
