@@ -267,21 +267,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="timing repeats (best is kept)")
     parser.add_argument("--number", type=int, default=2000, help="calls per repeat")
     parser.add_argument("--calls", type=int, default=100_000, help="calls of the tail table")
-    parser.add_argument(
-        "--quick", action="store_true", help="the Python-law and tail tables only"
-    )
+    parser.add_argument("--quick", action="store_true", help="the Python-law and tail tables only")
     args = parser.parse_args(argv)
     ur5 = mf.Robot.from_example("ur5", "tool0")
     panda = mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK)
     planar = _planar_case().robot
-    kinds: list[tuple[str, Case]] = []
+    law_cases: list[tuple[str, Case]] = []
     for force in ("ConstraintForce", "WrenchFunction"):
         for robot in (panda, ur5):
-            for name, c in _kinds(robot):
-                kinds.append((force, _kind_case(name, robot, c, force, False)))
-        kinds.append((force, _kind_case("Circle (planar 2-DOF)", planar, Circle(radius=1.0),
+            for name, surface in _kinds(robot):
+                law_cases.append((force, _kind_case(name, robot, surface, force, False)))
+        law_cases.append((force, _kind_case("Circle (planar 2-DOF)", planar, Circle(radius=1.0),
                                         force, False)))  # fmt: skip
-    _python_table(kinds, args.repeat, args.number)
+    _python_table(law_cases, args.repeat, args.number)
     sphere = dict(_kinds(panda))["Sphere"]
     tails = [
         ("Panda on plane, compiled", _plane_case("Panda on plane", panda)),
@@ -290,8 +288,8 @@ def main(argv: list[str] | None = None) -> int:
     ]
     print(f"\n{'single compute() calls':<30}{'calls':>8}{'p50 [us]':>10}{'p99':>9}{'p99.9':>9}"
           f"{'p99/p50':>9}{'floor p50':>11}")  # fmt: skip
-    for label, c in tails:
-        p50, p99, p999, fl = _tail(c, args.calls)
+    for label, tail_case in tails:
+        p50, p99, p999, fl = _tail(tail_case, args.calls)
         print(f"{label:<30}{args.calls:>8}{p50:>10.1f}{p99:>9.1f}{p999:>9.1f}{p99 / p50:>9.2f}"
               f"{fl:>11.2f}")  # fmt: skip
     if args.quick:

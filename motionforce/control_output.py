@@ -63,9 +63,23 @@ class ControlOutput:
     """
 
     __slots__ = (
-        "t", "tau_free", "_wrench_gain", "e", "e_dot", "integral", "integral_rate", "u",
-        "qdd_command", "wrench_desired", "wrench_desired_raw", "manifold", "tau_motion",
-        "limits", "saturation", "saturated", "clipped",
+        "_wrench_gain",
+        "clipped",
+        "e",
+        "e_dot",
+        "integral",
+        "integral_rate",
+        "limits",
+        "manifold",
+        "qdd_command",
+        "saturated",
+        "saturation",
+        "t",
+        "tau_free",
+        "tau_motion",
+        "u",
+        "wrench_desired",
+        "wrench_desired_raw",
     )  # fmt: skip
 
     def __init__(

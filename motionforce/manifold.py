@@ -200,8 +200,24 @@ class ManifoldState:
     """
 
     __slots__ = (
-        "t", "h", "G", "G_w", "h_t", "A", "gamma", "partition", "grad_g", "J_g", "gbar",
-        "accel_drift", "_J_E", "_J", "_Pi_m", "Pi_f", "conditioning", "repartitioned",
+        "A",
+        "G",
+        "G_w",
+        "J_g",
+        "Pi_f",
+        "_J",
+        "_J_E",
+        "_Pi_m",
+        "accel_drift",
+        "conditioning",
+        "gamma",
+        "gbar",
+        "grad_g",
+        "h",
+        "h_t",
+        "partition",
+        "repartitioned",
+        "t",
     )  # fmt: skip
 
     def __init__(

@@ -15,7 +15,7 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -550,8 +550,9 @@ def _lock(
 class RobotState:
     """Every Pinocchio term of one robot at one ``(q, v)``, computed once by :meth:`update`.
 
-    Attributes after ``update(q, v)`` (read-only arrays, overwritten by the next update;
-    copy what you keep; frames per :mod:`motionforce.conventions`):
+    Attributes after ``update(q, v)`` (read-only arrays; each update makes new ones, so an
+    array read before an update keeps that state's values; frames per
+    :mod:`motionforce.conventions`):
 
     * ``D`` (nv x nv): joint-space mass matrix (eqn 2.1), full symmetric, kg m^2.
     * ``H`` (nv): Coriolis, centrifugal and gravity torques, ``nonLinearEffects``.
@@ -600,30 +601,30 @@ class RobotState:
         """Compute all terms at configuration ``q`` (nq) and velocity ``v`` (nv).
 
         One call runs ``crba``, ``nonLinearEffects``, forward kinematics with zero
-        acceleration, the joint Jacobians and the end-effector frame terms.
+        acceleration, the joint Jacobians and the end-effector frame terms; each term is
+        computed once here and the getters only read.
 
         Raises:
             ShapeError: ``q`` or ``v`` of the wrong length.
             NonFiniteError: NaN or inf in ``q`` or ``v``.
         """
         model, data, fid = self._model, self._data, self._fid
-        q = as_vector(q, model.nq, "q", hint=self._hint_q)
-        v = as_vector(v, model.nv, "v", hint=self._hint_v)
+        qa = as_vector(q, model.nq, "q", hint=self._hint_q).copy()
+        va = as_vector(v, model.nv, "v", hint=self._hint_v).copy()
         # Pinocchio's bindings return fresh arrays (crba's D full and symmetric): they are
         # kept as they are, read-only, so a term read after the next update is still this
         # state's (no copy into shared buffers)
-        q, v = q.copy(), v.copy()
-        D = pin.crba(model, data, q)
-        H = pin.nonLinearEffects(model, data, q, v)
-        pin.forwardKinematics(model, data, q, v, self._zero_a)
+        D: FloatArray = cast(FloatArray, pin.crba(model, data, qa))
+        H: FloatArray = cast(FloatArray, pin.nonLinearEffects(model, data, qa, va))
+        pin.forwardKinematics(model, data, qa, va, self._zero_a)
         pin.computeJointJacobians(model, data)
         pin.updateFramePlacement(model, data, fid)
-        J6 = pin.getFrameJacobian(model, data, fid, _LWA)
+        J6: FloatArray = cast(FloatArray, pin.getFrameJacobian(model, data, fid, _LWA))
         if self._nv1:  # for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
             J6 = J6.reshape(6, 1)
-        drift6 = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        twist6 = J6.dot(v)
-        for arr in (q, v, D, H, J6, drift6, twist6):
+        drift6 = cast(FloatArray, pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector)
+        twist6: FloatArray = J6.dot(va)
+        for arr in (qa, va, D, H, J6, drift6, twist6):
             arr.flags.writeable = False
         sl = self._row_slice
         if sl is None:
@@ -635,9 +636,13 @@ class RobotState:
             J_E, drift, twist = J6, drift6, twist6
         else:
             J_E, drift, twist = J6[sl], drift6[sl], twist6[sl]
-        self._q, self._v, self._D, self._H, self._J6 = q, v, D, H, J6
+        self._q, self._v, self._D, self._H, self._J6 = qa, va, D, H, J6
         self._drift6, self._twist6, self._J_E, self._drift, self._twist = (
-            drift6, twist6, J_E, drift, twist
+            drift6,
+            twist6,
+            J_E,
+            drift,
+            twist,
         )
         self._placement = data.oMf[fid]  # a reference into data, refreshed by each update
         self._updated = True

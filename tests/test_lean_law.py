@@ -177,7 +177,9 @@ def _check_kind(
     robot: mf.Robot, constraint: Constraint, force: str, seed: int, n: int = N_STATES
 ) -> None:
     l = robot.nv - constraint.dim  # noqa: E741
-    gains = mf.Gains(kp=np.linspace(90.0, 60.0, l), kd=15.0, ki=np.linspace(1.0, 2.0, l), kf=KF)
+    gains = mf.Gains(
+        kp=np.linspace(90.0, 60.0, l).tolist(), kd=15.0, ki=np.linspace(1.0, 2.0, l).tolist(), kf=KF
+    )
     qD = pin.integrate(robot.model, robot.q_ref, np.full(robot.nv, 0.05))
     vD, aD = np.linspace(-0.2, 0.2, robot.nv), np.linspace(0.3, -0.1, robot.nv)
     motion = mf.JointFunction(lambda t: (qD, vD, aD), robot.nq, robot.nv)
