@@ -36,6 +36,7 @@ import argparse
 import math
 import time
 import timeit
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -269,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--calls", type=int, default=100_000, help="calls of the tail table")
     parser.add_argument("--quick", action="store_true", help="the Python-law and tail tables only")
     args = parser.parse_args(argv)
+    # the WrenchFunction rows push along a fixed axis on purpose (the projection's cost)
+    warnings.simplefilter("ignore", mf.ForceReferenceWarning)
     ur5 = mf.Robot.from_example("ur5", "tool0")
     panda = mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK)
     planar = _planar_case().robot

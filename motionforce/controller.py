@@ -134,7 +134,8 @@ class MotionForceController:
             torque limits. ``None`` (default): when available and
             applicable; ``False``: never; ``True``: required (raises if it cannot be used).
             Both steps give the same torque to round-off; the Python one handles every
-            step the compiled one declines (a re-partition, a singular partition).
+            step the compiled one declines (a re-partition, a singular partition), and
+            every step after a read of :attr:`last_output` (its record).
 
     Raises:
         GainError: gains of the wrong size.

@@ -1,0 +1,216 @@
+"""The records of the constraint manifold: :class:`Partition`, :class:`ManifoldState`, and
+the two rules that build them (:func:`choose_partition`, :func:`projectors_from_motion_jacobian`).
+
+:class:`~motionforce.manifold.ConstraintManifold` computes them (Section 3 of the paper;
+see :mod:`motionforce.manifold` for the equations); they are importable from there too.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validation import FloatArray
+from .errors import SingularPartitionError
+
+__all__ = ["ManifoldState", "Partition", "choose_partition", "projectors_from_motion_jacobian"]
+
+
+@dataclass(frozen=True)
+class Partition:
+    """Which velocity indices are independent (``q1``) and dependent (``q2``).
+
+    Attributes:
+        independent: indices into ``v`` of ``q1``, increasing, length ``l = nv - m``.
+        dependent: indices into ``v`` of ``q2``, increasing, length ``m``.
+    """
+
+    independent: tuple[int, ...]
+    dependent: tuple[int, ...]
+
+    @property
+    def l(self) -> int:  # noqa: E743 - the paper's name
+        return len(self.independent)
+
+    @property
+    def m(self) -> int:
+        return len(self.dependent)
+
+
+def choose_partition(A: FloatArray, scale: float | None = None) -> Partition:
+    """Pick the ``m`` dependent joints by column-pivoted QR (Businger-Golub) on ``A``.
+
+    At each of the ``m`` steps the column of largest norm, after removing its components
+    along the columns already chosen, becomes dependent: this maximises the volume spanned
+    by ``A2`` greedily, a standard rank-revealing choice.
+
+    Args:
+        A: ``dh/dq``, shape (m, nv).
+        scale: the size ``A`` has away from singularities (``|G|_F |J_E|_F``); a pivot
+            below ``1e-12 * scale`` counts as zero. Default ``|A|_F`` (then only an exactly
+            rank-deficient ``A`` is detected).
+
+    Raises:
+        SingularPartitionError: ``A`` does not have full row rank (the constraint gradients
+            are dependent or the arm cannot move along some constraint direction).
+    """
+    A = np.asarray(A, dtype=float)
+    m, n = A.shape
+    R = A.copy()
+    chosen: list[int] = []
+    if scale is None:
+        scale = float(np.linalg.norm(A))
+    scale = max(float(scale), np.finfo(float).tiny)
+    for _ in range(m):
+        norms = np.einsum("ij,ij->j", R, R)
+        norms[chosen] = -1.0
+        j = int(np.argmax(norms))
+        if norms[j] <= (1e-12 * scale) ** 2:
+            raise SingularPartitionError(
+                f"A = dh/dq (shape {A.shape}) has rank {len(chosen)} < m = {m}: no choice of "
+                f"{m} dependent joints makes A2 invertible (the smallest remaining pivot is "
+                f"{math.sqrt(max(float(norms[j]), 0.0)):.3g}, the size of A is {scale:.3g}). "
+                "Either the constraint rows are dependent (e.g. two rows for the same plane, or "
+                "parallel planes): remove the redundant rows; or the arm is at a singularity "
+                "along a constraint direction (e.g. stretched out): start from a bent "
+                "configuration or move the surface."
+            )
+        u = R[:, j] / np.sqrt(norms[j])
+        R -= np.outer(u, u @ R)
+        chosen.append(j)
+    dep = tuple(sorted(chosen))
+    ind = tuple(i for i in range(n) if i not in chosen)
+    return Partition(independent=ind, dependent=dep)
+
+
+def projectors_from_motion_jacobian(
+    J: FloatArray, rtol: float = 1e-9
+) -> tuple[FloatArray, FloatArray, int]:
+    """``Pi_m`` and ``Pi_f`` from the motion Jacobian ``J`` by a rank-revealing SVD.
+
+    ``Pi_m = U_r U_r'`` with ``r`` the number of singular values above ``rtol * s_max``;
+    where ``J'J`` is invertible this is exactly ``J (J'J)^-1 J'`` (eqn 3.8). For a
+    redundant arm (``J'J`` singular) it is still the orthogonal projector onto the range
+    of ``J``. ``Pi_f = I - Pi_m`` (eqn 3.9).
+
+    Returns:
+        ``(Pi_m, Pi_f, rank)``.
+    """
+    J = np.asarray(J, dtype=float)
+    k = J.shape[0]
+    if J.size == 0:
+        return np.zeros((k, k)), np.eye(k), 0
+    U, s, _ = np.linalg.svd(J, full_matrices=False)
+    r = int(np.sum(s > rtol * (s[0] if s.size else 0.0)))
+    Ur = U[:, :r]
+    Pm = Ur @ Ur.T
+    return Pm, np.eye(k) - Pm, r
+
+
+class ManifoldState:
+    """All manifold terms at one ``(q, v, t)`` (shapes: m equations, k workspace, l = nv - m).
+
+    A plain record (for speed in the control loop): treat it as read-only. ``J`` and
+    ``Pi_m``, which the control law itself does not need, are computed on first read.
+
+    Attributes:
+        t: time, s.
+        h: constraint value (m,), zero on the manifold.
+        G: ``dh/dchi`` (m, 6), ``LOCAL_WORLD_ALIGNED`` twist.
+        G_w: workspace columns of ``G`` (m, k): constraint wrenches are ``G_w' lambda``.
+        h_t: partial time derivative (m,).
+        A: ``dh/dq = G J_E`` (m, nv).
+        gamma: ``hddot - A qdd`` at the measured ``v`` (m,).
+        partition: the ``q1``/``q2`` split used.
+        grad_g: ``-A2^-1 A1`` (m, l).
+        J_g: ``[I; grad g]`` in the model's joint order (nv, l) (eqn 3.5).
+        gbar: ``[0; dg/dt]`` in the model's joint order (nv,) (eqn 3.7'').
+        accel_drift: ``Jdot_g qd1 + d gbar/dt`` (nv,): ``qdd = J_g qdd1 + accel_drift``.
+        J: ``J_E J_g`` (k, l) (eqn 3.6).
+        Pi_m: motion-subspace projector (k, k) (eqn 3.8).
+        Pi_f: force-subspace projector ``I - Pi_m`` (k, k) (eqn 3.9).
+        conditioning: ``|A|_F |A2^-1|_F`` (>= 1), large near a singular partition.
+        repartitioned: True if this evaluation changed the partition.
+    """
+
+    __slots__ = (
+        "A",
+        "G",
+        "G_w",
+        "J_g",
+        "Pi_f",
+        "_J",
+        "_J_E",
+        "_Pi_m",
+        "accel_drift",
+        "conditioning",
+        "gamma",
+        "gbar",
+        "grad_g",
+        "h",
+        "h_t",
+        "partition",
+        "repartitioned",
+        "t",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        t: float,
+        h: FloatArray,
+        G: FloatArray,
+        G_w: FloatArray,
+        h_t: FloatArray,
+        A: FloatArray,
+        gamma: FloatArray,
+        partition: Partition,
+        grad_g: FloatArray,
+        J_g: FloatArray,
+        gbar: FloatArray,
+        accel_drift: FloatArray,
+        J_E: FloatArray,
+        Pi_f: FloatArray,
+        conditioning: float,
+        repartitioned: bool,
+    ) -> None:
+        """``J_E`` (k, nv) is the workspace Jacobian the terms were computed with (not
+        modified afterwards: :class:`~motionforce.robot.RobotState` makes new arrays at each
+        update); ``J = J_E J_g`` and ``Pi_m = I - Pi_f`` are built from it on first read."""
+        self.t = t
+        self.h = h
+        self.G = G
+        self.G_w = G_w
+        self.h_t = h_t
+        self.A = A
+        self.gamma = gamma
+        self.partition = partition
+        self.grad_g = grad_g
+        self.J_g = J_g
+        self.gbar = gbar
+        self.accel_drift = accel_drift
+        self._J_E = J_E
+        self._J: FloatArray | None = None
+        self._Pi_m: FloatArray | None = None
+        self.Pi_f = Pi_f
+        self.conditioning = conditioning
+        self.repartitioned = repartitioned
+
+    @property
+    def J(self) -> FloatArray:
+        """``J_E J_g`` (k, l) (eqn 3.6)."""
+        if self._J is None:
+            self._J = self._J_E.dot(self.J_g)
+        return self._J
+
+    @property
+    def Pi_m(self) -> FloatArray:
+        """Motion-subspace projector ``I - Pi_f`` (k, k) (eqn 3.8)."""
+        if self._Pi_m is None:
+            self._Pi_m = np.eye(self.Pi_f.shape[0]) - self.Pi_f
+        return self._Pi_m
+
+    def q1(self, v_or_q_tangent: FloatArray) -> FloatArray:
+        """The ``q1`` components of a velocity-sized vector."""
+        return np.asarray(v_or_q_tangent)[list(self.partition.independent)]
