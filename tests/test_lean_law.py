@@ -273,3 +273,33 @@ def test_free_motion_is_computed_torque(panda: mf.Robot) -> None:
         expect = ref(t, q, v, (qD, vD, aD), Z)
         got = ctrl.compute(t, q, v)
         assert float(np.max(np.abs(got - expect))) <= 1e-10 * float(np.max(np.abs(expect)))
+
+
+def test_last_output_is_the_record_of_the_step(panda: mf.Robot) -> None:
+    """After a compiled step, the first read of ``last_output`` builds the record; from then
+    on ``compute()`` runs the Python law and ``last_output`` is that step's record (equal to
+    ``evaluate()`` at the same state), read without evaluating again."""
+    from motionforce._compiled import compiled_step_module
+
+    if compiled_step_module() is None:
+        pytest.skip("the compiled step is not built")
+    p = panda.state_at(panda.q_ref).position
+    plane = Plane(p, (0.0, 0.0, 1.0))
+    q0, _ = mf.ConstraintManifold(panda, plane).project(panda.q_ref, 0.0, np.full(panda.nv, 0.1))
+    make = lambda c: mf.MotionForceController(  # noqa: E731
+        panda, plane, mf.FixedJoint(q0, panda.nv), mf.ConstraintForce(10.0),
+        mf.Gains.from_poles([-10, -10, -10], kf=0.5), compiled=c,
+    )  # fmt: skip
+    fast, slow = make(None), make(False)
+    assert fast.uses_compiled_step
+    w = np.array([0.0, 0.0, -9.0, 0.1, 0.0, 0.0])
+    for i, (t, q, v, _, _) in enumerate(_states(panda, 7, 20)):
+        t = 0.01 * (i + 1)
+        tau_f, tau_s = fast.compute(t, q, v, w), slow.compute(t, q, v, w)
+        np.testing.assert_allclose(tau_f, tau_s, rtol=0, atol=1e-10)
+        out = fast.last_output
+        assert fast.last_output is out
+        ref = slow.evaluate(t, q, v, slow.integral_state)
+        np.testing.assert_allclose(out.tau_free, ref.tau_free, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(out.wrench_gain, ref.wrench_gain, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(out.manifold.J, ref.manifold.J, rtol=0, atol=1e-12)  # type: ignore[union-attr]
