@@ -625,13 +625,13 @@ class RobotState:
         drift6 = cast(FloatArray, pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector)
         twist6: FloatArray = J6.dot(va)
         for arr in (qa, va, D, H, J6, drift6, twist6):
-            arr.flags.writeable = False
+            arr.setflags(write=False)
         sl = self._row_slice
         if sl is None:
             rows = self._rows
             J_E, drift, twist = J6[rows], drift6[rows], twist6[rows]
             for arr in (J_E, drift, twist):
-                arr.flags.writeable = False
+                arr.setflags(write=False)
         elif sl.stop - sl.start == 6:
             J_E, drift, twist = J6, drift6, twist6
         else:
