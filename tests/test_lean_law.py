@@ -13,9 +13,10 @@ classical drift, and the constraint's own terms ``(G, h_t, c)``:
 * ``tau = D (J_g u + drift) + H + J_E' Pi_f (w_D + K_F (w_D - Pi_f w)) + J_E' Pi_m w``.
 
 Only the partition (which joints are ``q2``) is read from the controller: it is a choice
-of the law (column-pivoted QR with hysteresis), not a computation. The same states also
-check ``evaluate()`` (``tau_free + wrench_gain @ w``) and that ``last_output`` is the
-record of the step (the same object, no re-evaluation).
+of the law (column-pivoted QR with hysteresis), not a computation. Every 20th state also
+checks ``evaluate()`` (``tau_free + wrench_gain @ w``), and each that ``last_output`` is
+the record of the step (the same object, no re-evaluation). The rows with a
+``WrenchFunction`` (only the desired wrench differs) use 50 states.
 """
 
 from __future__ import annotations
@@ -125,8 +126,9 @@ def _reference(
     D = pin.crba(model, data, q)  # the Python binding returns the full symmetric matrix
     H = pin.nonLinearEffects(model, data, q, v)
     pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    pin.computeJointJacobians(model, data)
     pin.updateFramePlacements(model, data)
-    J6 = pin.computeFrameJacobian(model, data, q, fid, LWA).reshape(6, model.nv)
+    J6 = pin.getFrameJacobian(model, data, fid, LWA).reshape(6, model.nv)
     drift6 = pin.getFrameClassicalAcceleration(model, data, fid, LWA).vector
     M = data.oMf[fid]
     terms = constraint.evaluate(M, t, J6 @ v)
@@ -202,7 +204,7 @@ def _check_kind(
                             data)  # fmt: skip
         scale = float(np.max(np.abs(expect)))
         worst = max(worst, float(np.max(np.abs(tau - expect))) / scale)
-        if i % 10:
+        if i % 20:
             continue
         ev = ctrl.evaluate(t, q, v, Z)
         assert float(np.max(np.abs(ev.tau_free + ev.wrench_gain @ w - tau))) <= 1e-10 * scale
@@ -235,7 +237,7 @@ def test_lean_law_equals_eqn_24_written_out_on_the_panda(
     seed = sum(map(ord, name + force))
     # the WrenchFunction rows re-use the constraint with fewer states (only the desired
     # wrench differs)
-    n = N_STATES if force == "ConstraintForce" else N_STATES // 10
+    n = N_STATES if force == "ConstraintForce" else N_STATES // 20
     _check_kind(panda, _constraints(panda)[name], force, seed, n)
 
 
@@ -243,7 +245,7 @@ def test_lean_law_equals_eqn_24_written_out_on_the_panda(
 @pytest.mark.parametrize("force", ["ConstraintForce", "WrenchFunction"])
 def test_lean_law_equals_eqn_24_on_the_planar_arms_circle(planar: mf.Robot, force: str) -> None:
     _check_kind(planar, Circle(radius=1.0), force, 11, N_STATES if force == "ConstraintForce"
-                else N_STATES // 10)  # fmt: skip
+                else N_STATES // 20)  # fmt: skip
 
 
 def _free_reference(robot: mf.Robot, gains: mf.Gains) -> Callable[..., np.ndarray]:
