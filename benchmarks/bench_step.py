@@ -24,8 +24,9 @@ it. The tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over
 ``--calls`` calls (default 100k), compiled and Python.
 
 The machine is shared: every figure is the best of ``--repeat`` batches of ``--number``
-calls (the floor too), and the tail table is the distribution of single calls, which a
-busy machine stretches (read p99 / p50 with that in mind).
+calls (the floor too) in the thread's CPU time, and the tail table is the wall-clock
+distribution of single calls, which a busy machine stretches (read p99 / p50 with that in
+mind).
 
 Run: ``python benchmarks/bench_step.py [--repeat N] [--number N] [--calls N] [--quick]``.
 """
@@ -260,7 +261,10 @@ def _floor(robot: mf.Robot, q: np.ndarray, v: np.ndarray) -> Callable[[], None]:
 
 
 def _time(fn: Callable[[], object], repeat: int, number: int) -> float:
-    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+    """Best of ``repeat`` batches, us per call, in the thread's CPU time (a shared machine's
+    other processes do not count; they still slow the caches)."""
+    timer = time.thread_time
+    return min(timeit.repeat(fn, number=number, repeat=repeat, timer=timer)) / number * 1e6
 
 
 def main(argv: list[str] | None = None) -> int:
