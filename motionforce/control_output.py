@@ -44,7 +44,6 @@ class ControlOutput:
     Attributes:
         t: time, s.
         tau_free: torque for a zero measured wrench (nv,), N m / N.
-        wrench_gain: ``-J_E' Pi_f K_F Pi_f`` (nv, k).
         e: motion error ``q1D - q1`` (l,) (eqn 4.18).
         e_dot: ``q1D_d - qd1`` (l,).
         integral: ``int e`` used (l,).
@@ -122,7 +121,8 @@ class ControlOutput:
 
     @property
     def wrench_gain(self) -> FloatArray:
-        """``d tau / d omega_c`` (nv, k) (built on first read when the step deferred it)."""
+        """``d tau / d omega_c`` (nv, k): ``-J_E' Pi_f K_F Pi_f`` (plus ``J_E' Pi_m`` with the
+        measured friction compensation); built on first read when the step deferred it."""
         gain = self._wrench_gain
         if callable(gain):
             gain = gain()

@@ -112,8 +112,9 @@ def projectors_from_motion_jacobian(
 class ManifoldState:
     """All manifold terms at one ``(q, v, t)`` (shapes: m equations, k workspace, l = nv - m).
 
-    A plain record (for speed in the control loop): treat it as read-only. ``J`` and
-    ``Pi_m``, which the control law itself does not need, are computed on first read.
+    A plain record (for speed in the control loop): treat it as read-only. :attr:`J` and
+    :attr:`Pi_m` (properties, below), which the control law itself does not need, are
+    computed on first read.
 
     Attributes:
         t: time, s.
@@ -128,8 +129,6 @@ class ManifoldState:
         J_g: ``[I; grad g]`` in the model's joint order (nv, l) (eqn 3.5).
         gbar: ``[0; dg/dt]`` in the model's joint order (nv,) (eqn 3.7'').
         accel_drift: ``Jdot_g qd1 + d gbar/dt`` (nv,): ``qdd = J_g qdd1 + accel_drift``.
-        J: ``J_E J_g`` (k, l) (eqn 3.6).
-        Pi_m: motion-subspace projector (k, k) (eqn 3.8).
         Pi_f: force-subspace projector ``I - Pi_m`` (k, k) (eqn 3.9).
         conditioning: ``|A|_F |A2^-1|_F`` (>= 1), large near a singular partition.
         repartitioned: True if this evaluation changed the partition.
