@@ -16,7 +16,7 @@ re-solve with :meth:`torque`'s result (``saturated``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
 
 import numpy as np
 
@@ -27,18 +27,19 @@ from .saturation import motion_scale
 __all__ = ["ControlOutput"]
 
 
-@dataclass(slots=True)
 class ControlOutput:
     """One evaluation of the control law; the torque is affine in the measured wrench.
 
-    A plain record (not frozen, for speed in the control loop): treat it as read-only.
+    A plain record (for speed in the control loop): treat it as read-only. The controller
+    fills it with what its step computed; ``wrench_gain`` may be given as a function of no
+    arguments, which is called (once) on the first read, so a step that does not need the
+    matrix does not build it.
 
     ``tau = tau_free + wrench_gain @ omega_c`` for a measured wrench ``omega_c`` (k,).
 
     Attributes:
         t: time, s.
         tau_free: torque for a zero measured wrench (nv,), N m / N.
-        wrench_gain: ``-J_E' Pi_f K_F Pi_f`` (nv, k).
         e: motion error ``q1D - q1`` (l,) (eqn 4.18).
         e_dot: ``q1D_d - qd1`` (l,).
         integral: ``int e`` used (l,).
@@ -58,24 +59,86 @@ class ControlOutput:
             :mod:`motionforce.saturation`).
     """
 
-    t: float
-    tau_free: FloatArray
-    wrench_gain: FloatArray
-    e: FloatArray
-    e_dot: FloatArray
-    integral: FloatArray
-    integral_rate: FloatArray
-    u: FloatArray
-    qdd_command: FloatArray
-    wrench_desired: FloatArray
-    wrench_desired_raw: FloatArray
-    manifold: ManifoldState | None
-    tau_motion: FloatArray | None = None
-    limits: FloatArray | None = None
-    saturation: float = 1.0
-    saturated: bool = False
-    clipped: bool = False
-    velocity_scale: float = 1.0
+    __slots__ = (
+        "_wrench_gain",
+        "clipped",
+        "e",
+        "e_dot",
+        "integral",
+        "integral_rate",
+        "limits",
+        "manifold",
+        "qdd_command",
+        "saturated",
+        "saturation",
+        "t",
+        "tau_free",
+        "tau_motion",
+        "u",
+        "velocity_scale",
+        "wrench_desired",
+        "wrench_desired_raw",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        t: float,
+        tau_free: FloatArray,
+        wrench_gain: FloatArray | Callable[[], FloatArray],
+        e: FloatArray,
+        e_dot: FloatArray,
+        integral: FloatArray,
+        integral_rate: FloatArray,
+        u: FloatArray,
+        qdd_command: FloatArray,
+        wrench_desired: FloatArray,
+        wrench_desired_raw: FloatArray,
+        manifold: ManifoldState | None,
+        tau_motion: FloatArray | None = None,
+        limits: FloatArray | None = None,
+        saturation: float = 1.0,
+        saturated: bool = False,
+        clipped: bool = False,
+        velocity_scale: float = 1.0,
+    ) -> None:
+        self.t = t
+        self.tau_free = tau_free
+        self._wrench_gain = wrench_gain
+        self.e = e
+        self.e_dot = e_dot
+        self.integral = integral
+        self.integral_rate = integral_rate
+        self.u = u
+        self.qdd_command = qdd_command
+        self.wrench_desired = wrench_desired
+        self.wrench_desired_raw = wrench_desired_raw
+        self.manifold = manifold
+        self.tau_motion = tau_motion
+        self.limits = limits
+        self.saturation = saturation
+        self.saturated = saturated
+        self.clipped = clipped
+        self.velocity_scale = velocity_scale
+
+    @property
+    def wrench_gain(self) -> FloatArray:
+        """``d tau / d omega_c`` (nv, k): ``-J_E' Pi_f K_F Pi_f`` (plus ``J_E' Pi_m`` with the
+        measured friction compensation); built on first read when the step deferred it."""
+        gain = self._wrench_gain
+        if callable(gain):
+            gain = gain()
+            self._wrench_gain = gain
+        return gain
+
+    @wrench_gain.setter
+    def wrench_gain(self, value: FloatArray) -> None:
+        self._wrench_gain = value
+
+    def __repr__(self) -> str:
+        return (
+            f"ControlOutput(t={self.t!r}, tau_free={self.tau_free!r}, "
+            f"wrench_desired={self.wrench_desired!r}, saturated={self.saturated!r})"
+        )
 
     def torque(self, wrench: FloatArray) -> FloatArray:
         """``tau`` for the measured wrench ``omega_c`` (k,), with the saturation rule of the

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -50,6 +49,12 @@ from .errors import (
     PartitionError,
     SingularPartitionError,
 )
+from .partition import (
+    ManifoldState,
+    Partition,
+    choose_partition,
+    projectors_from_motion_jacobian,
+)
 from .robot import Robot, RobotState
 
 _T_HINT = "Pass the time in s as a float, e.g. 0.0."
@@ -65,144 +70,21 @@ __all__ = [
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-@dataclass(frozen=True)
-class Partition:
-    """Which velocity indices are independent (``q1``) and dependent (``q2``).
+def _shape_safe() -> tuple[type, ...]:
+    from .constraints import (
+        AxisAlignment,
+        Circle,
+        Cylinder,
+        FixedOrientation,
+        FlatFaceOnPlane,
+        Plane,
+        Sphere,
+    )
 
-    Attributes:
-        independent: indices into ``v`` of ``q1``, increasing, length ``l = nv - m``.
-        dependent: indices into ``v`` of ``q2``, increasing, length ``m``.
-    """
-
-    independent: tuple[int, ...]
-    dependent: tuple[int, ...]
-
-    @property
-    def l(self) -> int:  # noqa: E743 - the paper's name
-        return len(self.independent)
-
-    @property
-    def m(self) -> int:
-        return len(self.dependent)
+    return (AxisAlignment, Circle, Cylinder, FixedOrientation, FlatFaceOnPlane, Plane, Sphere)
 
 
-def choose_partition(A: FloatArray, scale: float | None = None) -> Partition:
-    """Pick the ``m`` dependent joints by column-pivoted QR (Businger-Golub) on ``A``.
-
-    At each of the ``m`` steps the column of largest norm, after removing its components
-    along the columns already chosen, becomes dependent: this maximises the volume spanned
-    by ``A2`` greedily, a standard rank-revealing choice.
-
-    Args:
-        A: ``dh/dq``, shape (m, nv).
-        scale: the size ``A`` has away from singularities (``|G|_F |J_E|_F``); a pivot
-            below ``1e-12 * scale`` counts as zero. Default ``|A|_F`` (then only an exactly
-            rank-deficient ``A`` is detected).
-
-    Raises:
-        SingularPartitionError: ``A`` does not have full row rank (the constraint gradients
-            are dependent or the arm cannot move along some constraint direction).
-    """
-    A = np.asarray(A, dtype=float)
-    m, n = A.shape
-    R = A.copy()
-    chosen: list[int] = []
-    if scale is None:
-        scale = float(np.linalg.norm(A))
-    scale = max(float(scale), np.finfo(float).tiny)
-    for _ in range(m):
-        norms = np.einsum("ij,ij->j", R, R)
-        norms[chosen] = -1.0
-        j = int(np.argmax(norms))
-        if norms[j] <= (1e-12 * scale) ** 2:
-            raise SingularPartitionError(
-                f"A = dh/dq (shape {A.shape}) has rank {len(chosen)} < m = {m}: no choice of "
-                f"{m} dependent joints makes A2 invertible (the smallest remaining pivot is "
-                f"{math.sqrt(max(float(norms[j]), 0.0)):.3g}, the size of A is {scale:.3g}). "
-                "Either the constraint rows are dependent (e.g. two rows for the same plane, or "
-                "parallel planes): remove the redundant rows; or the arm is at a singularity "
-                "along a constraint direction (e.g. stretched out): start from a bent "
-                "configuration or move the surface."
-            )
-        u = R[:, j] / np.sqrt(norms[j])
-        R -= np.outer(u, u @ R)
-        chosen.append(j)
-    dep = tuple(sorted(chosen))
-    ind = tuple(i for i in range(n) if i not in chosen)
-    return Partition(independent=ind, dependent=dep)
-
-
-def projectors_from_motion_jacobian(
-    J: FloatArray, rtol: float = 1e-9
-) -> tuple[FloatArray, FloatArray, int]:
-    """``Pi_m`` and ``Pi_f`` from the motion Jacobian ``J`` by a rank-revealing SVD.
-
-    ``Pi_m = U_r U_r'`` with ``r`` the number of singular values above ``rtol * s_max``;
-    where ``J'J`` is invertible this is exactly ``J (J'J)^-1 J'`` (eqn 3.8). For a
-    redundant arm (``J'J`` singular) it is still the orthogonal projector onto the range
-    of ``J``. ``Pi_f = I - Pi_m`` (eqn 3.9).
-
-    Returns:
-        ``(Pi_m, Pi_f, rank)``.
-    """
-    J = np.asarray(J, dtype=float)
-    k = J.shape[0]
-    if J.size == 0:
-        return np.zeros((k, k)), np.eye(k), 0
-    U, s, _ = np.linalg.svd(J, full_matrices=False)
-    r = int(np.sum(s > rtol * (s[0] if s.size else 0.0)))
-    Ur = U[:, :r]
-    Pm = Ur @ Ur.T
-    return Pm, np.eye(k) - Pm, r
-
-
-@dataclass(slots=True)
-class ManifoldState:
-    """All manifold terms at one ``(q, v, t)`` (shapes: m equations, k workspace, l = nv - m).
-
-    A plain record (not frozen, for speed in the control loop): treat it as read-only.
-
-    Attributes:
-        t: time, s.
-        h: constraint value (m,), zero on the manifold.
-        G: ``dh/dchi`` (m, 6), ``LOCAL_WORLD_ALIGNED`` twist.
-        G_w: workspace columns of ``G`` (m, k): constraint wrenches are ``G_w' lambda``.
-        h_t: partial time derivative (m,).
-        A: ``dh/dq = G J_E`` (m, nv).
-        gamma: ``hddot - A qdd`` at the measured ``v`` (m,).
-        partition: the ``q1``/``q2`` split used.
-        grad_g: ``-A2^-1 A1`` (m, l).
-        J_g: ``[I; grad g]`` in the model's joint order (nv, l) (eqn 3.5).
-        gbar: ``[0; dg/dt]`` in the model's joint order (nv,) (eqn 3.7'').
-        accel_drift: ``Jdot_g qd1 + d gbar/dt`` (nv,): ``qdd = J_g qdd1 + accel_drift``.
-        J: ``J_E J_g`` (k, l) (eqn 3.6).
-        Pi_m: motion-subspace projector (k, k) (eqn 3.8).
-        Pi_f: force-subspace projector ``I - Pi_m`` (k, k) (eqn 3.9).
-        conditioning: ``|A|_F |A2^-1|_F`` (>= 1), large near a singular partition.
-        repartitioned: True if this evaluation changed the partition.
-    """
-
-    t: float
-    h: FloatArray
-    G: FloatArray
-    G_w: FloatArray
-    h_t: FloatArray
-    A: FloatArray
-    gamma: FloatArray
-    partition: Partition
-    grad_g: FloatArray
-    J_g: FloatArray
-    gbar: FloatArray
-    accel_drift: FloatArray
-    J: FloatArray
-    Pi_m: FloatArray
-    Pi_f: FloatArray
-    conditioning: float
-    repartitioned: bool
-
-    def q1(self, v_or_q_tangent: FloatArray) -> FloatArray:
-        """The ``q1`` components of a velocity-sized vector."""
-        return np.asarray(v_or_q_tangent)[list(self.partition.independent)]
+_SHAPE_SAFE = _shape_safe()
 
 
 class ConstraintManifold:
@@ -310,6 +192,11 @@ class ConstraintManifold:
         self._arange_l = np.arange(nv - m)
         self._eye_k = np.eye(len(rows))
         self._eye_k.flags.writeable = False
+        self._zero_nv = np.zeros(nv)  # gbar of a stationary surface (shared, read-only)
+        self._zero_nv.flags.writeable = False
+        # the built-in surfaces return terms of the right shapes by construction (a
+        # structural fact): only other constraints get the shape test at each step
+        self._trusted_shapes = type(constraint) in _SHAPE_SAFE
 
     # ------------------------------------------------------------------ properties
     @property
@@ -533,23 +420,31 @@ class ConstraintManifold:
             ConstraintError: the constraint depends on coordinates outside the workspace.
         """
         placement = state.placement
-        terms = self._terms(placement, t, state.twist6)
-        G = terms.G
-        if self._off_rows.size and not self._workspace_checked:
-            self._check_workspace(G)  # structural (G's columns): checked on first use
-            self._workspace_checked = True
-        J6 = state.J6
-        A = G @ J6
-        gamma = G @ state.drift6 + terms.drift
-        if not all_finite(gamma):
-            raise NonFiniteError(
-                f"the constraint's acceleration drift gamma = {gamma.tolist()} is not finite at "
-                f"t = {t}, q = {np.round(state.q, 6).tolist()}: the end-effector's velocity "
-                f"terms overflow with v = {state.v.tolist()} (max |v| = "
-                f"{float(np.max(np.abs(state.v))):.3g}). No physical joint velocity is this "
-                "large: check the velocity measurement and its units (rad/s, m/s)."
+        twist6 = state.twist6
+        terms = self._constraint.evaluate(placement, t, twist6)
+        m = self._m
+        try:
+            G, h, h_t, c = terms.G, terms.h, terms.h_t, terms.drift
+            shapes_ok = self._trusted_shapes or (
+                G.shape == (m, 6) and h.shape == (m,) and h_t.shape == (m,) and c.shape == (m,)
             )
-        scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
+        except AttributeError:
+            shapes_ok = False
+        if not shapes_ok:
+            self._diagnose(terms, placement, t, twist6)
+        J6 = state.J6
+        # gamma = G nudot_drift + c is non-finite whenever G or c is: one test covers the
+        # constraint's terms and the drift; the full diagnosis runs only when it fails
+        gamma = G.dot(state.drift6) + c
+        if m == 1:
+            finite = math.isfinite(float(h[0]) + float(h_t[0]) + float(gamma[0]))
+        else:
+            finite = math.isfinite(sum(h.tolist()) + sum(h_t.tolist()) + sum(gamma.tolist()))
+        if not finite or not self._workspace_checked:
+            self._check_terms(terms, placement, t, twist6, G, gamma, state)
+        A = G.dot(J6)
+        J6f, Gf = J6.ravel(), G.ravel()
+        scale = math.sqrt(float(Gf.dot(Gf)) * float(J6f.dot(J6f)))
         repartitioned = False
         part = self._partition
         if part is None:
@@ -564,7 +459,7 @@ class ConstraintManifold:
                     repartitioned = True
         if cond == np.inf:
             singular = np.inf
-        elif self._m == 1:
+        elif m == 1:
             singular = scale * abs(float(A2inv[0, 0]))
         else:
             singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv)))
@@ -581,52 +476,73 @@ class ConstraintManifold:
         ind, dep = self._index_arrays(part)
         J_g = self._J_g_template(part).copy()
         nv = self._nv
-        gbar = np.zeros(nv)
         accel = np.zeros(nv)
-        if self._m == 1:  # scalar A2: no small matrix products
+        if m == 1:  # scalar A2: no small matrix products
             d0, inv = part.dependent[0], float(A2inv[0, 0])
             grad_g = A[:, ind] * (-inv)
             J_g[d0] = grad_g[0]
-            if not self._stationary:
-                gbar[d0] = -inv * float(terms.h_t[0])
+            if self._stationary:
+                gbar = self._zero_nv
+            else:
+                gbar = np.zeros(nv)
+                gbar[d0] = -inv * float(h_t[0])
             accel[d0] = -inv * float(gamma[0])
         else:
-            grad_g = -A2inv @ A[:, ind]
+            grad_g = -A2inv.dot(A[:, ind])
             J_g[dep] = grad_g
-            if not self._stationary:
-                gbar[dep] = -A2inv @ terms.h_t
-            accel[dep] = -A2inv @ gamma
-        J = state.J_E @ J_g
+            if self._stationary:
+                gbar = self._zero_nv
+            else:
+                gbar = np.zeros(nv)
+                gbar[dep] = -A2inv.dot(h_t)
+            accel[dep] = -A2inv.dot(gamma)
         G_w = G if self._G_cols is None else G[:, self._G_cols]
         # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
         # I - J (J'J)^-1 J' whenever J has rank k - m (see projectors_from_motion_jacobian).
-        if self._m == 1:
+        if m == 1:
             g0 = G_w[0]
-            Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0 @ g0)))
+            Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0.dot(g0))))
         else:
-            Pi_f = G_w.T @ np.linalg.solve(G_w @ G_w.T, G_w)
-        Pi_m = self._eye_k - Pi_f
+            Pi_f = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
         if commit:
             self._partition = part
         return ManifoldState(
-            t=t,
-            h=terms.h,
-            G=G,
-            G_w=G_w,
-            h_t=terms.h_t,
-            A=A,
-            gamma=gamma,
-            partition=part,
-            grad_g=grad_g,
-            J_g=J_g,
-            gbar=gbar,
-            accel_drift=accel,
-            J=J,
-            Pi_m=Pi_m,
-            Pi_f=Pi_f,
-            conditioning=cond,
-            repartitioned=repartitioned,
-        )
+            t, h, G, G_w, h_t, A, gamma, part, grad_g, J_g, gbar, accel, state.J_E, Pi_f, cond,
+            repartitioned,
+        )  # fmt: skip
+
+    def _check_terms(
+        self,
+        terms: Any,
+        placement: pin.SE3,
+        t: float,
+        twist6: FloatArray,
+        G: FloatArray,
+        gamma: FloatArray,
+        state: RobotState,
+    ) -> None:
+        """The checks of :meth:`evaluate` in full, in their order: finite terms (the
+        diagnosis names the bad one), the workspace columns of ``G`` (structural, once),
+        then a finite drift ``gamma``."""
+        if not (
+            all_finite(terms.h)
+            and all_finite(G)
+            and all_finite(terms.h_t)
+            and all_finite(terms.drift)
+        ):
+            self._diagnose(terms, placement, t, twist6)
+        if not self._workspace_checked:
+            if self._off_rows.size:
+                self._check_workspace(G)  # structural (G's columns): checked on first use
+            self._workspace_checked = True
+        if not all_finite(gamma):
+            raise NonFiniteError(
+                f"the constraint's acceleration drift gamma = {gamma.tolist()} is not finite at "
+                f"t = {t}, q = {np.round(state.q, 6).tolist()}: the end-effector's velocity "
+                f"terms overflow with v = {state.v.tolist()} (max |v| = "
+                f"{float(np.max(np.abs(state.v))):.3g}). No physical joint velocity is this "
+                "large: check the velocity measurement and its units (rad/s, m/s)."
+            )
 
     def _choose(self, A: FloatArray, scale: float, state: RobotState, t: float) -> Partition:
         """:func:`choose_partition`, its error completed with the configuration."""
