@@ -183,7 +183,14 @@ def _kinds(robot: mf.Robot) -> list[tuple[str, Constraint]]:
     ]
 
 
-def _kind_case(name: str, robot: mf.Robot, c: Constraint, force: str, compiled: bool) -> Case:
+def _kind_case(
+    name: str,
+    robot: mf.Robot,
+    c: Constraint,
+    force: str,
+    compiled: bool,
+    friction: str | None = "measured",
+) -> Case:
     q0, v0 = mf.ConstraintManifold(robot, c).project(_start(robot), 0.0, np.full(robot.nv, 0.1))
     f = [10.0 if u else 0.0 for u in c.unilateral]
     k = robot.workspace_dim
@@ -194,7 +201,7 @@ def _kind_case(name: str, robot: mf.Robot, c: Constraint, force: str, compiled: 
     )
     ctrl = mf.MotionForceController(
         robot, c, mf.FixedJoint(q0, robot.nv), ref,
-        mf.Gains.from_poles([-10, -10, -10], kf=0.5), compiled=compiled,
+        mf.Gains.from_poles([-10, -10, -10], kf=0.5), compiled=compiled, friction=friction,
     )  # fmt: skip
     w = np.zeros(k)
     w[2 if k == 6 else 1] = -10.0
@@ -273,7 +280,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--number", type=int, default=2000, help="calls per repeat")
     parser.add_argument("--calls", type=int, default=100_000, help="calls of the tail table")
     parser.add_argument("--quick", action="store_true", help="the Python-law and tail tables only")
+    parser.add_argument(
+        "--friction",
+        choices=("measured", "none"),
+        default="measured",
+        help="the Python-law rows' friction option: the default measured compensation, or None",
+    )
     args = parser.parse_args(argv)
+    friction = None if args.friction == "none" else "measured"
     # the WrenchFunction rows push along a fixed axis on purpose (the projection's cost)
     warnings.simplefilter("ignore", mf.ForceReferenceWarning)
     ur5 = mf.Robot.from_example("ur5", "tool0")
@@ -283,9 +297,9 @@ def main(argv: list[str] | None = None) -> int:
     for force in ("ConstraintForce", "WrenchFunction"):
         for robot in (panda, ur5):
             for name, surface in _kinds(robot):
-                law_cases.append((force, _kind_case(name, robot, surface, force, False)))
+                law_cases.append((force, _kind_case(name, robot, surface, force, False, friction)))
         law_cases.append((force, _kind_case("Circle (planar 2-DOF)", planar, Circle(radius=1.0),
-                                        force, False)))  # fmt: skip
+                                        force, False, friction)))  # fmt: skip
     _python_table(law_cases, args.repeat, args.number)
     sphere = dict(_kinds(panda))["Sphere"]
     tails = [

@@ -486,8 +486,10 @@ class MeasuredCompensation:
         if self._rate is None:
             return tau_free, gain
         A = ms.A
-        DiA = np.linalg.solve(state.D, A.T)
-        L = np.linalg.solve(A @ DiA, DiA.T @ JS)
+        m = A.shape[0]
+        # one solve: D^-1 [A' | J_E' S]; then L = (A D^-1 A')^-1 A D^-1 J_E' S (D symmetric)
+        X = A.dot(np.linalg.solve(state.D, np.hstack((A.T, JS))))
+        L = X[:, m:] / X[0, 0] if m == 1 else np.linalg.solve(X[:, :m], X[:, m:])
         a = self.alpha(t)
         self._L, self._alpha = L, a
         if a < 1.0:
