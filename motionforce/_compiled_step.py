@@ -71,12 +71,14 @@ class CompiledPlaneStep:
         force_integral: FloatArray,
         dependent: int,
         compensation: Any = None,
+        start: Any = None,
     ) -> CompiledResult | None:
         """The step at ``(t, q, v, wrench)`` with the motion sample ``ref``; None when it
         declines (time going back, a reference of the wrong shape, a non-finite value, a
         partition that must change). ``compensation``: the controller's
-        :class:`~motionforce.friction.MeasuredCompensation` (its filter state is read and,
-        after a successful step, advanced), or None."""
+        :class:`~motionforce.friction.MeasuredCompensation` (its filter state is advanced
+        after a successful step), or None; ``start``: its state ``(t, y)`` before the step
+        (the caller keeps it for ``last_output``)."""
         nq, nv = self._nq, self._nv
         if last is None:
             dt, rate_prev, ferr_prev = 0.0, self._zero_nv, self._zero_6
@@ -91,7 +93,7 @@ class CompiledPlaneStep:
         ferr, W = np.empty(6), np.empty(6)
         force = self._magnitude * self._force.scale(t)
         comp, y = compensation, self._y
-        y_prev = None if comp is None else comp.state[1]
+        y_prev = None if start is None else start[1]
         y[0] = y_prev[0] if y_prev is not None else 0.0
         d = self._step.step(
             q, v, ref.q, ref.v, ref.a, integral, force_integral,

@@ -738,7 +738,7 @@ class MotionForceController:
         fs = comp.state if comp is not None else None  # the state the step starts from
         res = fast.run(  # type: ignore[union-attr]
             t, q, v, wrench, self._motion.sample(t), self._last, self._integral,
-            self._force_integral, dep, comp,
+            self._force_integral, dep, comp, fs,
         )  # fmt: skip
         if res is None:
             return None

@@ -110,10 +110,6 @@ class MujocoLog(SimulationLog):
         return self.contact_loss_steps > 0
 
 
-def _sigma(value: Any, k: int) -> FloatArray:
-    return as_noise_std(value, k, "wrench_noise", error=PlantOptionError)
-
-
 def _multiple(value: float, unit: float, name: str, unit_name: str) -> int:
     n = round(value / unit)
     if value < 0 or abs(n * unit - value) > 1e-9 * max(1.0, value / unit) * unit:
@@ -208,7 +204,9 @@ class MujocoPlant:
         )
         self._robot = robot
         self._constraint = constraint
-        self._sigma = _sigma(wrench_noise, robot.workspace_dim)
+        self._sigma = as_noise_std(
+            wrench_noise, robot.workspace_dim, "wrench_noise", error=PlantOptionError
+        )
         self._seed = int(noise_seed)
         self._delay = float(sensor_delay)
         self._latency_steps = _multiple(float(latency), float(timestep), "latency", "timesteps")
