@@ -23,6 +23,8 @@
 #include <eigenpy/eigenpy.hpp>
 #include <boost/python.hpp>
 
+#include "constraints.hpp"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -191,6 +193,25 @@ static PlaneStep * make_step(bp::object pymodel, int frame_id, const Eigen::Vect
                        contact_point, filtered);
 }
 
+// A compiled constraint on its own (its terms at one placement), for the tests that hold it
+// together with the Python constraint; G is written row-major into a flat (m * 6) buffer.
+struct CompiledConstraint
+{
+  std::unique_ptr<mf::Constraint> c;
+  explicit CompiledConstraint(const VectorXd & program) : c(mf::parse_program(program)) {}
+  int dim() const { return c->m; }
+  bool stationary() const { return c->stationary; }
+  bool terms(const Eigen::Matrix3d & R, const Eigen::Vector3d & p, double t, const Vec6 & nu,
+             Out h, Out G, Out h_t, Out drift) const
+  {
+    const int m = c->m;
+    if (h.size() != m || G.size() != 6 * m || h_t.size() != m || drift.size() != m)
+      throw std::invalid_argument("wrong output sizes");
+    Eigen::Map<mf::GMat> Gm(G.data(), m, 6);
+    return c->terms(R, p, t, nu, h, Gm, h_t, drift);
+  }
+};
+
 BOOST_PYTHON_MODULE(_cstep)
 {
   eigenpy::enableEigenPy();
@@ -199,4 +220,9 @@ BOOST_PYTHON_MODULE(_cstep)
   bp::class_<PlaneStep, boost::noncopyable>("PlaneStep", bp::no_init)
     .def("__init__", bp::make_constructor(&make_step))
     .def("step", &PlaneStep::step);
+  bp::class_<CompiledConstraint, boost::noncopyable>("CompiledConstraint",
+                                                     bp::init<VectorXd>())
+    .add_property("dim", &CompiledConstraint::dim)
+    .add_property("stationary", &CompiledConstraint::stationary)
+    .def("terms", &CompiledConstraint::terms);
 }
