@@ -33,6 +33,7 @@ def _extensions() -> list[Extension]:
         Extension(
             "motionforce._cstep",
             ["motionforce/_ext/cstep.cpp"],
+            depends=["motionforce/_ext/kernel.hpp", "motionforce/_ext/constraints.hpp"],
             include_dirs=[str(include), str(eigen), numpy.get_include()],
             library_dirs=[str(prefix / "lib")],
             libraries=["pinocchio_default", "eigenpy", f"boost_python{py}"],
@@ -46,7 +47,6 @@ def _extensions() -> list[Extension]:
                 ("BOOST_MPL_LIMIT_VECTOR_SIZE", "30"),
                 ("BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", None),
                 ("BOOST_FUSION_INVOKE_MAX_ARITY", "12"),
-                ("BOOST_PYTHON_MAX_ARITY", "24"),  # PlaneStep.step takes 21 arguments
                 ("MOTIONFORCE_PIN_VERSION", f'"{pinocchio.__version__}"'),
             ],
             extra_compile_args=["-std=c++17", "-O3", "-g0", "-fvisibility=hidden", "-w"],

@@ -1,50 +1,176 @@
-"""The controller's glue to the compiled Plane step (internal; see :mod:`motionforce._compiled`).
+"""The controller's glue to the compiled kernel (internal; see :mod:`motionforce._compiled`).
 
-:class:`CompiledPlaneStep` holds the C++ step of one controller and runs it on plain
-inputs; :meth:`MotionForceController.compute` keeps its own state (integrals, partition,
-the previous call) and falls back to the Python law whenever the step declines.
+:class:`CompiledKernel` holds the C++ :class:`Kernel` of one controller (``_ext/kernel.hpp``)
+and the one float64 buffer it works in: the callbacks' inputs and outputs, the controller's
+state while the kernel runs (integrals, the previous call, the friction filter, the
+partition) and every output of a step. It runs the step on plain inputs, builds the
+:class:`~motionforce.control_output.ControlOutput` of a step from the buffer (a copy, so a
+record stays valid after the next step), and hands the state to and from the Python law,
+which runs every step the kernel declines (and raises the package's errors).
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from ._controller_checks import compiled_step_refusal
-from ._validation import FloatArray
+from ._validation import FloatArray, as_vector
+from .control_output import ControlOutput
 from .errors import InvalidReferenceError
+from .partition import ManifoldState, Partition
 
-__all__ = ["CompiledPlaneStep", "CompiledResult", "make_compiled_step"]
+__all__ = ["CompiledKernel", "make_compiled_step"]
 
-
-class CompiledResult(NamedTuple):
-    """One compiled step: the torque, the integral rates and the new integral states."""
-
-    tau: FloatArray
-    rate: FloatArray
-    force_error: FloatArray
-    integral: FloatArray
-    force_integral: FloatArray
-    dependent: int
+_ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK = 0, 1, 2
 
 
-class CompiledPlaneStep:
-    """The compiled law of one controller on a :class:`~motionforce.constraints.Plane`
-    with a :class:`~motionforce.references.ConstraintForce` (scalar ``K_F``)."""
+class CompiledKernel:
+    """The compiled law of one controller, its buffer and the views on it.
 
-    def __init__(self, step: Any, force: Any, nq: int, nv: int) -> None:
-        self._step = step
-        self._force = force
-        self._magnitude = float(force.magnitudes[0])
+    Args:
+        kernel: the ``_cstep.Kernel``.
+        constraint: the controller's constraint (called back when ``python_constraint``).
+        force: the controller's force reference (called back unless it is a
+            ``ConstraintForce`` or ``ZeroForce``).
+        python_constraint: the kernel has no compiled program for the constraint.
+        trusted_force: the force reference is one of the package's (no output check).
+        limits: the controller's effort limits (nv,) or None.
+    """
+
+    def __init__(
+        self,
+        kernel: Any,
+        constraint: Any,
+        force: Any,
+        *,
+        nq: int,
+        nv: int,
+        python_constraint: bool,
+        force_kind: int,
+        trusted_force: bool,
+        limits: FloatArray | None,
+    ) -> None:
+        self._kernel = kernel
+        self._buf = np.zeros(kernel.size())
+        kernel.attach(self._buf)
+        self._layout = [(str(n), int(o), int(r), int(c)) for n, o, r, c in kernel.layout()]
+        self.views: dict[str, FloatArray] = {}
+        for name, off, r, c in self._layout:
+            self.views[name] = self._view(self._buf, off, r, c)
+        v = self.views
         self._nq, self._nv = nq, nv
-        self._zero_nv, self._zero_6 = np.zeros(nv), np.zeros(6)
-        self._y = np.zeros(1)  # the filter state of the measured friction (one plane row)
+        self._k = v["w_raw"].size
+        self._m = v["h"].size
+        self._limits = limits
+        v["dep"][:] = -1.0
+        self._constraint, self._force = constraint, force
+        self._trusted_force = trusted_force
+        kernel.set_callbacks(
+            self._terms_callback if python_constraint else None,
+            self._force_callback if force_kind == _FORCE_CALLBACK else None,
+        )
+        self.check_projection = force_kind == _FORCE_CALLBACK
+        self.owns_state = False  # True while the state section is the controller's state
+        self.partition: Partition | None = None  # the partition the kernel last used
 
-    def accepts(self, t: Any, q: Any, v: Any, wrench: Any) -> bool:
-        """True for plain inputs: a finite float ``t`` and float64 arrays of the right shapes
-        (anything else goes to the Python law, which reports what is wrong)."""
+    @staticmethod
+    def _view(buf: FloatArray, off: int, r: int, c: int) -> FloatArray:
+        x = buf[off : off + r * c]
+        return x if c == 1 else x.reshape(r, c)
+
+    # ------------------------------------------------------------------ callbacks
+    def _placement(self) -> pin.SE3:
+        v = self.views
+        return pin.SE3(v["R"].copy(), v["p"].copy())
+
+    def _terms_callback(self, t: float) -> None:
+        """The Python constraint's terms into the buffer (a wrong shape raises, and the
+        kernel declines: the Python law then diagnoses it)."""
+        v = self.views
+        m = self._m
+        terms = self._constraint.evaluate(self._placement(), t, v["nu"].copy())
+        h, G, h_t, c = terms.h, terms.G, terms.h_t, terms.drift
+        if np.shape(h) != (m,) or np.shape(G) != (m, 6) or np.shape(h_t) != (m,):
+            raise ValueError("constraint terms of the wrong shape")
+        if np.shape(c) != (m,):
+            raise ValueError("constraint drift of the wrong shape")
+        v["h"][:] = h
+        v["G"][:] = G
+        v["h_t"][:] = h_t
+        v["drift"][:] = c
+
+    def _force_callback(self, t: float) -> None:
+        """The force reference's wrench into the buffer."""
+        v = self.views
+        w = self._force.wrench(self._placement(), t, v["G_w"].copy())
+        if not self._trusted_force:
+            w = as_vector(w, self._k, "wrench", error=InvalidReferenceError)
+        v["w_raw"][:] = w
+
+    # ------------------------------------------------------------------ state
+    def push_state(
+        self,
+        integral: FloatArray,
+        force_integral: FloatArray,
+        last: tuple[float, FloatArray, FloatArray, bool] | None,
+        friction: Any,
+    ) -> None:
+        """Make the controller's state (Python) the kernel's (``friction``: the measured
+        compensation's ``(t, y)`` or None)."""
+        v = self.views
+        v["Z"][:] = integral
+        v["W"][:] = force_integral
+        if last is None:
+            v["has_last"][0] = 0.0
+        else:
+            t_prev, rate, ferr, saturated = last
+            v["t_prev"][0], v["has_last"][0], v["sat_prev"][0] = t_prev, 1.0, float(saturated)
+            v["rate"][:] = rate
+            v["ferr"][:] = ferr
+        tf, y = friction if friction is not None else (0.0, None)
+        v["tf"][0] = tf
+        v["has_y"][0] = 0.0 if y is None else 1.0
+        if y is not None:
+            v["y"][:] = y
+        self.owns_state = True
+
+    def pull_state(
+        self,
+    ) -> tuple[FloatArray, FloatArray, tuple[float, FloatArray, FloatArray, bool] | None, Any]:
+        """The kernel's state for the Python law: ``(Z, W, last, (t, y))`` (copies)."""
+        v = self.views
+        last = None
+        if v["has_last"][0]:
+            last = (
+                float(v["t_prev"][0]), v["rate"].copy(), v["ferr"].copy(), bool(v["sat_prev"][0])
+            )  # fmt: skip
+        y = v["y"].copy() if v["has_y"][0] else None
+        self.owns_state = False
+        return v["Z"].copy(), v["W"].copy(), last, (float(v["tf"][0]), y)
+
+    def sync_partition(self, part: Partition | None) -> None:
+        """Give the kernel the manifold's partition (None: it chooses one)."""
+        self.views["dep"][:] = -1.0 if part is None else part.dependent
+        self.partition = part
+
+    def used_partition(self) -> Partition:
+        """The partition of the last successful step (built when it changed)."""
+        dep = tuple(int(x) for x in self.views["dep"])
+        part = self.partition
+        if part is None or part.dependent != dep:
+            part = Partition(tuple(i for i in range(self._nv) if i not in dep), dep)
+            self.partition = part
+        return part
+
+    # ------------------------------------------------------------------ the step
+    @staticmethod
+    def accepts(t: Any, q: Any, v: Any, wrench: Any, nq: int, nv: int, k: int) -> bool:
+        """True for plain inputs: a finite float ``t`` and float64 arrays of the right
+        shapes (anything else goes to the Python law, which reports what is wrong)."""
         return (
             type(t) is float
             and math.isfinite(t)
@@ -54,57 +180,40 @@ class CompiledPlaneStep:
             and q.dtype == np.float64
             and v.dtype == np.float64
             and wrench.dtype == np.float64
-            and q.shape == (self._nq,)
-            and v.shape == (self._nv,)
-            and wrench.shape == (6,)
+            and q.shape == (nq,)
+            and v.shape == (nv,)
+            and wrench.shape == (k,)
         )
 
-    def run(
-        self,
-        t: float,
-        q: FloatArray,
-        v: FloatArray,
-        wrench: FloatArray,
-        ref: Any,
-        last: tuple[float, FloatArray, FloatArray, bool] | None,
-        integral: FloatArray,
-        force_integral: FloatArray,
-        dependent: int,
-        compensation: Any = None,
-        start: Any = None,
-    ) -> CompiledResult | None:
-        """The step at ``(t, q, v, wrench)`` with the motion sample ``ref``; None when it
-        declines (time going back, a reference of the wrong shape, a non-finite value, a
-        partition that must change). ``compensation``: the controller's
-        :class:`~motionforce.friction.MeasuredCompensation` (its filter state is advanced
-        after a successful step), or None; ``start``: its state ``(t, y)`` before the step
-        (the caller keeps it for ``last_output``)."""
-        nq, nv = self._nq, self._nv
-        if last is None:
-            dt, rate_prev, ferr_prev = 0.0, self._zero_nv, self._zero_6
-        else:
-            t_prev, rate_prev, ferr_prev, _ = last
-            dt = t - t_prev
-            if not dt >= 0.0:
-                return None
-        if ref.q.shape != (nq,) or ref.v.shape != (nv,) or ref.a.shape != (nv,):
-            return None
-        tau, rate, Z = np.empty(nv), np.empty(nv), np.empty(nv)
-        ferr, W = np.empty(6), np.empty(6)
-        force = self._magnitude * self._force.scale(t)
-        comp, y = compensation, self._y
-        y_prev = None if start is None else start[1]
-        y[0] = y_prev[0] if y_prev is not None else 0.0
-        d = self._step.step(
-            q, v, ref.q, ref.v, ref.a, integral, force_integral,
-            rate_prev, ferr_prev, dt, wrench, force, dependent, tau, rate, ferr, Z, W,
-            comp.alpha(t) if comp is not None else 1.0, y,
+    def step(self, t: float, q: Any, v: Any, w: Any, ref: Any, mode: int) -> int:
+        """The kernel's step (mode 0: compute, 1: evaluate); < 0: it declined."""
+        code: int = self._kernel.step(t, q, v, w, ref.q, ref.v, ref.a, mode)
+        return code
+
+    def leak(self) -> bool:
+        """The desired wrench of the last step had a motion-subspace part (the Python law's
+        :func:`~motionforce._controller_checks.warn_projection` test)."""
+        v = self.views
+        d = v["w_raw"] - v["w_des"]
+        return math.sqrt(float(d @ d)) > 1e-6 * max(1.0, float(np.linalg.norm(v["w_raw"])))
+
+    def record(self, t: float, velocity_scale: float = 1.0) -> ControlOutput:
+        """The :class:`ControlOutput` of the last step, from a copy of the buffer."""
+        buf = self._buf.copy()
+        x = {name: self._view(buf, off, r, c) for name, off, r, c in self._layout}
+        part = self.used_partition()
+        ms = ManifoldState(
+            t, x["h"], x["G"], x["G_w"], x["h_t"], x["A"], x["gamma"], part, x["grad_g"],
+            x["J_g"], x["gbar"], x["accel"], x["J_E"], x["Pi_f"], float(x["cond"][0]),
+            bool(x["repartitioned"][0]),
         )  # fmt: skip
-        if d < 0:
-            return None
-        if comp is not None and comp.filtered:
-            comp.state = (t, y.copy())
-        return CompiledResult(tau, rate, ferr, Z, W, int(d))
+        sat = x["sat"]
+        return ControlOutput(
+            t, x["tau_free"], x["gain"], x["e"], x["e_dot"], x["z"], x["rate_out"], x["u"],
+            x["qdd"], x["w_des"], x["w_raw"], ms,
+            None if self._limits is None else x["tau_motion"], self._limits,
+            float(sat[0]), bool(sat[1]), bool(sat[2]), velocity_scale,
+        )  # fmt: skip
 
 
 def make_compiled_step(
@@ -114,51 +223,76 @@ def make_compiled_step(
     force: Any,
     manifold: Any,
     gains: Any,
-    kf_scalar: float | None,
     *,
-    has_kfi: bool,
-    has_limits: bool,
+    kf: FloatArray,
+    kfi: FloatArray,
+    kf_scalar: bool,
+    limits: FloatArray | None,
+    governed: bool,
     other_friction: bool,
+    surface_terms: bool,
     measured: Any,
-) -> CompiledPlaneStep | None:
-    """The compiled step of a controller, or None (``compiled``: the controller's option;
+    trusted_force: bool,
+) -> CompiledKernel | None:
+    """The compiled kernel of a controller, or None (``compiled``: the controller's option;
     ``True`` raises :class:`InvalidReferenceError` with the reason when it cannot be used;
     ``measured``: the controller's :class:`~motionforce.friction.MeasuredCompensation` or
     None)."""
     from ._compiled import compiled_step_module
-    from .constraints.plane import Plane
-    from .references import ConstraintForce
+    from ._compiled_constraints import encode
+    from .references import ConstraintForce, ZeroForce
 
     if compiled is False:
         return None
     module = compiled_step_module()
     why = compiled_step_refusal(
-        module is not None, constraint, force, robot.workspace_dim, robot.nq, robot.nv,
-        kf_scalar is not None and not has_kfi, has_limits, other_friction,
-    )  # fmt: skip
-    if (
-        why is not None
-        or module is None
-        or manifold is None
-        or kf_scalar is None
-        or not isinstance(constraint, Plane)
-        or not isinstance(force, ConstraintForce)
-    ):
+        module is not None, constraint, governed, other_friction, surface_terms
+    )
+    if why is not None or module is None or manifold is None:
         if compiled:
             raise InvalidReferenceError(f"compiled=True but {why}.")
         return None
+    program = encode(constraint)
     l = manifold.l  # noqa: E741
-    kp, kd, ki = (np.broadcast_to(x, (l,)).astype(float) for x in (gains.kp, gains.kd, gains.ki))
-    step = module.PlaneStep(
+    if type(force) is ConstraintForce:
+        kind, mags, ramp = _CONSTRAINT_FORCE, force.magnitudes, force.ramp_time
+    elif type(force) is ZeroForce:
+        kind, mags, ramp = _ZERO_FORCE, np.zeros(1), 0.0
+    else:
+        kind, mags, ramp = _FORCE_CALLBACK, np.zeros(1), 0.0
+    mode, r_local, fc = (0, np.zeros(3), None) if measured is None else measured.kernel_options()
+    opts = {
+        "frame": int(robot.ee_frame_id),
+        "m": int(manifold.m),
+        "k": int(robot.workspace_dim),
+        "rows": np.asarray(robot.workspace_rows, dtype=float),
+        "kp": np.broadcast_to(gains.kp, (l,)).astype(float),
+        "kd": np.broadcast_to(gains.kd, (l,)).astype(float),
+        "ki": np.broadcast_to(gains.ki, (l,)).astype(float),
+        "kf_scalar": bool(kf_scalar),
+        "kf": np.asarray(kf, dtype=float),
+        "kfi": np.asarray(kfi, dtype=float),
+        "kfi_limit": float(gains.kfi_limit),
+        "rep_thr": float(manifold.repartition_threshold),
+        "sing_thr": float(manifold.singular_threshold),
+        "auto_rep": bool(manifold.auto_repartition),
+        "force": kind,
+        "magnitudes": np.asarray(mags, dtype=float),
+        "ramp": float(ramp),
+        "fric": int(mode),
+        "r_local": np.asarray(r_local, dtype=float),
+        "fric_rate": -1.0 if fc is None else 2.0 * math.pi * float(fc),
+        "limits": np.zeros(0) if limits is None else np.asarray(limits, dtype=float),
+    }
+    kernel = module.Kernel(
         robot.model,
-        robot.ee_frame_id,
-        constraint.normal,
-        kp,
-        kd,
-        ki,
-        float(kf_scalar),
-        manifold.repartition_threshold,
-        manifold.singular_threshold,
-        *(measured.compiled_options() if measured is not None else (0, np.zeros(3), False)),
+        opts,
+        np.zeros(0) if program is None else program,
+        int(manifold.m),
+        bool(constraint.is_stationary),
     )
-    return CompiledPlaneStep(step, force, robot.nq, robot.nv)
+    return CompiledKernel(
+        kernel, constraint, force, nq=robot.nq, nv=robot.nv,
+        python_constraint=program is None, force_kind=kind, trusted_force=trusted_force,
+        limits=limits,
+    )  # fmt: skip

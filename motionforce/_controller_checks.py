@@ -257,34 +257,24 @@ def checked_sample(motion: MotionReference, robot: Robot, ref: Any, t: float) ->
 def compiled_step_refusal(
     built: bool,
     constraint: Constraint | None,
-    force: ForceReference,
-    k: int,
-    nq: int,
-    nv: int,
-    scalar_kf_no_integral: bool,
-    torque_limits: bool,
+    governed: bool,
     other_friction: bool,
+    surface_terms: bool,
 ) -> str | None:
-    """Why the compiled step cannot run this controller, or None when it can."""
-    from .constraints.plane import Plane
-
+    """Why the compiled kernel cannot run this controller, or None when it can."""
     if not built:
         return "motionforce._cstep is not built for this pinocchio (or MOTIONFORCE_NO_COMPILED)"
-    if not isinstance(constraint, Plane) or type(constraint) is not Plane:
-        return "the compiled step covers a Plane constraint only"
-    if k != 6 or nq != nv:
-        return "the compiled step needs the 6-D workspace and nq == nv"
-    if not isinstance(force, ConstraintForce) or force.magnitudes.size != 1:
-        return "the compiled step needs a ConstraintForce force reference"
-    if not scalar_kf_no_integral:
-        return "the compiled step needs a scalar K_F and no force integral"
-    if torque_limits:
-        return "the compiled step does not implement torque or velocity limits"
+    if constraint is None:
+        return "the compiled kernel needs a constraint (free motion runs the Python law)"
+    if governed:
+        return "the compiled kernel does not implement the velocity governor (velocity_limits)"
     if other_friction:
         return (
-            "the compiled step implements the measured friction compensation (any "
+            "the compiled kernel implements the measured friction compensation (any "
             "MeasuredFriction) or None only, not a model-based feed-forward"
         )
+    if not surface_terms:
+        return "the compiled kernel keeps the moving-surface terms (surface_motion_terms=True)"
     return None
 
 

@@ -71,7 +71,6 @@ from .friction import (
     FrictionEstimator,
     MeasuredCompensation,
     MeasuredFriction,
-    compensation_state,
     friction_feedforward,
     update_estimator,
 )
@@ -238,8 +237,10 @@ class MotionForceController:
         self._force_integral = np.zeros(self._k)
         self._last: tuple[float, FloatArray, FloatArray, bool] | None = None
         self._last_output: ControlOutput | None = None
-        self._pending: tuple[float, FloatArray, FloatArray, FloatArray, FloatArray, Any] | None
-        self._pending = None  # a compiled step's inputs (and friction state) for last_output
+        # the compiled kernel's last compute() has not been recorded / the state not updated
+        self._kernel_record: float | None = None
+        self._state_stale = False
+        self._zero_k = np.zeros(self._k)
         self._warned_projection = False
         self._nq = robot.nq
         # the package's references validate their own outputs; others are checked each step
@@ -248,13 +249,13 @@ class MotionForceController:
         self._hint_q = f"The robot {robot.name!r} has nq={robot.nq}."
         self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
         self._fast = make_compiled_step(
-            compiled, robot, constraint, self._force, self._manifold, gains, self._kf_scalar,
-            has_kfi=self._has_kfi, has_limits=self._limits is not None or govern is not None,
-            measured=self._measured,
+            compiled, robot, constraint, self._force, self._manifold, gains,
+            kf=self._kf, kfi=self._kfi, kf_scalar=self._kf_scalar is not None,
+            limits=self._limits, governed=govern is not None,
             other_friction=self._model_friction is not None,
+            surface_terms=self._surface_terms, measured=self._measured,
+            trusted_force=self._trusted_force,
         )  # fmt: skip
-        # a caller that reads last_output gets the Python law's own record of each step
-        self._record_steps = False
         # the lean law (no deferred terms) applies without friction models and limits
         self._direct = (
             self._limits is None and self._model_friction is None and self._measured is None
@@ -315,7 +316,14 @@ class MotionForceController:
 
     @property
     def state(self) -> RobotState:
-        """The robot state of the last evaluation (read-only use)."""
+        """The robot state of the last evaluation (read-only use).
+
+        After a step of the compiled kernel (which computes the same Pinocchio terms in
+        C++), the first read updates it at that step's ``(q, v)``."""
+        if self._state_stale:
+            v = self._fast.views  # type: ignore[union-attr]
+            self._state.update(v["q_in"], v["v_in"])
+            self._state_stale = False
         return self._state
 
     @property
@@ -327,24 +335,27 @@ class MotionForceController:
     def last_output(self) -> ControlOutput:
         """The :class:`ControlOutput` of the last successful :meth:`compute` call.
 
-        A read of what the step computed. The compiled step does not build the record: the
-        first read after a compiled step evaluates it (the Python law, same inputs; then
-        :attr:`state` is up to date too), and from then on :meth:`compute` runs the Python
-        law, whose record is the output (a caller that reads the record at every step pays
-        for one law per step, not two).
+        A read of what the step computed: after a step of the compiled kernel, the first
+        read copies the kernel's outputs into the record (nothing is re-evaluated).
 
         Raises:
             InvalidReferenceError: before the first :meth:`compute` (or after :meth:`reset`).
         """
-        if self._last_output is None and self._pending is not None:
-            t, q, v, Z, W, fs = self._pending
-            with compensation_state(self._measured, fs):  # the state the step started from
-                self._last_output = self._evaluate(t, q, v, Z, W)
-            self._pending = None
-            self._record_steps = True
+        if self._last_output is None and self._kernel_record is not None:
+            self._last_output = self._fast.record(self._kernel_record)  # type: ignore[union-attr]
+            self._kernel_record = None
         if self._last_output is None:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
         return self._last_output
+
+    def _take_state(self) -> None:
+        """Make the kernel's state (integrals, previous call, friction filter) the Python
+        law's again, before a step the kernel does not take."""
+        fast = self._fast
+        if fast is not None and fast.owns_state:
+            self._integral, self._force_integral, self._last, fs = fast.pull_state()
+            if self._measured is not None:
+                self._measured.state = fs
 
     @property
     def integral_state(self) -> FloatArray:
@@ -352,20 +363,26 @@ class MotionForceController:
 
         Kept in joint space so that a re-partition keeps it continuous.
         """
+        self._take_state()
         return self._integral.copy()
 
     @integral_state.setter
     def integral_state(self, value: npt.ArrayLike) -> None:
-        self._integral = as_vector(value, self._nv, "integral_state").copy()
+        value = as_vector(value, self._nv, "integral_state").copy()
+        self._take_state()
+        self._integral = value
 
     @property
     def force_integral_state(self) -> FloatArray:
         """Integral of the projected force error (k,), used when ``kfi > 0``."""
+        self._take_state()
         return self._force_integral.copy()
 
     @force_integral_state.setter
     def force_integral_state(self, value: npt.ArrayLike) -> None:
-        self._force_integral = as_vector(value, self._k, "force_integral_state").copy()
+        value = as_vector(value, self._k, "force_integral_state").copy()
+        self._take_state()
+        self._force_integral = value
 
     def reset(self) -> None:
         """Zero the integrals, forget the previous call's time and the filter state."""
@@ -373,7 +390,9 @@ class MotionForceController:
         self._force_integral[:] = 0.0
         self._last = None
         self._last_output = None
-        self._pending = None
+        self._kernel_record = None
+        if self._fast is not None:
+            self._fast.owns_state = False
         if self._filter is not None:
             self._filter.reset()
         if self._estimator is not None:
@@ -440,7 +459,7 @@ class MotionForceController:
         if q is not None:
             q_at = as_vector(q, self._nq, "q", hint=self._hint_q)
         elif self._last is not None:
-            q_at = self._state.q.copy()
+            q_at = self.state.q.copy()
         else:
             q_at = np.array(self._robot.q_ref, dtype=float)
         st = self._aux_state.update(q_at, np.zeros(self._nv))
@@ -474,12 +493,19 @@ class MotionForceController:
             SingularPartitionError: the partition became singular.
         """
         t = as_real(t, "t", hint=_T_HINT)
+        if integral is None or force_integral is None:
+            self._take_state()
         Z = self._integral if integral is None else as_vector(integral, self._nv, "integral")
         Wi = (
             self._force_integral
             if force_integral is None
             else as_vector(force_integral, self._k, "force_integral")
         )
+        if self._fast is not None:
+            fast_out = self._evaluate_compiled(t, q, v, Z, Wi)
+            if fast_out is not None:
+                return fast_out
+        self._take_state()
         out = self._evaluate(t, q, v, Z, Wi)
         if not (all_finite(out.tau_free) and all_finite(out.wrench_gain)):
             raise_non_finite(self._state, out.tau_free, t, out)
@@ -655,10 +681,11 @@ class MotionForceController:
                 finite inputs so large that the torque overflows.
             SingularPartitionError: the configuration is at a singular partition.
         """
-        if self._fast is not None and self._filter is None and not self._record_steps:
+        if self._fast is not None:
             tau_fast = self._compute_compiled(t, q, v, wrench)
             if tau_fast is not None:
                 return tau_fast
+            self._take_state()
         t = as_real(t, "t", hint=_T_HINT)
         if wrench is None:
             if self._manifold is not None:
@@ -714,7 +741,7 @@ class MotionForceController:
             self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
         self._last = (t, out.integral_rate, ferr, out.saturated)
-        self._last_output, self._pending = out, None
+        self._last_output, self._kernel_record = out, None
         if self._estimator is not None:
             if out.manifold is not None:
                 update_estimator(
@@ -724,28 +751,77 @@ class MotionForceController:
             self._measured.commit(t, w)
         return tau
 
-    def _compute_compiled(self, t: float, q: Any, v: Any, wrench: Any) -> FloatArray | None:
-        """The compiled step (all state updates included); None when it declines (see
-        :class:`~motionforce._compiled_step.CompiledPlaneStep`): :meth:`compute` then runs
-        the Python law, which reports errors."""
+    def _sample(self, t: float) -> Any:
+        ref = self._motion.sample(t)
+        if not (
+            self._trusted_motion
+            and ref.q.shape == (self._nq,)
+            and ref.v.shape == (self._nv,)
+            and ref.a.shape == (self._nv,)
+        ):
+            ref = checked_sample(self._motion, self._robot, ref, t)
+        return ref
+
+    def _prepare_kernel(self) -> Any:
+        """The kernel with the controller's state and partition (handed over if needed)."""
         fast = self._fast
-        if not (self._trusted_motion and fast.accepts(t, q, v, wrench)):  # type: ignore[union-attr]
-            return None
+        if not fast.owns_state:  # type: ignore[union-attr]
+            fs = self._measured.state if self._measured is not None else None
+            fast.push_state(self._integral, self._force_integral, self._last, fs)  # type: ignore[union-attr]
+        part = self._manifold.partition  # type: ignore[union-attr]
+        if part is not fast.partition:  # type: ignore[union-attr]
+            fast.sync_partition(part)  # type: ignore[union-attr]
+        return fast
+
+    def _kernel_done(self, fast: Any, code: int, t: float) -> None:
+        """After a successful kernel step: keep its partition, warn of a projected wrench."""
         man = self._manifold
-        part = man.partition  # type: ignore[union-attr]
-        dep = part.dependent[0] if part is not None else -1
-        comp = self._measured
-        fs = comp.state if comp is not None else None  # the state the step starts from
-        res = fast.run(  # type: ignore[union-attr]
-            t, q, v, wrench, self._motion.sample(t), self._last, self._integral,
-            self._force_integral, dep, comp, fs,
-        )  # fmt: skip
-        if res is None:
+        if code == 1 or man.partition is not fast.partition:  # type: ignore[union-attr]
+            man.set_partition(fast.used_partition())  # type: ignore[union-attr]
+        self._state_stale = True
+        if fast.check_projection and not self._warned_projection and fast.leak():
+            v = fast.views
+            self._warn_projection(v["w_raw"].copy(), v["w_des"].copy(), t)
+
+    def _compute_compiled(self, t: Any, q: Any, v: Any, wrench: Any) -> FloatArray | None:
+        """The compiled kernel's step (all state updates included); None when it declines:
+        :meth:`compute` then runs the Python law, which reports errors."""
+        if not self._fast.accepts(t, q, v, wrench, self._nq, self._nv, self._k):  # type: ignore[union-attr]
             return None
-        if part is None or part.dependent[0] != res.dependent:
-            man.set_partition([res.dependent])  # type: ignore[union-attr]
-        self._integral, self._force_integral = res.integral, res.force_integral
-        self._last = (t, res.rate, res.force_error, False)
-        self._last_output = None
-        self._pending = (t, q.copy(), v.copy(), res.integral, res.force_integral, fs)
-        return res.tau
+        ref = self._sample(t)
+        fast = self._prepare_kernel()
+        filt = self._filter
+        if filt is not None:
+            saved = filt.state
+            w = filt.update(wrench)
+        else:
+            w = wrench
+        code = fast.step(t, q, v, w, ref, 0)
+        if code < 0:
+            if filt is not None:
+                filt.state = saved
+            return None
+        self._kernel_done(fast, code, t)
+        self._last_output, self._kernel_record = None, t
+        tau: FloatArray = fast.views["tau"].copy()
+        return tau
+
+    def _evaluate_compiled(
+        self, t: float, q: Any, v: Any, Z: FloatArray, W: FloatArray
+    ) -> ControlOutput | None:
+        """:meth:`evaluate` by the compiled kernel (None when it declines)."""
+        fast = self._fast
+        if not fast.accepts(t, q, v, self._zero_k, self._nq, self._nv, self._k):  # type: ignore[union-attr]
+            return None
+        if self._kernel_record is not None:  # keep the last compute()'s record first
+            self.last_output  # noqa: B018
+        ref = self._sample(t)
+        fast = self._prepare_kernel()
+        fast.views["Z_in"][:] = Z
+        fast.views["W_in"][:] = W
+        code = fast.step(t, q, v, self._zero_k, ref, 1)
+        if code < 0:
+            return None
+        self._kernel_done(fast, code, t)
+        out: ControlOutput = fast.record(t)
+        return out

@@ -507,10 +507,10 @@ class MeasuredCompensation:
         self._y = lam if self._y is None else self._y + self._alpha * (lam - self._y)
         self._t = float(t)
 
-    def compiled_options(self) -> tuple[int, FloatArray, bool]:
-        """``(mode, contact point (3,), filtered)`` for the compiled plane step: mode 1 is
-        ``"all"``, 2 ``"contact"``."""
-        return (2 if self._contact else 1), self._r.copy(), self.filtered
+    def kernel_options(self) -> tuple[int, FloatArray, float | None]:
+        """``(mode, contact point (3,), force_cutoff)`` for the compiled kernel: mode 1 is
+        ``"all"``, 2 ``"contact"``; ``force_cutoff`` None: not low-passed."""
+        return (2 if self._contact else 1), self._r.copy(), self.options.force_cutoff
 
 
 @contextmanager

@@ -217,6 +217,11 @@ class ConstraintForce(ForceReference):
     def magnitudes(self) -> FloatArray:
         return self._f.copy()
 
+    @property
+    def ramp_time(self) -> float:
+        """The duration of the quintic ramp, s (0: none)."""
+        return self._ramp
+
     def scale(self, t: float) -> float:
         """Ramp factor in [0, 1] at time ``t`` (quintic ``10 s^3 - 15 s^4 + 6 s^5``)."""
         if self._ramp <= 0.0 or t >= self._ramp:

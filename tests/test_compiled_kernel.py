@@ -1,0 +1,284 @@
+"""The compiled kernel (``motionforce._compiled_step``, ``_ext/kernel.hpp``) against the
+Python law (``compiled=False``), the reference implementation.
+
+The Python law is itself held to eqn 4.24 re-derived from Pinocchio in test_lean_law.py
+(and to closed forms and ``pinocchio.rnea`` in test_controller.py); here, for every
+built-in constraint kind (and the Python constraints the kernel calls back), both force
+references, vector ``K_F``, the force integral, the wrench filter, the friction
+compensations and torque limits, two controllers run the same seeded random states
+``(t, q, v, omega_c)`` (off the manifold: the law is defined everywhere) and must agree to
+1e-10 relative on every output: the torque, every field of ``last_output`` and of its
+``ManifoldState``, the integral states, and ``evaluate()``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import motionforce as mf
+from motionforce._compiled import compiled_step_module
+from motionforce.constraints import (
+    AxisAlignment,
+    Circle,
+    Constraint,
+    Cylinder,
+    FixedOrientation,
+    FlatFaceOnPlane,
+    FunctionConstraint,
+    Moving,
+    Oscillation,
+    Plane,
+    Rotation,
+    Sphere,
+    Stack,
+)
+from motionforce.errors import MotionForceError
+from motionforce.filters import LowPassWrenchFilter
+from motionforce.friction import MeasuredFriction
+
+if compiled_step_module() is None:
+    pytest.skip("motionforce._cstep is not built here", allow_module_level=True)
+
+LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
+RTOL = 1e-10
+FIELDS = (
+    "tau_free", "wrench_gain", "e", "e_dot", "integral", "integral_rate", "u", "qdd_command",
+    "wrench_desired", "wrench_desired_raw", "tau_motion", "saturation", "saturated", "clipped",
+)  # fmt: skip
+MANIFOLD = (
+    "h", "G", "G_w", "h_t", "A", "gamma", "grad_g", "J_g", "gbar", "accel_drift", "Pi_f",
+    "conditioning", "repartitioned", "J", "Pi_m",
+)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def panda() -> mf.Robot:
+    return mf.Robot.from_example("panda", "panda_hand", locked_joints=LOCK)
+
+
+def _planar(continuous: bool) -> mf.Robot:
+    path = str(mf.__path__[0]) + "/data/planar_2dof.urdf"
+    text = open(path).read()
+    if continuous:  # nq = 4, nv = 2 (each joint is (cos, sin))
+        text = text.replace('type="revolute"', 'type="continuous"')
+    return mf.Robot.from_urdf(text, "ee", workspace="xy", gravity=(0, -9.81, 0))
+
+
+def _close(a: Any, b: Any, what: str) -> None:
+    if b is None or isinstance(b, (bool, np.bool_)):
+        assert a == b, what
+        return
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, what
+    scale = max(1.0, float(np.max(np.abs(b)))) if b.size else 1.0
+    err = float(np.max(np.abs(a - b))) if b.size else 0.0
+    assert err <= RTOL * scale, f"{what}: {err:.3g} > {RTOL} x {scale:.3g}"
+
+
+def _same_output(a: mf.ControlOutput, b: mf.ControlOutput) -> None:
+    for name in FIELDS:
+        _close(getattr(a, name), getattr(b, name), name)
+    ma, mb = a.manifold, b.manifold
+    assert ma is not None and mb is not None
+    assert ma.partition == mb.partition
+    for name in MANIFOLD:
+        _close(getattr(ma, name), getattr(mb, name), "manifold." + name)
+
+
+def _pair(
+    robot: mf.Robot, constraint: Constraint, force: Any, **options: Any
+) -> tuple[mf.MotionForceController, mf.MotionForceController]:
+    l = robot.nv - constraint.dim  # noqa: E741
+    gains = options.pop(
+        "gains",
+        mf.Gains(kp=np.linspace(90.0, 60.0, l).tolist(), kd=15.0, ki=2.0, kf=0.5),
+    )
+    qD = pin.integrate(robot.model, robot.q_ref, np.full(robot.nv, 0.05))
+    vD, aD = np.linspace(-0.2, 0.2, robot.nv), np.linspace(0.3, -0.1, robot.nv)
+
+    def motion(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return pin.integrate(robot.model, qD, 0.1 * np.sin(t) * vD), vD * np.cos(t), aD
+
+    def make(compiled: bool) -> mf.MotionForceController:
+        filt = options.get("wrench_filter")
+        opts = dict(options)
+        if filt is not None:  # a filter of its own per controller
+            opts["wrench_filter"] = LowPassWrenchFilter(filt.alpha)
+        return mf.MotionForceController(
+            robot, constraint, mf.JointFunction(motion, robot.nq, robot.nv), force, gains,
+            compiled=compiled, **opts,
+        )  # fmt: skip
+
+    fast, slow = make(True), make(False)
+    assert fast.uses_compiled_step and not slow.uses_compiled_step
+    return fast, slow
+
+
+def _run(
+    robot: mf.Robot,
+    constraint: Constraint,
+    force: Any,
+    n: int,
+    seed: int,
+    spread: float = 0.15,
+    **options: Any,
+) -> int:
+    """``n`` random steps on both controllers; returns how many succeeded (both must raise
+    the same error where one raises)."""
+    fast, slow = _pair(robot, constraint, force, **options)
+    rng = np.random.default_rng(seed)
+    t, ok = 0.0, 0
+    for i in range(n):
+        t += float(rng.uniform(1e-4, 3e-3))
+        q = pin.integrate(robot.model, robot.q_ref, spread * rng.standard_normal(robot.nv))
+        v = rng.standard_normal(robot.nv)
+        w = 5.0 * rng.standard_normal(robot.workspace_dim)
+        try:
+            tau_slow = slow.compute(t, q, v, w)
+        except MotionForceError as exc:
+            with pytest.raises(type(exc)):
+                fast.compute(t, q, v, w)
+            continue
+        tau_fast = fast.compute(t, q, v, w)
+        _close(tau_fast, tau_slow, f"tau at step {i}")
+        _same_output(fast.last_output, slow.last_output)
+        if i % 10 == 0:
+            _close(fast.integral_state, slow.integral_state, "integral_state")
+            _close(fast.force_integral_state, slow.force_integral_state, "force_integral")
+            Z = 0.01 * rng.standard_normal(robot.nv)
+            _same_output(fast.evaluate(t, q, v, Z), slow.evaluate(t, q, v, Z))
+        ok += 1
+    return ok
+
+
+def _kinds(robot: mf.Robot) -> dict[str, Constraint]:
+    M = robot.state_at(robot.q_ref).placement
+    p, R = M.translation.copy(), M.rotation.copy()
+    n = R[:, 2]
+    plane = Plane(p, (0.0, 0.0, 1.0))
+    c = p - np.array([0.0, 0.0, 0.2])
+
+    def h_fn(pl: pin.SE3, t: float) -> np.ndarray:
+        x = pl.translation
+        return np.array([x[2] - p[2] - 0.05 * np.sin(3.0 * x[0]) - 0.01 * t])
+
+    return {
+        "Plane": plane,
+        "Sphere": Sphere(p - 0.3 * n, 0.3),
+        "Sphere inside": Sphere(p - 0.3 * n, 0.6, side="inside"),
+        "Cylinder": Cylinder(p - np.array([0.0, 0.25, 0.0]), (1.0, 0.0, 0.0), 0.25),
+        "Circle": Circle(c[:2] if False else c, 0.2),
+        "AxisAlignment": AxisAlignment((0.0, 0.0, 1.0), n),
+        "FixedOrientation": FixedOrientation(R),
+        "FlatFaceOnPlane": FlatFaceOnPlane(p, -n),
+        "Stack": Stack(Plane(p, (0.0, 0.0, 1.0)), Plane(p, (0.0, 1.0, 0.0))),
+        "Moving(Oscillation)": Moving(plane, Oscillation((0.0, 0.0, 1.0), 0.02, 3.0)),
+        "Moving(Rotation)": Moving(Sphere(p - 0.3 * n, 0.3), Rotation((0, 0, 1), p, 0.5)),
+        "FunctionConstraint": FunctionConstraint(h_fn, 1),
+    }
+
+
+KINDS = [
+    "Plane", "Sphere", "Sphere inside", "Cylinder", "Circle", "AxisAlignment",
+    "FixedOrientation", "FlatFaceOnPlane", "Stack", "Moving(Oscillation)", "Moving(Rotation)",
+    "FunctionConstraint",
+]  # fmt: skip
+
+
+def _magnitudes(c: Constraint) -> list[float]:
+    return [10.0 if u else 0.0 for u in c.unilateral]
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_every_constraint_kind_agrees_on_1000_states(panda: mf.Robot, kind: str) -> None:
+    c = _kinds(panda)[kind]
+    n = 300 if kind == "FunctionConstraint" else 1000
+    ok = _run(panda, c, mf.ConstraintForce(_magnitudes(c), ramp_time=0.5), n, seed=11)
+    assert ok >= 0.9 * n
+
+
+def _wrench_fn(M: pin.SE3, t: float) -> np.ndarray:
+    return np.array([0.0, 0.0, -8.0 - M.translation[2], 0.1 * t, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("kind", ["Plane", "Sphere", "FlatFaceOnPlane", "Moving(Rotation)"])
+def test_a_wrench_function_agrees(panda: mf.Robot, kind: str) -> None:
+    c = _kinds(panda)[kind]
+    with pytest.warns(mf.errors.ForceReferenceWarning):
+        _run(panda, c, mf.WrenchFunction(_wrench_fn), 200, seed=12)
+
+
+OPTIONS: dict[str, dict[str, Any]] = {
+    "no force": {"force": None},
+    "vector K_F and a force integral": {
+        "gains": None,  # built per constraint below
+    },
+    "wrench filter": {"wrench_filter": LowPassWrenchFilter(0.4)},
+    "no friction compensation": {"friction": None},
+    "friction all, unfiltered": {"friction": MeasuredFriction("all", force_cutoff=None)},
+    "friction contact point": {
+        "friction": MeasuredFriction(contact_point=(0.01, -0.02, 0.05), force_cutoff=3.0)
+    },
+    "torque limits": {"torque_limits": np.full(7, 12.0)},
+}
+
+
+@pytest.mark.parametrize("kind", ["Plane", "FlatFaceOnPlane"])
+@pytest.mark.parametrize("option", list(OPTIONS))
+def test_every_option_agrees(panda: mf.Robot, kind: str, option: str) -> None:
+    c = _kinds(panda)[kind]
+    opts = dict(OPTIONS[option])
+    force = opts.pop("force", mf.ConstraintForce(_magnitudes(c)))
+    if "gains" in opts:
+        l = panda.nv - c.dim  # noqa: E741
+        opts["gains"] = mf.Gains(
+            kp=80.0, kd=np.linspace(10.0, 20.0, l).tolist(), ki=1.0,
+            kf=[0.3, 0.4, 0.5, 0.2, 0.1, 0.6], kfi=[20.0, 10.0, 30.0, 5.0, 5.0, 5.0],
+            kfi_limit=2.0,
+        )  # fmt: skip
+    ok = _run(panda, c, force, 300, seed=13, **opts)
+    assert ok >= 270
+
+
+@pytest.mark.parametrize("continuous", [False, True])
+def test_the_planar_workspace_and_continuous_joints_agree(continuous: bool) -> None:
+    robot = _planar(continuous)
+    p = robot.state_at(robot.q_ref).position
+    line = Plane(np.array([p[0], p[1], 0.0]), (0.0, 1.0, 0.0))
+    ok = _run(robot, line, mf.ConstraintForce(5.0), 1000, seed=14, spread=0.3)
+    assert ok >= 900
+
+
+def test_last_output_is_a_read(panda: mf.Robot) -> None:
+    """Reading the record does not re-run the law: the record is the same object on the
+    second read, and a later evaluate() does not change it."""
+    c = _kinds(panda)["Sphere"]
+    fast, _ = _pair(panda, c, mf.ConstraintForce(10.0))
+    q, v, w = panda.q_ref, np.full(panda.nv, 0.1), np.zeros(6)
+    fast.compute(0.0, q, v, w)
+    rec = fast.last_output
+    tau_free = rec.tau_free.copy()
+    fast.evaluate(0.0, q, 2.0 * v)
+    assert fast.last_output is rec
+    np.testing.assert_array_equal(rec.tau_free, tau_free)
+
+
+def test_a_step_after_the_python_law_continues_its_state(panda: mf.Robot) -> None:
+    """A declined step (here: time given as an int) runs the Python law; the next kernel
+    step starts from the state that law left (integrals, friction filter)."""
+    c = _kinds(panda)["Plane"]
+    fast, slow = _pair(panda, c, mf.ConstraintForce(10.0))
+    rng = np.random.default_rng(5)
+    steps: list[Callable[[float], Any]] = []
+    for i in range(30):
+        q = pin.integrate(panda.model, panda.q_ref, 0.1 * rng.standard_normal(panda.nv))
+        v, w = rng.standard_normal(panda.nv), rng.standard_normal(6)
+        t: Any = i if i % 3 == 0 else float(i) + 0.5  # an int goes to the Python law
+        _close(fast.compute(t, q, v, w), slow.compute(t, q, v, w), f"step {i}")
+    del steps
+    _close(fast.integral_state, slow.integral_state, "integral_state")
