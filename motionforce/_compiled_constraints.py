@@ -4,8 +4,17 @@
 float64 "program" that ``motionforce/_ext/constraints.hpp`` parses (prefix order:
 ``[code, n_params, params..., children...]``), or returns None for a constraint the kernel
 does not know (a user subclass, a :class:`~motionforce.constraints.FunctionConstraint`, a
-:class:`~motionforce.constraints.Moving` on one of those): the kernel then calls the
-Python constraint back for its terms. The codes mirror ``mf::Code`` in the header.
+:class:`~motionforce.constraints.SymbolicConstraint`, a
+:class:`~motionforce.constraints.Moving` on one of those or on a
+:class:`~motionforce.constraints.FunctionMotion`): the kernel then calls the Python
+constraint back for its terms. The codes and the order of the params mirror ``mf::Code``
+and ``mf::MotionCode`` in the header, which documents them.
+
+Only the exact built-in classes are encoded (``type(c) is Sphere``), so a user subclass
+that overrides a method is never replaced by the built-in law; a
+:class:`~motionforce.constraints.Stack` is encoded when its class is the package's
+(``Stack`` itself or e.g. :class:`~motionforce.constraints.FlatFaceOnPlane`, whose rows
+are those of its parts).
 """
 
 from __future__ import annotations
@@ -19,6 +28,7 @@ from ._validation import FloatArray
 __all__ = ["encode"]
 
 PLANE, SPHERE, CYLINDER, CIRCLE, AXIS_ALIGNMENT, FIXED_ORIENTATION, STACK, MOVING = range(1, 9)
+OSCILLATION, ROTATION = 1, 2
 
 
 def _node(code: int, params: Any) -> list[float]:
@@ -26,13 +36,54 @@ def _node(code: int, params: Any) -> list[float]:
     return [float(code), float(len(p)), *p]
 
 
+def _motion(motion: Any) -> list[float] | None:
+    """``[motion code, motion params...]`` of a built-in motion, or None."""
+    from .constraints import Oscillation, Rotation
+
+    kind = type(motion)
+    if kind is Oscillation:
+        return [
+            float(OSCILLATION),
+            *motion.direction,
+            motion.amplitude,
+            motion.angular_frequency,
+            motion.phase,
+        ]
+    if kind is Rotation:
+        return [float(ROTATION), *motion.axis, *motion.point, motion.rate]
+    return None
+
+
 def _encode(c: Any) -> list[float] | None:
-    from .constraints import Plane, Stack
+    from .constraints import (
+        AxisAlignment,
+        Circle,
+        Cylinder,
+        FixedOrientation,
+        Moving,
+        Plane,
+        Sphere,
+        Stack,
+    )
 
     kind = type(c)
     if kind is Plane:
         n = c.normal
         return _node(PLANE, [float(n @ c.point), *n])
+    if kind is Sphere:
+        sign = 1.0 if c.side == "outside" else -1.0
+        return _node(SPHERE, [*c.center, c.radius, sign])
+    if kind is Cylinder:
+        sign = 1.0 if c.side == "outside" else -1.0
+        return _node(CYLINDER, [*c.point, *c.axis, c.radius, sign])
+    if kind is Circle:
+        sign = 1.0 if c.side == "inside" else -1.0
+        return _node(CIRCLE, [*c.center, c.radius, sign, *c.axes])
+    if kind is AxisAlignment:
+        t1, t2 = c.basis
+        return _node(AXIS_ALIGNMENT, [*c.tool_axis, *t1, *t2])
+    if kind is FixedOrientation:
+        return _node(FIXED_ORIENTATION, c.rotation)  # row-major
     if isinstance(c, Stack) and kind.__module__.startswith("motionforce."):
         out = _node(STACK, [len(c.constraints)])
         for child in c.constraints:
@@ -41,6 +92,12 @@ def _encode(c: Any) -> list[float] | None:
                 return None
             out += sub
         return out
+    if kind is Moving:
+        motion = _motion(c.motion)
+        inner = _encode(c.constraint)
+        if motion is None or inner is None:
+            return None
+        return _node(MOVING, motion) + inner
     return None
 
 

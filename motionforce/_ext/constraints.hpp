@@ -9,15 +9,17 @@
 // A constraint reaches C++ as a "program": a flat float64 vector in prefix order, written
 // by motionforce._compiled_constraints.encode() from the Python object:
 //   [code, n_params, params..., (children for Stack / Moving)]
-// See parse() for the codes. A terms() call returns false where the Python constraint would
-// raise (e.g. the end-effector at a sphere's centre): the caller then runs the Python law,
-// which raises the package's error with its message.
+// See enum Code for the codes and their parameters, and parse() for the reader. A terms()
+// call returns false where the Python constraint would raise (e.g. the end-effector at a
+// sphere's centre, a non-finite twist) and wherever a term comes out non-finite: the caller
+// then runs the Python law, which raises the package's error with its message.
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -34,18 +36,57 @@ typedef Eigen::Ref<Eigen::VectorXd> VRef;
 typedef Eigen::Matrix<double, Eigen::Dynamic, 6, Eigen::RowMajor> GMat;
 typedef Eigen::Ref<GMat, 0, Eigen::OuterStride<>> GRef;
 
-// the codes of the program (motionforce._compiled_constraints mirrors them)
+// the codes of the program (motionforce._compiled_constraints mirrors them); the params of
+// each node, in order (vectors in world axes, or the surface frame's axes inside a Moving):
 enum Code
 {
-  PLANE = 1,            // params: offset, n (3)         h = n.p - offset
-  SPHERE = 2,           // params: center (3), radius, sign
-  CYLINDER = 3,         // params: see motionforce/constraints/cylinder.py
-  CIRCLE = 4,           // params: see motionforce/constraints/circle.py
-  AXIS_ALIGNMENT = 5,   // params: see motionforce/constraints/orientation.py
-  FIXED_ORIENTATION = 6,
-  STACK = 7,            // params: n_children; then the children
-  MOVING = 8,           // params: motion code, motion params...; then the child
+  PLANE = 1,             // offset, n (3)                      h = n.p - offset
+  SPHERE = 2,            // center (3), radius, sign (+1 outside, -1 inside)
+  CYLINDER = 3,          // point (3), unit axis (3), radius, sign (+1 outside, -1 inside)
+  CIRCLE = 4,            // center (2), radius, sign (+1 inside, -1 outside), i, j (the
+                         // plane's two world coordinates: xy 0 1, xz 0 2, yz 1 2)
+  AXIS_ALIGNMENT = 5,    // unit tool axis a (3, local frame), t1 (3), t2 (3) (the basis)
+  FIXED_ORIENTATION = 6, // target rotation Rt (9, row-major)
+  STACK = 7,             // n_children; then the children
+  MOVING = 8,            // motion code, motion params (see MotionCode); then the child
 };
+
+// the motions of a MOVING node: [MOVING, n_params, motion code, motion params..., child]
+enum MotionCode
+{
+  OSCILLATION = 1, // unit direction n (3), amplitude, angular frequency, phase
+  ROTATION = 2,    // unit axis (3), point (3), rate
+};
+
+inline Mat3 skew(const Vec3 & w)
+{
+  Mat3 S;
+  S << 0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0;
+  return S;
+}
+
+// pinocchio::exp3 (Rodrigues, with its Taylor branch near zero), which Rotation uses
+inline Mat3 exp3(const Vec3 & v)
+{
+  const double eps = std::numeric_limits<double>::epsilon();
+  static const double taylor = std::pow(eps, 0.25);
+  const double t2 = v.squaredNorm() + eps * eps;
+  const double t = std::sqrt(t2);
+  const double st = std::sin(t), ct0 = std::cos(t);
+  const bool big = t > taylor;
+  const double a_vxvx = big ? (1.0 - ct0) / t2 : 0.5 - t2 / 24.0;
+  const double a_vx = big ? st / t : 1.0 - t2 / 6.0;
+  const double ct = big ? ct0 : 1.0 - t2 / 2.0;
+  Mat3 res = a_vxvx * v * v.transpose();
+  res(0, 1) -= a_vx * v[2];
+  res(1, 0) += a_vx * v[2];
+  res(0, 2) += a_vx * v[1];
+  res(2, 0) -= a_vx * v[1];
+  res(1, 2) -= a_vx * v[0];
+  res(2, 1) += a_vx * v[0];
+  res.diagonal().array() += ct;
+  return res;
+}
 
 struct Constraint
 {
@@ -53,9 +94,18 @@ struct Constraint
   bool stationary = true;
   virtual ~Constraint() {}
   // the terms at placement (R, p) (world frame), time t (s) and twist nu; false: undefined
-  // here (the Python constraint raises at this placement)
-  virtual bool terms(const Mat3 & R, const Vec3 & p, double t, const Vec6 & nu, VRef h, GRef G,
-                     VRef h_t, VRef c) const = 0;
+  // here (the Python constraint raises at this placement: a non-finite twist, a singular
+  // point of the surface) or a non-finite term
+  bool terms(const Mat3 & R, const Vec3 & p, double t, const Vec6 & nu, VRef h, GRef G,
+             VRef h_t, VRef c) const
+  {
+    if (!nu.allFinite()) return false; // Python: as_vector(twist) raises NonFiniteError
+    if (!eval(R, p, t, nu, h, G, h_t, c)) return false;
+    return h.allFinite() && G.allFinite() && h_t.allFinite() && c.allFinite();
+  }
+  // the terms without the finiteness checks of terms() (what a Stack or Moving composes)
+  virtual bool eval(const Mat3 & R, const Vec3 & p, double t, const Vec6 & nu, VRef h,
+                    GRef G, VRef h_t, VRef c) const = 0;
 };
 
 struct Plane : Constraint
@@ -68,8 +118,8 @@ struct Plane : Constraint
     offset = prm[0];
     n << prm[1], prm[2], prm[3];
   }
-  bool terms(const Mat3 &, const Vec3 & p, double, const Vec6 &, VRef h, GRef G, VRef h_t,
-             VRef c) const override
+  bool eval(const Mat3 &, const Vec3 & p, double, const Vec6 &, VRef h, GRef G, VRef h_t,
+            VRef c) const override
   {
     h[0] = n.dot(p) - offset;
     G.row(0).setZero();
@@ -80,23 +130,300 @@ struct Plane : Constraint
   }
 };
 
+// motionforce/constraints/sphere.py: h = sign (|p - center| - r)
+struct Sphere : Constraint
+{
+  Vec3 center;
+  double radius, sign;
+  Sphere(const double * prm)
+  {
+    m = 1;
+    center << prm[0], prm[1], prm[2];
+    radius = prm[3];
+    sign = prm[4];
+  }
+  bool eval(const Mat3 &, const Vec3 & p, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
+            VRef c) const override
+  {
+    const Vec3 d = p - center;
+    const double dist = std::sqrt(d.dot(d));
+    if (!(dist > 1e-12 * radius)) return false; // at the centre: Python raises
+    const Vec3 u = d / dist;
+    const Vec3 v = nu.head<3>();
+    const double uv = u.dot(v);
+    h[0] = sign * (dist - radius);
+    G.row(0).setZero();
+    G.row(0).head<3>() = sign * u.transpose();
+    h_t[0] = 0.0;
+    c[0] = sign * (v.dot(v) - uv * uv) / dist;
+    return true;
+  }
+};
+
+// motionforce/constraints/cylinder.py: h = sign (|P (p - point)| - r), P = I - a a'
+struct Cylinder : Constraint
+{
+  Vec3 point;
+  Mat3 proj;
+  double radius, sign;
+  Cylinder(const double * prm)
+  {
+    m = 1;
+    point << prm[0], prm[1], prm[2];
+    const Vec3 a(prm[3], prm[4], prm[5]);
+    proj = Mat3::Identity() - a * a.transpose();
+    radius = prm[6];
+    sign = prm[7];
+  }
+  bool eval(const Mat3 &, const Vec3 & p, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
+            VRef c) const override
+  {
+    const Vec3 e = proj * (p - point);
+    const double rho = std::sqrt(e.dot(e));
+    if (!(rho > 1e-12 * radius)) return false; // on the axis: Python raises
+    const Vec3 u = e / rho;
+    const Vec3 v = nu.head<3>();
+    const Vec3 pv = proj * v;
+    const double uv = u.dot(v);
+    h[0] = sign * (rho - radius);
+    G.row(0).setZero();
+    G.row(0).head<3>() = sign * u.transpose();
+    h_t[0] = 0.0;
+    c[0] = sign * (pv.dot(pv) - uv * uv) / rho;
+    return true;
+  }
+};
+
+// motionforce/constraints/circle.py: h = sign (r^2 - dx^2 - dy^2) in the plane (i, j)
+struct Circle : Constraint
+{
+  double cx, cy, radius, sign;
+  int i, j;
+  Circle(const double * prm)
+  {
+    m = 1;
+    cx = prm[0];
+    cy = prm[1];
+    radius = prm[2];
+    sign = prm[3];
+    i = static_cast<int>(prm[4]);
+    j = static_cast<int>(prm[5]);
+    if (i < 0 || i > 2 || j < 0 || j > 2 || i == j)
+      throw std::invalid_argument("Circle: plane indices must be two of 0, 1, 2");
+  }
+  bool eval(const Mat3 &, const Vec3 & p, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
+            VRef c) const override
+  {
+    const double dx = p[i] - cx, dy = p[j] - cy;
+    h[0] = sign * (radius * radius - dx * dx - dy * dy);
+    G.row(0).setZero();
+    G(0, i) = -2.0 * sign * dx;
+    G(0, j) = -2.0 * sign * dy;
+    h_t[0] = 0.0;
+    c[0] = -2.0 * sign * (nu[i] * nu[i] + nu[j] * nu[j]);
+    return true;
+  }
+};
+
+// motionforce/constraints/orientation.py AxisAlignment: h = T (R a), T = [t1'; t2']
+struct AxisAlignment : Constraint
+{
+  Vec3 a;
+  Eigen::Matrix<double, 2, 3> T;
+  AxisAlignment(const double * prm)
+  {
+    m = 2;
+    a << prm[0], prm[1], prm[2];
+    T << prm[3], prm[4], prm[5], prm[6], prm[7], prm[8];
+  }
+  bool eval(const Mat3 & R, const Vec3 &, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
+            VRef c) const override
+  {
+    const Vec3 b = R * a;
+    const Vec3 w = nu.tail<3>();
+    h.head<2>() = T * b;
+    G.leftCols<3>().setZero();
+    G.rightCols<3>() = -T * skew(b); // row i: (b x t_i)'
+    h_t.head<2>().setZero();
+    c.head<2>() = (T * w) * w.dot(b) - w.dot(w) * (T * b);
+    return true;
+  }
+};
+
+// motionforce/constraints/orientation.py FixedOrientation: h = 2 g, g the Gibbs vector of
+// F = R Rt'
+struct FixedOrientation : Constraint
+{
+  Mat3 Rt;
+  FixedOrientation(const double * prm)
+  {
+    m = 3;
+    Rt << prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8];
+  }
+  bool eval(const Mat3 & R, const Vec3 &, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
+            VRef c) const override
+  {
+    const Mat3 F = R * Rt.transpose();
+    const double denom = 1.0 + F(0, 0) + F(1, 1) + F(2, 2);
+    if (!(denom >= 1e-12)) return false; // a half turn from the target: Python raises
+    const Vec3 g = Vec3(F(2, 1) - F(1, 2), F(0, 2) - F(2, 0), F(1, 0) - F(0, 1)) / denom;
+    const Mat3 G_rot = Mat3::Identity() + g * g.transpose() - skew(g);
+    const Vec3 w = nu.tail<3>();
+    const Vec3 hd = G_rot * w;
+    h.head<3>() = 2.0 * g;
+    G.leftCols<3>().setZero();
+    G.rightCols<3>() = G_rot;
+    h_t.head<3>().setZero();
+    c.head<3>() = 0.5 * (w.cross(hd) + hd * g.dot(w) + g * hd.dot(w));
+    return true;
+  }
+};
+
 struct Stack : Constraint
 {
   std::vector<std::unique_ptr<Constraint>> children;
-  bool terms(const Mat3 & R, const Vec3 & p, double t, const Vec6 & nu, VRef h, GRef G,
-             VRef h_t, VRef c) const override
+  bool eval(const Mat3 & R, const Vec3 & p, double t, const Vec6 & nu, VRef h, GRef G,
+            VRef h_t, VRef c) const override
   {
     int r = 0;
     for (const auto & ch : children) {
       const int k = ch->m;
-      if (!ch->terms(R, p, t, nu, h.segment(r, k), G.middleRows(r, k), h_t.segment(r, k),
-                     c.segment(r, k)))
+      if (!ch->eval(R, p, t, nu, h.segment(r, k), G.middleRows(r, k), h_t.segment(r, k),
+                    c.segment(r, k)))
         return false;
       r += k;
     }
     return true;
   }
 };
+
+// the placement (Rs, ps), twist [vs; ws] and classical acceleration [as; alphas] of a
+// surface frame at t (motionforce/constraints/motion.py: world axes, at the frame's origin)
+struct MotionState
+{
+  Mat3 R;
+  Vec3 p;
+  Vec6 vel, acc;
+};
+
+struct Motion
+{
+  virtual ~Motion() {}
+  virtual void state(double t, MotionState & s) const = 0;
+};
+
+// p_s = amplitude sin(w t + phase) n, R_s = I
+struct Oscillation : Motion
+{
+  Vec3 n;
+  double amplitude, w, phase;
+  Oscillation(const double * prm)
+  {
+    n << prm[0], prm[1], prm[2];
+    amplitude = prm[3];
+    w = prm[4];
+    phase = prm[5];
+  }
+  void state(double t, MotionState & s) const override
+  {
+    const double angle = w * t + phase;
+    const double sn = std::sin(angle), cs = std::cos(angle);
+    s.R.setIdentity();
+    s.p = (amplitude * sn) * n;
+    s.vel.head<3>() = (amplitude * w * cs) * n;
+    s.vel.tail<3>().setZero();
+    s.acc.head<3>() = (-amplitude * w * w * sn) * n;
+    s.acc.tail<3>().setZero();
+  }
+};
+
+// R_s = exp(rate t [axis]x), p_s = point - R_s point
+struct Rotation : Motion
+{
+  Vec3 point, omega;
+  Rotation(const double * prm)
+  {
+    const Vec3 axis(prm[0], prm[1], prm[2]);
+    point << prm[3], prm[4], prm[5];
+    omega = prm[6] * axis;
+  }
+  void state(double t, MotionState & s) const override
+  {
+    s.R = exp3(t * omega);
+    const Vec3 arm = -(s.R * point); // p_s - point
+    s.p = point + arm;
+    s.vel.head<3>() = omega.cross(arm);
+    s.vel.tail<3>() = omega;
+    s.acc.head<3>() = omega.cross(Vec3(s.vel.head<3>()));
+    s.acc.tail<3>().setZero();
+  }
+};
+
+// motionforce/constraints/moving.py: h(chi, t) = child(M_s(t)^-1 chi, t); the child writes
+// its terms (surface axes) into the outputs, which are then composed in place
+struct Moving : Constraint
+{
+  std::unique_ptr<Motion> motion;
+  std::unique_ptr<Constraint> child;
+  bool eval(const Mat3 & R, const Vec3 & p, double t, const Vec6 & nu, VRef h, GRef G,
+            VRef h_t, VRef c) const override
+  {
+    MotionState s;
+    motion->state(t, s);
+    const Vec3 vs = s.vel.head<3>(), ws = s.vel.tail<3>();
+    const Vec3 as = s.acc.head<3>(), als = s.acc.tail<3>();
+    const Vec3 d = p - s.p;
+    const Vec3 ws_x_d = ws.cross(d);
+    const Vec3 v = nu.head<3>(), w = nu.tail<3>();
+    const Vec3 dv = v - vs;
+    const Mat3 RsT = s.R.transpose();
+    Vec6 nu_r0, nu_r, nudot_r; // in surface axes
+    nu_r0.head<3>() = RsT * (-vs - ws_x_d);
+    nu_r0.tail<3>() = RsT * (-ws);
+    nu_r.head<3>() = RsT * (dv - ws_x_d);
+    nu_r.tail<3>() = RsT * (w - ws);
+    nudot_r.head<3>() =
+      RsT * (-2.0 * ws.cross(dv) + ws.cross(ws_x_d) - as - als.cross(d));
+    nudot_r.tail<3>() = RsT * (-ws.cross(w) - als);
+    if (!child->eval(RsT * R, RsT * d, t, nu_r, h, G, h_t, c)) return false;
+    for (int i = 0; i < m; ++i) {
+      const Vec6 g = G.row(i).transpose(); // the child's G (surface axes)
+      h_t[i] += g.dot(nu_r0);
+      c[i] += g.dot(nudot_r);
+      G.row(i).head<3>() = g.head<3>().transpose() * RsT;
+      G.row(i).tail<3>() = g.tail<3>().transpose() * RsT;
+    }
+    return true;
+  }
+};
+
+inline std::unique_ptr<Constraint> parse(const double *& it, const double * end);
+
+// the motion of a MOVING node from its params [motion code, motion params...]
+inline std::unique_ptr<Motion> parse_motion(const double * prm, int np)
+{
+  const int code = np >= 1 ? static_cast<int>(prm[0]) : 0;
+  switch (code) {
+  case OSCILLATION:
+    if (np != 7) throw std::invalid_argument("Moving(Oscillation): 7 parameters");
+    return std::unique_ptr<Motion>(new Oscillation(prm + 1));
+  case ROTATION:
+    if (np != 8) throw std::invalid_argument("Moving(Rotation): 8 parameters");
+    return std::unique_ptr<Motion>(new Rotation(prm + 1));
+  default:
+    throw std::invalid_argument("constraint program: unknown motion code " +
+                                std::to_string(code));
+  }
+}
+
+template<class Kind>
+std::unique_ptr<Constraint> leaf(const double * prm, int np, int expected, const char * name)
+{
+  if (np != expected)
+    throw std::invalid_argument(std::string(name) + ": " + std::to_string(expected) +
+                                " parameters");
+  return std::unique_ptr<Constraint>(new Kind(prm));
+}
 
 // parse one node of a program starting at it (advanced past the node and its children)
 inline std::unique_ptr<Constraint> parse(const double *& it, const double * end)
@@ -109,8 +436,17 @@ inline std::unique_ptr<Constraint> parse(const double *& it, const double * end)
   it += 2 + np;
   switch (code) {
   case PLANE:
-    if (np != 4) throw std::invalid_argument("Plane: 4 parameters");
-    return std::unique_ptr<Constraint>(new Plane(prm));
+    return leaf<Plane>(prm, np, 4, "Plane");
+  case SPHERE:
+    return leaf<Sphere>(prm, np, 5, "Sphere");
+  case CYLINDER:
+    return leaf<Cylinder>(prm, np, 8, "Cylinder");
+  case CIRCLE:
+    return leaf<Circle>(prm, np, 6, "Circle");
+  case AXIS_ALIGNMENT:
+    return leaf<AxisAlignment>(prm, np, 9, "AxisAlignment");
+  case FIXED_ORIENTATION:
+    return leaf<FixedOrientation>(prm, np, 9, "FixedOrientation");
   case STACK: {
     if (np != 1) throw std::invalid_argument("Stack: 1 parameter");
     std::unique_ptr<Stack> s(new Stack());
@@ -121,6 +457,14 @@ inline std::unique_ptr<Constraint> parse(const double *& it, const double * end)
       s->stationary = s->stationary && s->children.back()->stationary;
     }
     return std::unique_ptr<Constraint>(s.release());
+  }
+  case MOVING: {
+    std::unique_ptr<Moving> mv(new Moving());
+    mv->motion = parse_motion(prm, np);
+    mv->child = parse(it, end);
+    mv->m = mv->child->m;
+    mv->stationary = false;
+    return std::unique_ptr<Constraint>(mv.release());
   }
   default:
     throw std::invalid_argument("constraint program: unknown code " + std::to_string(code));

@@ -96,6 +96,12 @@ class Circle(RoundSurface):
         """The coordinate plane: ``"xy"``, ``"xz"`` or ``"yz"``."""
         return self._plane
 
+    @property
+    def axes(self) -> tuple[int, int]:
+        """The world coordinates of :attr:`plane`, ``(i, j)``: ``xy`` is ``(0, 1)``, ``xz``
+        ``(0, 2)``, ``yz`` ``(1, 2)``; the centre is ``(p[i], p[j])`` at ``h``'s zero."""
+        return self._axes
+
     def _offset(self, placement: pin.SE3) -> tuple[float, float]:
         p = placement.translation
         i, j = self._axes
