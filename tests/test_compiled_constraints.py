@@ -161,36 +161,19 @@ def _kinds() -> dict[str, Kind]:
     osc = Oscillation((0.3, -0.2, 1.0), 0.05, 2.0, phase=0.3)
     rot = Rotation((0.2, 1.0, -0.4), (0.3, 0.1, -0.2), 1.3)
     mixed = Stack(Plane(C0, normal), Cylinder(C0, AXIS, 0.3), FixedOrientation(RT))
-    kinds["moving plane oscillation"] = (
-        Moving(Plane(C0, normal), osc),
-        _near_plane(C0, normal),
-        _rotation,
-    )
-    kinds["moving sphere oscillation"] = (
-        Moving(Sphere(C0, 0.4, "outside"), osc),
-        _near_sphere(C0, 0.4),
-        _rotation,
-    )
-    kinds["moving stack oscillation"] = (
-        Moving(mixed, osc),
-        _near_cylinder(C0, AXIS, 0.3),
-        lambda rng: _rotation(rng, 0.9 * np.pi) @ RT,
-    )
-    kinds["moving plane rotation"] = (
-        Moving(Plane(C0, normal), rot),
-        _near_plane(C0, normal),
-        _rotation,
-    )
-    kinds["moving sphere rotation"] = (
-        Moving(Sphere(C0, 0.4, "inside"), rot),
-        _near_sphere(C0, 0.4),
-        _rotation,
-    )
-    kinds["moving stack rotation"] = (
-        Moving(mixed, rot),
-        _near_cylinder(C0, AXIS, 0.3),
-        lambda rng: _rotation(rng, 0.9 * np.pi) @ RT,
-    )
+    for inner_name, inner in {
+        "plane": kinds["plane"],
+        "sphere outside": kinds["sphere outside"],
+        "sphere inside": kinds["sphere inside"],
+        "stack plane+cylinder+orientation": (
+            mixed,
+            _near_cylinder(C0, AXIS, 0.3),
+            lambda rng: _rotation(rng, 0.9 * np.pi) @ RT,
+        ),
+    }.items():
+        for motion_name, motion in (("oscillation", osc), ("rotation", rot)):
+            c, position, rotation = inner
+            kinds[f"moving {inner_name} {motion_name}"] = (Moving(c, motion), position, rotation)
     kinds["moving flat face rotation"] = (
         Moving(FlatFaceOnPlane(C0, face_normal), rot),
         _near_plane(C0, face_normal),
@@ -258,7 +241,8 @@ def _assert_close(a: np.ndarray, b: np.ndarray, what: str) -> None:
     err = np.abs(a - b) - RTOL * (1.0 + np.abs(b))
     bad = np.argwhere(err > 0.0)
     assert a.shape == b.shape and bad.size == 0, (
-        f"{what}: first failing state {bad[0][0]}: C++ {a[bad[0][0]]} vs Python {b[bad[0][0]]}"
+        f"{what}: first failing state {bad[0][0]}: C++ {a[bad[0][0]].tolist()} vs Python "
+        f"{b[bad[0][0]].tolist()}"
         if bad.size
         else f"{what}: shapes {a.shape} vs {b.shape}"
     )
@@ -289,32 +273,24 @@ def test_compiled_dim_and_stationary_are_the_python_ones(kind: str) -> None:
 
 
 # --------------------------------------------------------- independent: finite differences
+#: term -> (its finite difference of the compiled h, rtol, atol) (tolerances: tests/_fd.py)
+FD: dict[str, tuple[Callable[[Compiled, pin.SE3, float, np.ndarray], np.ndarray], float, float]]
+FD = {
+    "G": (lambda k, M, t, nu: fd_jacobian(k.value, M, t), RTOL1, ATOL1),
+    "h_t": (lambda k, M, t, nu: fd_time_derivative(k.value, M, t), RTOL1, ATOL1),
+    "drift": (lambda k, M, t, nu: fd_drift(k.value, M, t, nu), RTOL2, ATOL2),
+}
+
+
+@pytest.mark.parametrize("term", sorted(FD))
 @pytest.mark.parametrize("kind", sorted(KINDS))
-def test_compiled_G_is_the_finite_difference_of_compiled_h(kind: str) -> None:
+def test_compiled_term_is_the_finite_difference_of_compiled_h(kind: str, term: str) -> None:
     k = Compiled(KINDS[kind][0])
+    difference, rtol, atol = FD[term]
     for M, t, nu in _states(kind, seed=12, n=N_FD):
         assert k.terms(M, t, nu)
-        np.testing.assert_allclose(k.get("G"), fd_jacobian(k.value, M, t), rtol=RTOL1, atol=ATOL1)
-
-
-@pytest.mark.parametrize("kind", sorted(KINDS))
-def test_compiled_h_t_is_the_finite_difference_of_compiled_h(kind: str) -> None:
-    k = Compiled(KINDS[kind][0])
-    for M, t, nu in _states(kind, seed=13, n=N_FD):
-        assert k.terms(M, t, nu)
-        np.testing.assert_allclose(
-            k.get("h_t"), fd_time_derivative(k.value, M, t), rtol=RTOL1, atol=ATOL1
-        )
-
-
-@pytest.mark.parametrize("kind", sorted(KINDS))
-def test_compiled_drift_is_the_second_difference_of_compiled_h(kind: str) -> None:
-    k = Compiled(KINDS[kind][0])
-    for M, t, nu in _states(kind, seed=14, n=N_FD):
-        assert k.terms(M, t, nu)
-        np.testing.assert_allclose(
-            k.get("drift"), fd_drift(k.value, M, t, nu), rtol=RTOL2, atol=ATOL2
-        )
+        compiled = k.get(term)  # before the differences overwrite k's buffers
+        np.testing.assert_allclose(compiled, difference(k, M, t, nu), rtol=rtol, atol=atol)
 
 
 # ------------------------------------------------------------ where Python raises: False
@@ -390,6 +366,27 @@ def test_compiled_terms_are_false_where_python_raises(case: str) -> None:
     with pytest.raises(MotionForceError):
         c.evaluate(M, t, nu)
     assert Compiled(c).terms(M, t, nu) is False
+
+
+_R = pin.exp3(np.array([0.1, 0.2, 0.3]))
+NON_FINITE = {
+    "plane, NaN position": ("plane", pin.SE3(_R, np.array([np.nan, 0.0, 0.0]))),
+    "sphere, NaN position": ("sphere inside", pin.SE3(_R, np.array([0.0, np.nan, 0.0]))),
+    "axis alignment, inf rotation": ("axis alignment", pin.SE3(np.full((3, 3), np.inf), C0)),
+    "fixed orientation, NaN rotation": (
+        "fixed orientation",
+        pin.SE3(np.full((3, 3), np.nan), C0),
+    ),
+    "moving, NaN position": ("moving of moving", pin.SE3(_R, np.array([0.0, 0.0, np.nan]))),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NON_FINITE))
+def test_compiled_terms_are_false_at_a_non_finite_placement(case: str) -> None:
+    # Python returns NaN terms here for some kinds (a fixed Plane or Sphere) and raises for
+    # others (a Moving); the kernel never hands out a non-finite term
+    kind, M = NON_FINITE[case]
+    assert Compiled(KINDS[kind][0]).terms(M, 0.5, np.ones(6)) is False
 
 
 # ------------------------------------------------------------------ what the kernel skips

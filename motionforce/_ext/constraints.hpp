@@ -130,57 +130,20 @@ struct Plane : Constraint
   }
 };
 
-// motionforce/constraints/sphere.py: h = sign (|p - center| - r)
-struct Sphere : Constraint
-{
-  Vec3 center;
-  double radius, sign;
-  Sphere(const double * prm)
-  {
-    m = 1;
-    center << prm[0], prm[1], prm[2];
-    radius = prm[3];
-    sign = prm[4];
-  }
-  bool eval(const Mat3 &, const Vec3 & p, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
-            VRef c) const override
-  {
-    const Vec3 d = p - center;
-    const double dist = std::sqrt(d.dot(d));
-    if (!(dist > 1e-12 * radius)) return false; // at the centre: Python raises
-    const Vec3 u = d / dist;
-    const Vec3 v = nu.head<3>();
-    const double uv = u.dot(v);
-    h[0] = sign * (dist - radius);
-    G.row(0).setZero();
-    G.row(0).head<3>() = sign * u.transpose();
-    h_t[0] = 0.0;
-    c[0] = sign * (v.dot(v) - uv * uv) / dist;
-    return true;
-  }
-};
-
-// motionforce/constraints/cylinder.py: h = sign (|P (p - point)| - r), P = I - a a'
-struct Cylinder : Constraint
+// the round surfaces of motionforce/constraints/sphere.py and cylinder.py:
+// h = sign (|P (p - point)| - r), with P = I for a sphere (centre `point`) and I - a a' for a
+// cylinder (axis through `point` along a); drift = sign (|P v|^2 - (u . v)^2) / rho
+struct RoundSurface : Constraint
 {
   Vec3 point;
   Mat3 proj;
   double radius, sign;
-  Cylinder(const double * prm)
-  {
-    m = 1;
-    point << prm[0], prm[1], prm[2];
-    const Vec3 a(prm[3], prm[4], prm[5]);
-    proj = Mat3::Identity() - a * a.transpose();
-    radius = prm[6];
-    sign = prm[7];
-  }
   bool eval(const Mat3 &, const Vec3 & p, double, const Vec6 & nu, VRef h, GRef G, VRef h_t,
             VRef c) const override
   {
     const Vec3 e = proj * (p - point);
     const double rho = std::sqrt(e.dot(e));
-    if (!(rho > 1e-12 * radius)) return false; // on the axis: Python raises
+    if (!(rho > 1e-12 * radius)) return false; // at the centre / on the axis: Python raises
     const Vec3 u = e / rho;
     const Vec3 v = nu.head<3>();
     const Vec3 pv = proj * v;
@@ -191,6 +154,31 @@ struct Cylinder : Constraint
     h_t[0] = 0.0;
     c[0] = sign * (pv.dot(pv) - uv * uv) / rho;
     return true;
+  }
+};
+
+struct Sphere : RoundSurface
+{
+  Sphere(const double * prm)
+  {
+    m = 1;
+    point << prm[0], prm[1], prm[2];
+    proj.setIdentity(); // P d = d exactly
+    radius = prm[3];
+    sign = prm[4];
+  }
+};
+
+struct Cylinder : RoundSurface
+{
+  Cylinder(const double * prm)
+  {
+    m = 1;
+    point << prm[0], prm[1], prm[2];
+    const Vec3 a(prm[3], prm[4], prm[5]);
+    proj = Mat3::Identity() - a * a.transpose();
+    radius = prm[6];
+    sign = prm[7];
   }
 };
 
