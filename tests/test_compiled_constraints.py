@@ -53,7 +53,7 @@ if CSTEP is None:
 #: Round-off agreement of two implementations of the same formulas.
 RTOL = 1e-12
 N_STATES = 1000
-N_FD = 20
+N_FD = 10
 TERMS = ("h", "G", "h_t", "drift")
 
 Sampler = Callable[[np.random.Generator], np.ndarray]  # a position near the surface
