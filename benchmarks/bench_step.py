@@ -15,7 +15,7 @@ differences; also with ``stencil=5``, the scheme before issue 11). A second tabl
 the constraint's ``evaluate()`` alone, the part of ``compute()`` a compiled law would still
 call back into Python for.
 
-The Python-law table (issue 11) times ``compute()`` with ``compiled=False`` for every
+The law table (issue 11) times ``compute()``, compiled and with ``compiled=False``, for every
 built-in constraint kind (Plane, Sphere, Cylinder, Circle on the planar arm,
 AxisAlignment, FixedOrientation, FlatFaceOnPlane, Stack, Moving with each motion) on the
 UR5 and the Panda, with a :class:`~motionforce.references.ConstraintForce` and with a
@@ -208,14 +208,18 @@ def _kind_case(
     return Case(name, robot, ctrl, q0, v0, w)
 
 
-def _python_table(cases: list[tuple[str, Case]], repeat: int, number: int) -> None:
-    print(f"\n{'Python law (compiled=False)':<34}{'robot':<7}{'force':<17}"
-          f"{'floor [us]':>11}{'compute() [us]':>16}{'ratio':>7}")  # fmt: skip
-    for force_name, c in cases:
-        floor = _time(_floor(c.robot, c.q, c.v), repeat, number)
-        cost = _time(_stepper(c), repeat, number)
-        print(f"{c.name:<34}{c.robot.name[:6]:<7}{force_name:<17}{floor:>11.2f}{cost:>16.1f}"
-              f"{cost / floor:>7.1f}")  # fmt: skip
+def _law_table(cases: list[tuple[str, Case, Case]], repeat: int, number: int) -> None:
+    print(f"\n{'compute(), every kind':<30}{'robot':<7}{'force':<16}{'floor [us]':>11}"
+          f"{'compiled':>10}{'ratio':>7}{'Python':>9}{'ratio':>7}  constraint terms")  # fmt: skip
+    for force_name, fast, slow in cases:
+        floor = _time(_floor(fast.robot, fast.q, fast.v), repeat, number)
+        cost = _time(_stepper(fast), repeat, number)
+        cost_py = _time(_stepper(slow), repeat, number)
+        assert fast.controller.compiled_steps > 0, fast.name  # the kernel took the steps
+        terms = "compiled" if fast.controller.compiled_terms else "Python callback"
+        print(f"{fast.name:<30}{fast.robot.name[:6]:<7}{force_name:<16}{floor:>11.2f}"
+              f"{cost:>10.1f}{cost / floor:>7.1f}{cost_py:>9.1f}{cost_py / floor:>7.1f}"
+              f"  {terms}")  # fmt: skip
 
 
 def _stepper(c: Case) -> Callable[[], None]:
@@ -293,17 +297,20 @@ def main(argv: list[str] | None = None) -> int:
     ur5 = mf.Robot.from_example("ur5", "tool0")
     panda = mf.Robot.from_example("panda", "panda_hand", locked_joints=PANDA_LOCK)
     planar = _planar_case().robot
-    law_cases: list[tuple[str, Case]] = []
+    law_cases: list[tuple[str, Case, Case]] = []
     for force in ("ConstraintForce", "WrenchFunction"):
         for robot in (panda, ur5):
             for name, surface in _kinds(robot):
-                law_cases.append((force, _kind_case(name, robot, surface, force, False, friction)))
-        law_cases.append((force, _kind_case("Circle (planar 2-DOF)", planar, Circle(radius=1.0),
-                                        force, False, friction)))  # fmt: skip
-    _python_table(law_cases, args.repeat, args.number)
+                law_cases.append((force, *(_kind_case(name, robot, surface, force, c, friction)
+                                           for c in (True, False))))  # fmt: skip
+        law_cases.append((force, *(_kind_case("Circle (planar 2-DOF)", planar,
+                                              Circle(radius=1.0), force, c, friction)
+                                   for c in (True, False))))  # fmt: skip
+    _law_table(law_cases, args.repeat, args.number)
     sphere = dict(_kinds(panda))["Sphere"]
     tails = [
         ("Panda on plane, compiled", _plane_case("Panda on plane", panda)),
+        ("Panda on sphere, compiled", _kind_case("Sphere", panda, sphere, "ConstraintForce", True)),
         ("Panda on sphere, Python", _kind_case("Sphere", panda, sphere, "ConstraintForce", False)),
         ("Panda on plane, Python", _plane_case("Panda on plane", panda, compiled=False)),
     ]

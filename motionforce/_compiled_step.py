@@ -26,6 +26,8 @@ from .partition import ManifoldState, Partition
 __all__ = ["CompiledKernel", "make_compiled_step"]
 
 _ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK = 0, 1, 2
+#: the sections of the kernel's buffer that are matrices (row-major; the others are vectors)
+_MATRICES = frozenset(("R", "G", "G_w", "gain", "A", "grad_g", "J_g", "J_E", "Pi_f", "L"))
 
 
 class CompiledKernel:
@@ -60,7 +62,7 @@ class CompiledKernel:
         self._layout = [(str(n), int(o), int(r), int(c)) for n, o, r, c in kernel.layout()]
         self.views: dict[str, FloatArray] = {}
         for name, off, r, c in self._layout:
-            self.views[name] = self._view(self._buf, off, r, c)
+            self.views[name] = self._view(self._buf, name, off, r, c)
         v = self.views
         self._nq, self._nv = nq, nv
         self._k = v["w_raw"].size
@@ -74,13 +76,20 @@ class CompiledKernel:
             self._force_callback if force_kind == _FORCE_CALLBACK else None,
         )
         self.check_projection = force_kind == _FORCE_CALLBACK
+        self.compiled_terms = not python_constraint
         self.owns_state = False  # True while the state section is the controller's state
         self.partition: Partition | None = None  # the partition the kernel last used
 
+    @property
+    def kernel(self) -> Any:
+        """The ``_cstep.Kernel`` (for C++ users such as a compiled simulator stage, which
+        run its step in mode 1 with ``Z_in`` / ``W_in`` set, and read its outputs)."""
+        return self._kernel
+
     @staticmethod
-    def _view(buf: FloatArray, off: int, r: int, c: int) -> FloatArray:
+    def _view(buf: FloatArray, name: str, off: int, r: int, c: int) -> FloatArray:
         x = buf[off : off + r * c]
-        return x if c == 1 else x.reshape(r, c)
+        return x.reshape(r, c) if name in _MATRICES else x
 
     # ------------------------------------------------------------------ callbacks
     def _placement(self) -> pin.SE3:
@@ -191,16 +200,14 @@ class CompiledKernel:
         return code
 
     def leak(self) -> bool:
-        """The desired wrench of the last step had a motion-subspace part (the Python law's
-        :func:`~motionforce._controller_checks.warn_projection` test)."""
-        v = self.views
-        d = v["w_raw"] - v["w_des"]
-        return math.sqrt(float(d @ d)) > 1e-6 * max(1.0, float(np.linalg.norm(v["w_raw"])))
+        """The desired wrench of the last step had a motion-subspace part (the kernel's
+        copy of :func:`~motionforce._controller_checks.warn_projection`'s test)."""
+        return bool(self.views["leak"][0])
 
     def record(self, t: float, velocity_scale: float = 1.0) -> ControlOutput:
         """The :class:`ControlOutput` of the last step, from a copy of the buffer."""
         buf = self._buf.copy()
-        x = {name: self._view(buf, off, r, c) for name, off, r, c in self._layout}
+        x = {name: self._view(buf, name, off, r, c) for name, off, r, c in self._layout}
         part = self.used_partition()
         ms = ManifoldState(
             t, x["h"], x["G"], x["G_w"], x["h_t"], x["A"], x["gamma"], part, x["grad_g"],

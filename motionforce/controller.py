@@ -241,6 +241,7 @@ class MotionForceController:
         self._kernel_record: float | None = None
         self._state_stale = False
         self._zero_k = np.zeros(self._k)
+        self._kernel_steps = 0
         self._warned_projection = False
         self._nq = robot.nq
         # the package's references validate their own outputs; others are checked each step
@@ -330,6 +331,26 @@ class MotionForceController:
     def uses_compiled_step(self) -> bool:
         """True when :meth:`compute` runs the compiled step (see ``compiled``)."""
         return self._fast is not None
+
+    @property
+    def compiled_kernel(self) -> Any:
+        """The controller's compiled kernel (:class:`~motionforce._compiled_step.CompiledKernel`,
+        its buffer views and its ``_cstep.Kernel``), or None; for simulators that evaluate the
+        law in C++. Its state is the controller's while ``owns_state`` is True."""
+        return self._fast
+
+    @property
+    def compiled_terms(self) -> bool:
+        """True when the compiled kernel computes the constraint's terms itself (a built-in
+        constraint); False when it calls the Python constraint back (a user subclass, a
+        ``FunctionConstraint``, a ``SymbolicConstraint``), or without the kernel."""
+        return self._fast is not None and self._fast.compiled_terms
+
+    @property
+    def compiled_steps(self) -> int:
+        """How many :meth:`compute` calls the compiled kernel has taken (the others ran the
+        Python law: a step it declines, see ``compiled``)."""
+        return self._kernel_steps
 
     @property
     def last_output(self) -> ControlOutput:
@@ -802,6 +823,7 @@ class MotionForceController:
                 filt.state = saved
             return None
         self._kernel_done(fast, code, t)
+        self._kernel_steps += 1
         self._last_output, self._kernel_record = None, t
         tau: FloatArray = fast.views["tau"].copy()
         return tau

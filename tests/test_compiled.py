@@ -141,43 +141,35 @@ def test_non_finite_input_is_reported_by_name(panda: mf.Robot) -> None:
     np.testing.assert_array_equal(fast.integral_state, np.zeros(panda.nv))  # type: ignore[attr-defined]
 
 
-def test_compiled_true_where_it_does_not_apply_raises(panda: mf.Robot) -> None:
-    p = panda.state_at(panda.q_ref).position
-    with pytest.raises(InvalidReferenceError, match="Plane constraint only"):
+def test_compiled_true_in_free_motion_raises(panda: mf.Robot) -> None:
+    with pytest.raises(InvalidReferenceError, match="needs a constraint"):
         mf.MotionForceController(
-            panda,
-            Sphere(p - np.array([0.0, 0.0, 0.3]), 0.3),
-            mf.FixedJoint(panda.q_ref),
-            mf.ConstraintForce(5.0),
-            mf.Gains(100.0, 20.0),
-            compiled=True,
+            panda, None, mf.FixedJoint(panda.q_ref), None, mf.Gains(100.0, 20.0), compiled=True
         )
 
 
 @pytest.mark.parametrize(
     ("option", "word"),
     [
-        ({"torque_limits": "urdf"}, "torque or velocity limits"),
+        ({"velocity_limits": "urdf"}, "velocity governor"),
         ({"friction": CoulombViscous(0.1)}, "model-based"),
-        ({"gains": mf.Gains(100.0, 20.0, kf=0.5, kfi=10.0)}, "force integral"),
+        ({"surface_motion_terms": False}, "surface_motion_terms"),
     ],
 )
 def test_it_declines_the_options_it_does_not_implement(
     panda: mf.Robot, option: dict, word: str
 ) -> None:
     p = panda.state_at(panda.q_ref).position
-    args = {"gains": mf.Gains(100.0, 20.0, kf=0.5), **option}
-    gains = args.pop("gains")
 
     def make(compiled: bool | None) -> mf.MotionForceController:
         return mf.MotionForceController(
             panda,
-            Plane(p, (0.0, 0.0, 1.0)),
+            Sphere(p - np.array([0.0, 0.0, 0.3]), 0.3),
             mf.FixedJoint(panda.q_ref),
             mf.ConstraintForce(5.0),
-            gains,
+            mf.Gains(100.0, 20.0, kf=0.5),
             compiled=compiled,
-            **args,
+            **option,
         )
 
     assert not make(None).uses_compiled_step

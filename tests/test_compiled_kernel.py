@@ -153,6 +153,7 @@ def _run(
             Z = 0.01 * rng.standard_normal(robot.nv)
             _same_output(fast.evaluate(t, q, v, Z), slow.evaluate(t, q, v, Z))
         ok += 1
+    assert fast.compiled_steps >= ok - 2, (fast.compiled_steps, ok)  # the kernel took them
     return ok
 
 
@@ -161,7 +162,6 @@ def _kinds(robot: mf.Robot) -> dict[str, Constraint]:
     p, R = M.translation.copy(), M.rotation.copy()
     n = R[:, 2]
     plane = Plane(p, (0.0, 0.0, 1.0))
-    c = p - np.array([0.0, 0.0, 0.2])
 
     def h_fn(pl: pin.SE3, t: float) -> np.ndarray:
         x = pl.translation
@@ -172,7 +172,7 @@ def _kinds(robot: mf.Robot) -> dict[str, Constraint]:
         "Sphere": Sphere(p - 0.3 * n, 0.3),
         "Sphere inside": Sphere(p - 0.3 * n, 0.6, side="inside"),
         "Cylinder": Cylinder(p - np.array([0.0, 0.25, 0.0]), (1.0, 0.0, 0.0), 0.25),
-        "Circle": Circle(c[:2] if False else c, 0.2),
+        "Circle": Circle(p[:2] - np.array([0.2, 0.0]), 0.2),
         "AxisAlignment": AxisAlignment((0.0, 0.0, 1.0), n),
         "FixedOrientation": FixedOrientation(R),
         "FlatFaceOnPlane": FlatFaceOnPlane(p, -n),

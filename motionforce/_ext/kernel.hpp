@@ -93,6 +93,12 @@ struct Options
 
 class Kernel
 {
+  struct Section
+  {
+    std::string name;
+    int off, rows, cols;
+  };
+
 public:
   Kernel(const pinocchio::Model & model_, const Options & o, const VectorXd & program,
          int m_python, bool stationary_python)
@@ -243,11 +249,11 @@ public:
     updateFramePlacement(model, data, fid);
     J6.setZero();
     getFrameJacobian(model, data, fid, LOCAL_WORLD_ALIGNED, J6);
-    const Motion a6 = getFrameClassicalAcceleration(model, data, fid, LOCAL_WORLD_ALIGNED);
+    const pinocchio::Motion a6 = getFrameClassicalAcceleration(model, data, fid, LOCAL_WORLD_ALIGNED);
     drift6.head<3>() = a6.linear();
     drift6.tail<3>() = a6.angular();
     nu.noalias() = J6 * v;
-    const SE3 & oMf = data.oMf[fid];
+    const pinocchio::SE3 & oMf = data.oMf[fid];
     // ---- the constraint terms
     RMap Rb = mat("R");
     Rb = oMf.rotation();
@@ -294,7 +300,7 @@ public:
       return PARTITION;
     }
     double cond = invert(A, part, normA, A2inv);
-    bool repart = !have;
+    bool repart = false;  // ManifoldState.repartitioned: the hysteresis rule switched
     if (cond > opt.rep_thr && opt.auto_rep) {
       if (!choose(A, scale, best)) return PARTITION;
       if (best != part) {
@@ -373,6 +379,8 @@ public:
       if (!w_raw.allFinite()) return NON_FINITE;
     }
     w_des.noalias() = Pi_f * w_raw;
+    // the test of warn_projection: a desired wrench with a motion-subspace part
+    B[off("leak")] = (w_raw - w_des).norm() > 1e-6 * std::max(1.0, w_raw.norm()) ? 1.0 : 0.0;
     // ---- the torque (eqn 4.24)
     VMap tau_free = vec("tau_free");
     RMap gain = mat("gain");
@@ -434,7 +442,8 @@ public:
     tmp_nv.noalias() = J_g * tmp_l;
     tau_motion.noalias() = data.M * tmp_nv;
     sat[0] = 1.0; sat[1] = 0.0; sat[2] = 0.0;
-    if (opt.limits.size() && (tau.cwiseAbs().array() > opt.limits.array()).any())
+    // (evaluate() applies no limits: ControlOutput.torque does, as in the Python law)
+    if (compute && opt.limits.size() && (tau.cwiseAbs().array() > opt.limits.array()).any())
       saturate(tau, tau_motion, sat);
     if (!tau.allFinite() || !tau_free.allFinite() || !gain.allFinite()) return NON_FINITE;
     // ---- the rates of the integrals, the outputs of ManifoldState
@@ -465,15 +474,26 @@ public:
         B[off("has_y")] = 1.0;
       }
     }
-    return repart ? 1 : 0;
+    return (repart || !have) ? 1 : 0;  // 1: the partition changed
   }
 
-private:
-  struct Section
+  // the buffer's sections, for C++ users of a kernel (e.g. a simulator stage that reads
+  // tau_free and gain after a step in mode 1): valid until the next step
+  VMap vec(const char * name)
   {
-    std::string name;
-    int off, rows, cols;
-  };
+    const Section & s = sections[index.at(name)];
+    return VMap(B + s.off, s.rows * s.cols);
+  }
+  RMap mat(const char * name)
+  {
+    const Section & s = sections[index.at(name)];
+    return RMap(B + s.off, s.rows, s.cols);
+  }
+  int dof() const { return nv; }
+  int workspace_dim() const { return k; }
+  int dim() const { return m; }
+
+private:
 
   pinocchio::Model model;
   pinocchio::Data data;
@@ -524,21 +544,11 @@ private:
     add("A", m, nv); add("gamma", m, 1); add("grad_g", m, l); add("J_g", nv, l);
     add("gbar", nv, 1); add("accel", nv, 1); add("J_E", k, nv); add("Pi_f", k, k);
     add("cond", 1, 1); add("repartitioned", 1, 1); add("L", m, k); add("alpha", 1, 1);
-    add("Z_used", nv, 1); add("W_used", k, 1);
+    add("Z_used", nv, 1); add("W_used", k, 1); add("leak", 1, 1);
     tmp_m.resize(m);
   }
 
   int off(const char * name) const { return sections[index.at(name)].off; }
-  VMap vec(const char * name)
-  {
-    const Section & s = sections[index.at(name)];
-    return VMap(B + s.off, s.rows * s.cols);
-  }
-  RMap mat(const char * name)
-  {
-    const Section & s = sections[index.at(name)];
-    return RMap(B + s.off, s.rows, s.cols);
-  }
 
   double ramp_scale(double t) const
   {
