@@ -12,7 +12,7 @@ which runs every step the kernel declines (and raises the package's errors).
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pinocchio as pin
@@ -23,7 +23,7 @@ from .control_output import ControlOutput
 from .errors import InvalidReferenceError
 from .partition import ManifoldState, Partition
 
-__all__ = ["CompiledKernel", "make_compiled_step"]
+__all__ = ["CompiledKernel", "CompiledSteps", "make_compiled_step"]
 
 _ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK = 0, 1, 2
 #: the sections of the kernel's buffer that are matrices (row-major; the others are vectors)
@@ -162,9 +162,17 @@ class CompiledKernel:
         return v["Z"].copy(), v["W"].copy(), last, (float(v["tf"][0]), y)
 
     def sync_partition(self, part: Partition | None) -> None:
-        """Give the kernel the manifold's partition (None: it chooses one)."""
-        self.views["dep"][:] = -1.0 if part is None else part.dependent
-        self.partition = part
+        """Give the kernel the manifold's partition (None: it chooses one), if it changed."""
+        if part is not self.partition:
+            self.views["dep"][:] = -1.0 if part is None else part.dependent
+            self.partition = part
+
+    def changed_partition(self, code: int, part: Partition | None) -> Partition | None:
+        """The partition the manifold must take after a step that returned ``code`` (1:
+        the kernel chose another), or None when ``part`` (the manifold's) is still it."""
+        if code == 1 or part is not self.partition:
+            return self.used_partition()
+        return None
 
     def used_partition(self) -> Partition:
         """The partition of the last successful step (built when it changed)."""
@@ -223,6 +231,109 @@ class CompiledKernel:
         )  # fmt: skip
 
 
+class CompiledSteps:
+    """The compiled path of :class:`~motionforce.MotionForceController` (a mixin of it:
+    its steps by the kernel, and the hand-over of its state to and from the Python law)."""
+
+    _fast: CompiledKernel | None
+    _integral: FloatArray
+    _force_integral: FloatArray
+    _last: Any
+    _measured: Any
+    _manifold: Any
+    _filter: Any
+    _nq: int
+    _nv: int
+    _k: int
+    _zero_k: FloatArray
+    _kernel_steps: int
+    _kernel_record: float | None
+    _last_output: Any
+    _state_stale: bool
+    _warned_projection: bool
+
+    if TYPE_CHECKING:  # the controller's, used here
+
+        def _sample(self, t: float) -> Any: ...
+
+        def _warn_projection(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> None: ...
+
+        @property
+        def last_output(self) -> ControlOutput: ...
+
+    def _take_state(self) -> None:
+        """Make the kernel's state (integrals, previous call, friction filter) the Python
+        law's again, before a step the kernel does not take."""
+        fast = self._fast
+        if fast is not None and fast.owns_state:
+            self._integral, self._force_integral, self._last, fs = fast.pull_state()
+            if self._measured is not None:
+                self._measured.state = fs
+
+    def _prepare_kernel(self) -> Any:
+        """The kernel, with the controller's state and partition handed over if needed."""
+        fast = self._fast
+        if not fast.owns_state:  # type: ignore[union-attr]
+            fs = self._measured.state if self._measured is not None else None
+            fast.push_state(self._integral, self._force_integral, self._last, fs)  # type: ignore[union-attr]
+        fast.sync_partition(self._manifold.partition)  # type: ignore[union-attr]
+        return fast
+
+    def _kernel_done(self, fast: Any, code: int, t: float) -> None:
+        """After a successful kernel step: keep its partition, warn of a projected wrench."""
+        part = fast.changed_partition(code, self._manifold.partition)
+        if part is not None:
+            self._manifold.set_partition(part)
+        self._state_stale = True
+        if fast.check_projection and not self._warned_projection and fast.leak():
+            v = fast.views
+            self._warn_projection(v["w_raw"].copy(), v["w_des"].copy(), t)
+
+    def _compute_compiled(self, t: Any, q: Any, v: Any, wrench: Any) -> FloatArray | None:
+        """The compiled kernel's step (all state updates included); None when it declines:
+        :meth:`compute` then runs the Python law, which reports errors."""
+        if not self._fast.accepts(t, q, v, wrench, self._nq, self._nv, self._k):  # type: ignore[union-attr]
+            return None
+        ref = self._sample(t)
+        fast = self._prepare_kernel()
+        filt = self._filter
+        if filt is not None:
+            saved = filt.state
+            w = filt.update(wrench)
+        else:
+            w = wrench
+        code = fast.step(t, q, v, w, ref, 0)
+        if code < 0:
+            if filt is not None:
+                filt.state = saved
+            return None
+        self._kernel_done(fast, code, t)
+        self._kernel_steps += 1
+        self._last_output, self._kernel_record = None, t
+        tau: FloatArray = fast.views["tau"].copy()
+        return tau
+
+    def _evaluate_compiled(
+        self, t: float, q: Any, v: Any, Z: FloatArray, W: FloatArray
+    ) -> ControlOutput | None:
+        """:meth:`evaluate` by the compiled kernel (None when it declines)."""
+        fast = self._fast
+        if not fast.accepts(t, q, v, self._zero_k, self._nq, self._nv, self._k):  # type: ignore[union-attr]
+            return None
+        if self._kernel_record is not None:  # keep the last compute()'s record first
+            self.last_output  # noqa: B018
+        ref = self._sample(t)
+        fast = self._prepare_kernel()
+        fast.views["Z_in"][:] = Z
+        fast.views["W_in"][:] = W
+        code = fast.step(t, q, v, self._zero_k, ref, 1)
+        if code < 0:
+            return None
+        self._kernel_done(fast, code, t)
+        out: ControlOutput = fast.record(t)
+        return out
+
+
 def make_compiled_step(
     compiled: bool | None,
     robot: Any,
@@ -245,13 +356,15 @@ def make_compiled_step(
     ``True`` raises :class:`InvalidReferenceError` with the reason when it cannot be used;
     ``measured``: the controller's :class:`~motionforce.friction.MeasuredCompensation` or
     None)."""
-    from ._compiled import compiled_step_module
+    from ._compiled import compiled_step_module, warn_unavailable
     from ._compiled_constraints import encode
     from .references import ConstraintForce, ZeroForce
 
     if compiled is False:
         return None
     module = compiled_step_module()
+    if module is None and compiled is None and manifold is not None:
+        warn_unavailable(stacklevel=4)
     why = compiled_step_refusal(
         module is not None, constraint, governed, other_friction, surface_terms
     )

@@ -44,7 +44,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._compiled_step import make_compiled_step
+from ._compiled_step import CompiledSteps, make_compiled_step
 from ._controller_checks import (
     check_arguments,
     check_constraint_force,
@@ -95,7 +95,7 @@ _WRENCH_HINT = "(workspace components [force; torque])"
 _T_HINT = "Pass the time in s as a float, e.g. 0.001 (not a string or a bool)."
 
 
-class MotionForceController:
+class MotionForceController(CompiledSteps):
     """Hybrid motion/force controller of eqn 4.24 (with 16' for moving surfaces).
 
     Args:
@@ -129,15 +129,15 @@ class MotionForceController:
         torque_limits, velocity_limits: effort (N m / N) and velocity (rad/s, m/s) limits of
             the saturation rule (:mod:`motionforce.saturation`): ``None`` (default: none),
             ``"urdf"`` (``effortLimit`` / ``velocityLimit``; entries <= 0: none) or nv values.
-        compiled: use the compiled step (:mod:`motionforce._compiled`) in :meth:`compute`
-            for the case it covers: a :class:`~motionforce.constraints.Plane`, 6-D
-            workspace, ``nq == nv``, :class:`~motionforce.references.ConstraintForce`,
-            scalar ``K_F``, no force integral, ``friction`` a ``MeasuredFriction`` (or
-            ``"measured"``) or None, no torque limits. ``None`` (default): when available and
-            applicable; ``False``: never; ``True``: required (raises if it cannot be used).
-            Both steps give the same torque to round-off; the Python one handles every
-            step the compiled one declines (a re-partition, a singular partition), and
-            every step after a read of :attr:`last_output` (its record).
+        compiled: use the compiled kernel (:mod:`motionforce._compiled`) in :meth:`compute`
+            and :meth:`evaluate`: the whole law in C++, for every constraint (built-in ones
+            compiled, Python ones called back for their terms), force reference, gains,
+            filter, ``MeasuredFriction`` and torque limits. It declines a model-based
+            friction feed-forward, ``velocity_limits`` and ``surface_motion_terms=False``
+            (and free motion). ``None`` (default): when available and applicable; ``False``:
+            never; ``True``: required (raises if it cannot be used). Both give the same
+            results to round-off; the Python law (the reference) runs every step the kernel
+            declines (a singular partition, a bad input: it raises the error).
 
     Raises:
         GainError: gains of the wrong size.
@@ -369,15 +369,6 @@ class MotionForceController:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
         return self._last_output
 
-    def _take_state(self) -> None:
-        """Make the kernel's state (integrals, previous call, friction filter) the Python
-        law's again, before a step the kernel does not take."""
-        fast = self._fast
-        if fast is not None and fast.owns_state:
-            self._integral, self._force_integral, self._last, fs = fast.pull_state()
-            if self._measured is not None:
-                self._measured.state = fs
-
     @property
     def integral_state(self) -> FloatArray:
         """Joint-space integral state ``Z`` (nv,); ``int e = Z[q1 indices]``.
@@ -389,9 +380,9 @@ class MotionForceController:
 
     @integral_state.setter
     def integral_state(self, value: npt.ArrayLike) -> None:
-        value = as_vector(value, self._nv, "integral_state").copy()
+        Z = as_vector(value, self._nv, "integral_state").copy()
         self._take_state()
-        self._integral = value
+        self._integral = Z
 
     @property
     def force_integral_state(self) -> FloatArray:
@@ -401,9 +392,9 @@ class MotionForceController:
 
     @force_integral_state.setter
     def force_integral_state(self, value: npt.ArrayLike) -> None:
-        value = as_vector(value, self._k, "force_integral_state").copy()
+        W = as_vector(value, self._k, "force_integral_state").copy()
         self._take_state()
-        self._force_integral = value
+        self._force_integral = W
 
     def reset(self) -> None:
         """Zero the integrals, forget the previous call's time and the filter state."""
@@ -541,14 +532,7 @@ class MotionForceController:
         """:meth:`evaluate` with ``t`` and the integral states already validated; does not
         keep the manifold's partition (the caller does, once its step has succeeded)."""
         state = self._state.update(q, v)
-        ref = self._motion.sample(t)
-        if not (
-            self._trusted_motion
-            and ref.q.shape == (self._nq,)
-            and ref.v.shape == (self._nv,)
-            and ref.a.shape == (self._nv,)
-        ):
-            ref = checked_sample(self._motion, self._robot, ref, t)
+        ref = self._sample(t)
         err_full = pin.difference(self._model, state.q, ref.q)  # q_D (-) q, tangent (nv,)
         errd_full = ref.v - state.v
         g = self._gains
@@ -566,7 +550,7 @@ class MotionForceController:
                 None if self._limits is None else tau_free - H, self._limits,
             )  # fmt: skip
         ms = man.evaluate(state, t, commit=False)
-        accel = ms.accel_drift if self._surface_terms else self._frozen_drift(man, state, ms, t)
+        accel = ms.accel_drift if self._surface_terms else man.frozen_drift(state, ms, t)
         ind = man.partition_indices(ms.partition)[0]
         e = err_full[ind]
         ed = errd_full[ind]
@@ -648,25 +632,6 @@ class MotionForceController:
         if self._clamp_w:
             np.clip(x, -self._kfi_limit, self._kfi_limit, out=x)
         return x
-
-    def _frozen_drift(
-        self, man: ConstraintManifold, state: RobotState, ms: ManifoldState, t: float
-    ) -> FloatArray:
-        """Acceleration drift with the surface's time terms removed (ablation of eqn 16').
-
-        The constraint drift ``c(nu, t)`` is a quadratic form in ``(nu, 1)``; its pure
-        curvature part is ``(c(nu) + c(-nu)) / 2 - c(0)``, which is what a controller
-        designed for a stationary surface uses.
-        """
-        c = man.constraint
-        pl, nu = state.placement, state.twist6
-        curv = 0.5 * (c.drift(pl, t, nu) + c.drift(pl, t, -nu)) - c.drift(pl, t, np.zeros(6))
-        gamma = ms.G @ state.drift6 + curv
-        dep = man.partition_indices(ms.partition)[1]
-        A2 = ms.A[:, dep]
-        out = np.zeros(self._nv)
-        out[dep] = -np.linalg.solve(A2, gamma)
-        return out
 
     def _warn_projection(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> None:
         if not self._warned_projection:
@@ -782,68 +747,3 @@ class MotionForceController:
         ):
             ref = checked_sample(self._motion, self._robot, ref, t)
         return ref
-
-    def _prepare_kernel(self) -> Any:
-        """The kernel with the controller's state and partition (handed over if needed)."""
-        fast = self._fast
-        if not fast.owns_state:  # type: ignore[union-attr]
-            fs = self._measured.state if self._measured is not None else None
-            fast.push_state(self._integral, self._force_integral, self._last, fs)  # type: ignore[union-attr]
-        part = self._manifold.partition  # type: ignore[union-attr]
-        if part is not fast.partition:  # type: ignore[union-attr]
-            fast.sync_partition(part)  # type: ignore[union-attr]
-        return fast
-
-    def _kernel_done(self, fast: Any, code: int, t: float) -> None:
-        """After a successful kernel step: keep its partition, warn of a projected wrench."""
-        man = self._manifold
-        if code == 1 or man.partition is not fast.partition:  # type: ignore[union-attr]
-            man.set_partition(fast.used_partition())  # type: ignore[union-attr]
-        self._state_stale = True
-        if fast.check_projection and not self._warned_projection and fast.leak():
-            v = fast.views
-            self._warn_projection(v["w_raw"].copy(), v["w_des"].copy(), t)
-
-    def _compute_compiled(self, t: Any, q: Any, v: Any, wrench: Any) -> FloatArray | None:
-        """The compiled kernel's step (all state updates included); None when it declines:
-        :meth:`compute` then runs the Python law, which reports errors."""
-        if not self._fast.accepts(t, q, v, wrench, self._nq, self._nv, self._k):  # type: ignore[union-attr]
-            return None
-        ref = self._sample(t)
-        fast = self._prepare_kernel()
-        filt = self._filter
-        if filt is not None:
-            saved = filt.state
-            w = filt.update(wrench)
-        else:
-            w = wrench
-        code = fast.step(t, q, v, w, ref, 0)
-        if code < 0:
-            if filt is not None:
-                filt.state = saved
-            return None
-        self._kernel_done(fast, code, t)
-        self._kernel_steps += 1
-        self._last_output, self._kernel_record = None, t
-        tau: FloatArray = fast.views["tau"].copy()
-        return tau
-
-    def _evaluate_compiled(
-        self, t: float, q: Any, v: Any, Z: FloatArray, W: FloatArray
-    ) -> ControlOutput | None:
-        """:meth:`evaluate` by the compiled kernel (None when it declines)."""
-        fast = self._fast
-        if not fast.accepts(t, q, v, self._zero_k, self._nq, self._nv, self._k):  # type: ignore[union-attr]
-            return None
-        if self._kernel_record is not None:  # keep the last compute()'s record first
-            self.last_output  # noqa: B018
-        ref = self._sample(t)
-        fast = self._prepare_kernel()
-        fast.views["Z_in"][:] = Z
-        fast.views["W_in"][:] = W
-        code = fast.step(t, q, v, self._zero_k, ref, 1)
-        if code < 0:
-            return None
-        self._kernel_done(fast, code, t)
-        out: ControlOutput = fast.record(t)
-        return out

@@ -43,6 +43,7 @@ __all__ = [
     "SampledForceLoopWarning",
     "ContactWarning",
     "SaturationWarning",
+    "CompiledKernelWarning",
     "AnalysisError",
     "OutputPathError",
     "PlantModelError",
@@ -169,6 +170,12 @@ class ContactWarning(MotionForceWarning):
 
 class SaturationWarning(MotionForceWarning):
     """Actuator torque limits were reached: the error law of eqn 4.20 does not hold then."""
+
+
+class CompiledKernelWarning(MotionForceWarning):
+    """The compiled kernel (``motionforce._cstep``) cannot be used here: it was not built
+    (no C++ compiler at install time) or was built for another ``pin`` release. The
+    controller runs its Python law (the reference implementation, slower); issued once."""
 
 
 class SimulationOptionError(SimulationError, ValueError):

@@ -511,6 +511,23 @@ class ConstraintManifold:
             repartitioned,
         )  # fmt: skip
 
+    def frozen_drift(self, state: RobotState, ms: ManifoldState, t: float) -> FloatArray:
+        """Acceleration drift with the surface's time terms removed (the controller's
+        ``surface_motion_terms=False``, an ablation of eqn 16').
+
+        The constraint drift ``c(nu, t)`` is a quadratic form in ``(nu, 1)``; its pure
+        curvature part is ``(c(nu) + c(-nu)) / 2 - c(0)``, which is what a controller
+        designed for a stationary surface uses.
+        """
+        c = self._constraint
+        pl, nu = state.placement, state.twist6
+        curv = 0.5 * (c.drift(pl, t, nu) + c.drift(pl, t, -nu)) - c.drift(pl, t, np.zeros(6))
+        gamma = ms.G @ state.drift6 + curv
+        dep = self.partition_indices(ms.partition)[1]
+        out = np.zeros(self._nv)
+        out[dep] = -np.linalg.solve(ms.A[:, dep], gamma)
+        return out
+
     def _check_terms(
         self,
         terms: Any,

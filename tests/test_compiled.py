@@ -192,3 +192,43 @@ def test_a_non_finite_time_is_rejected_and_leaves_no_state(panda: mf.Robot) -> N
         fast.compute(float("nan"), q0, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
     tau = fast.compute(0.0, q0, np.zeros(panda.nv), np.zeros(6))  # type: ignore[attr-defined]
     assert np.all(np.isfinite(tau))
+
+
+_WITHOUT = """
+import sys, warnings
+import numpy as np
+{setup}
+import motionforce as mf
+from motionforce.constraints import Plane
+robot = mf.Robot.from_urdf(mf.planar_arm_urdf(), "ee", workspace="xy")
+p = robot.state_at(robot.q_ref).position
+def make():
+    return mf.MotionForceController(
+        robot, Plane(p, (0.0, 1.0, 0.0)), mf.FixedJoint(robot.q_ref), mf.ConstraintForce(5.0),
+        mf.Gains(100.0, 20.0))
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    a, b = make(), make()
+kinds = [w.category.__name__ for w in caught]
+tau = a.compute(0.0, robot.q_ref, np.zeros(robot.nv), np.zeros(robot.workspace_dim))
+print(kinds, a.uses_compiled_step, bool(np.all(np.isfinite(tau))))
+print(caught[0].message if caught else "")
+"""
+
+
+@pytest.mark.parametrize(
+    ("setup", "reason"),
+    [
+        ("sys.modules['motionforce._cstep'] = None", "is not built"),
+        ("import pinocchio; pinocchio.__version__ = '0.0.1'", "was built against pin"),
+    ],
+    ids=["not-built", "other-pin"],
+)
+def test_without_the_kernel_the_python_law_runs_and_says_why_once(setup: str, reason: str) -> None:
+    out = subprocess.run(
+        [sys.executable, "-c", _WITHOUT.format(setup=setup)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    first, message = out.stdout.strip().splitlines()
+    assert first == "['CompiledKernelWarning'] False True", out.stdout
+    assert reason in message and "Python law" in message
