@@ -4,11 +4,14 @@
 float64 "program" that ``motionforce/_ext/constraints.hpp`` parses (prefix order:
 ``[code, n_params, params..., children...]``), or returns None for a constraint the kernel
 does not know (a user subclass, a :class:`~motionforce.constraints.FunctionConstraint`, a
-:class:`~motionforce.constraints.SymbolicConstraint`, a
 :class:`~motionforce.constraints.Moving` on one of those or on a
 :class:`~motionforce.constraints.FunctionMotion`): the kernel then calls the Python
-constraint back for its terms. The codes and the order of the params mirror ``mf::Code``
-and ``mf::MotionCode`` in the header, which documents them.
+constraint back for its terms. A :class:`~motionforce.constraints.SymbolicConstraint` is
+encoded as the addresses of its C code (its ``compiled_terms()``, built on first use);
+when that cannot be built (no C compiler, a failed build), encode() returns None and warns
+once per reason (:class:`~motionforce.errors.CompilationWarning`). The codes and the order
+of the params mirror ``mf::Code`` and ``mf::MotionCode`` in the header, which documents
+them.
 
 Only the exact built-in classes are encoded (``type(c) is Sphere``), so a user subclass
 that overrides a method is never replaced by the built-in law; a
@@ -19,16 +22,47 @@ are those of its parts).
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
 from ._validation import FloatArray
+from .errors import CompilationError, CompilationWarning
 
 __all__ = ["encode"]
 
 PLANE, SPHERE, CYLINDER, CIRCLE, AXIS_ALIGNMENT, FIXED_ORIENTATION, STACK, MOVING = range(1, 9)
+CASADI = 9
 OSCILLATION, ROTATION = 1, 2
+_EXACT_ADDRESS = 2**53  # an address below this is exact in a float64
+
+_WARNED: set[str] = set()  # the build failures already reported (once each)
+
+
+def _symbolic(c: Any) -> list[float] | None:
+    """``[CASADI, 4, m, stationary, function, work]`` of a SymbolicConstraint, or None
+    (warning once per reason) when its C code cannot be built."""
+    try:
+        compiled = c.compiled_terms()
+        addresses = (compiled.function, compiled.work)
+        if not all(0 < a < _EXACT_ADDRESS for a in addresses):
+            raise CompilationError(
+                f"the C function addresses {addresses} do not fit exactly in a float64"
+            )
+    except CompilationError as exc:
+        reason = str(exc)
+        if reason not in _WARNED:
+            _WARNED.add(reason)
+            warnings.warn(
+                f"SymbolicConstraint {c.name}: {reason}. The compiled controller calls the "
+                "constraint back in Python for its terms each step (same results, slower); "
+                "install a C compiler to compile them.",
+                CompilationWarning,
+                stacklevel=4,
+            )
+        return None
+    return _node(CASADI, [c.dim, float(c.is_stationary), *(float(a) for a in addresses)])
 
 
 def _node(code: int, params: Any) -> list[float]:
@@ -64,6 +98,7 @@ def _encode(c: Any) -> list[float] | None:
         Plane,
         Sphere,
         Stack,
+        SymbolicConstraint,
     )
 
     kind = type(c)
@@ -84,6 +119,8 @@ def _encode(c: Any) -> list[float] | None:
         return _node(AXIS_ALIGNMENT, [*c.tool_axis, *t1, *t2])
     if kind is FixedOrientation:
         return _node(FIXED_ORIENTATION, c.rotation)  # row-major
+    if kind is SymbolicConstraint:
+        return _symbolic(c)
     if isinstance(c, Stack) and kind.__module__.startswith("motionforce."):
         out = _node(STACK, [len(c.constraints)])
         for child in c.constraints:

@@ -291,3 +291,20 @@ class CalibrationError(SensorError):
     """:func:`motionforce.sensor.calibrate` cannot identify the tool and the bias: too few
     poses, a degenerate pose set (the message says which parameters are missing and which
     poses to add), or a negative identified mass (a flipped sensor sign)."""
+
+
+# ------------------------------------------------- compiled SymbolicConstraint (issue 11)
+class CompilationError(MotionForceError, RuntimeError):
+    """The C code of a :class:`~motionforce.constraints.SymbolicConstraint` cannot be
+    compiled or loaded (no C compiler, a compiler error, an unloadable library); the message
+    says which. The constraint itself still works (its terms are then evaluated in Python)."""
+
+
+class CompilationWarning(MotionForceWarning):
+    """A compiled controller calls a :class:`~motionforce.constraints.SymbolicConstraint`
+    back in Python for its terms each step, because its C code could not be built (the
+    reason is in the message; given once per reason): the results are the same, slower.
+    Install a C compiler (the one Python was built with, ``sysconfig`` ``CC``) to fix it."""
+
+
+__all__ += ["CompilationError", "CompilationWarning"]

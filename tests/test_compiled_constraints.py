@@ -415,7 +415,10 @@ def _unknown() -> dict[str, Constraint]:
     try:
         from motionforce.constraints import SymbolicConstraint
 
-        out["symbolic constraint"] = SymbolicConstraint(lambda p, R, t: p[2])
+        class _MySymbolic(SymbolicConstraint):  # the built-in SymbolicConstraint is encoded
+            pass
+
+        out["user subclass of SymbolicConstraint"] = _MySymbolic(lambda p, R, t: p[2])
     except MotionForceError:  # casadi absent
         pass
     return out

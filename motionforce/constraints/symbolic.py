@@ -23,16 +23,22 @@ At construction, automatic differentiation gives the exact terms of
   (two forward-mode products, :func:`casadi.jtimes`, not a full Hessian).
 
 These are compiled into three :class:`casadi.Function` objects (value; value, ``G`` and
-``h_t``; everything with the drift), built once. Each call evaluates one of them in
-CasADi's virtual machine through a preallocated buffer (:meth:`casadi.Function.buffer`:
-the inputs are written into one numpy vector, the outputs read from another; no CasADi
-objects are created per call). C code generation is not used: measured, the virtual
-machine evaluates all the terms of the sine floor in 0.6 us and of a tool-tip ellipsoid
-(200 instructions) in 1.1 us, against 0.4 us for the same functions generated as C and
-compiled with ``gcc -O2``; the Python around the call (reading the placement, checking
-and returning the terms) costs more than the difference, so a compiled kernel (a compiler
-at run time, a cache and its invalidation) would not pay for itself here. The CasADi
-functions are the natural input of a future compiled control law.
+``h_t``; everything with the drift), built once. :meth:`SymbolicConstraint.evaluate` and the
+other methods evaluate them in CasADi's virtual machine through a preallocated buffer
+(:meth:`casadi.Function.buffer`: no CasADi objects are created per call).
+
+A compiled controller (``MotionForceController(..., compiled=True)``, or the default when
+the kernel is built) does not call Python per step for this constraint: on first use,
+:meth:`SymbolicConstraint.compiled_terms` generates C code for the all-terms function
+(:class:`casadi.CodeGenerator`), compiles it with the C compiler Python was built with
+(``sysconfig.get_config_var("CC")``, ``-O2 -shared -fPIC``) into a shared library and
+loads it (:mod:`ctypes`); the compiled kernel then calls that C function directly
+(``mf::GeneratedTerms`` in ``motionforce/_ext/constraints.hpp``). The library is cached under
+``tempfile.gettempdir()/motionforce-<uid>/`` (a folder only the user can write), named by a
+hash of the generated source and the compiler command, so a second process (or a copy of
+the constraint) loads it without compiling. Without a C compiler, or when the build fails,
+the controller calls this class back for its terms (the same numbers, slower) and says so
+once with a :class:`~motionforce.errors.CompilationWarning` that gives the reason.
 
 CasADi is an optional dependency (``pip install "motionforce[casadi]"``): this module
 imports without it, and :class:`SymbolicConstraint` raises
@@ -41,18 +47,32 @@ imports without it, and :class:`SymbolicConstraint` raises
 
 from __future__ import annotations
 
+import ctypes
+import hashlib
+import os
+import shlex
+import shutil
+import subprocess
+import sysconfig
+import tempfile
 from collections.abc import Callable, Sequence
-from typing import Any
+from pathlib import Path
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from .._validation import all_finite, as_vector
-from ..errors import ConstraintError, ConstraintOutputError, MissingDependencyError
+from ..errors import (
+    CompilationError,
+    ConstraintError,
+    ConstraintOutputError,
+    MissingDependencyError,
+)
 from .base import Constraint, ConstraintTerms, FloatArray
 from .function import parse_unilateral
 
-__all__ = ["SymbolicConstraint"]
+__all__ = ["SymbolicConstraint"]  # CompiledTerms: the record of compiled_terms()
 
 INSTALL_HINT = 'pip install "motionforce[casadi]" (or pip install "casadi>=3.6")'
 
@@ -73,6 +93,96 @@ def _skew(ca: Any, w: Any) -> Any:
     return ca.vertcat(
         ca.horzcat(0, -w[2], w[1]), ca.horzcat(w[2], 0, -w[0]), ca.horzcat(-w[1], w[0], 0)
     )
+
+
+class CompiledTerms(NamedTuple):
+    """The all-terms function of a :class:`SymbolicConstraint` as compiled C code.
+
+    ``function`` is the address of the C function CasADi generated,
+    ``int f(const double** arg, double** res, long long* iw, double* w, int mem)``: ``arg[0]``
+    is ``x = [vec(R) (9, column-major), p (3), t, nu (6)]``, ``res[0]`` receives
+    ``[h (m), G (6 m, row-major), h_t (m), drift (m)]`` (the layout of
+    :attr:`SymbolicConstraint.function`); it returns nonzero on failure. ``work`` is the
+    address of ``int f_work(long long* sz_arg, long long* sz_res, long long* sz_iw,
+    long long* sz_w)``, the sizes of the work arrays ``arg``, ``res``, ``iw`` and ``w``.
+    ``library`` is the loaded shared library (the addresses stay valid while it is
+    referenced; the constraint keeps it) and ``path`` its file.
+    """
+
+    function: int
+    work: int
+    library: ctypes.CDLL
+    path: Path
+
+
+_FLAGS = ("-O2", "-shared", "-fPIC")
+_C_NAME = "h_G_ht_drift"  # the all-terms function's name, hence its C symbol
+
+
+def _c_compiler_command() -> str:
+    """The C compiler command Python was built with (``sysconfig``'s ``CC``), or ``""``."""
+    return str(sysconfig.get_config_var("CC") or "")
+
+
+def _c_compiler() -> list[str]:
+    """The C compiler command as arguments, or :class:`CompilationError` when there is none."""
+    cmd = shlex.split(_c_compiler_command())
+    if not cmd:
+        raise CompilationError(
+            "no C compiler: Python's build configuration names none (sysconfig CC is empty)"
+        )
+    if shutil.which(cmd[0]) is None:
+        raise CompilationError(
+            f"no C compiler: {cmd[0]!r} (sysconfig CC, the compiler Python was built with) is "
+            "not on PATH; install it (e.g. apt install gcc)"
+        )
+    return cmd
+
+
+def _cache_dir() -> Path:
+    """A folder for the compiled libraries that only this user can write: under
+    ``tempfile.gettempdir()``, or a new private temporary folder if that one is not safe."""
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    d = Path(tempfile.gettempdir()) / f"motionforce-{uid}"
+    try:
+        d.mkdir(mode=0o700, exist_ok=True)
+        st = d.lstat()
+        safe = d.is_dir() and not d.is_symlink() and st.st_uid == uid and not st.st_mode & 0o022
+    except OSError:
+        safe = False
+    return d if safe else Path(tempfile.mkdtemp(prefix="motionforce-"))
+
+
+def _build_library(source: str) -> Path:
+    """The shared library compiled from the C ``source`` (from the cache when built before)."""
+    cmd = _c_compiler()
+    key = hashlib.sha256("\0".join([source, *cmd, *_FLAGS]).encode()).hexdigest()[:20]
+    d = _cache_dir()
+    lib = d / f"symbolic_{key}.so"
+    if lib.is_file():
+        return lib
+    src = d / f"symbolic_{key}_{os.getpid()}.c"
+    tmp = d / f"symbolic_{key}_{os.getpid()}.so.tmp"
+    try:
+        src.write_text(source)
+        run = subprocess.run(
+            [*cmd, *_FLAGS, str(src), "-o", str(tmp), "-lm"],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
+        if run.returncode != 0:
+            tail = (run.stderr or run.stdout).strip().splitlines()[-3:]
+            raise CompilationError(
+                f"the C compiler {cmd[0]!r} failed (exit {run.returncode}): {' | '.join(tail)}"
+            )
+        os.replace(tmp, lib)  # atomic: another process may be building the same library
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise CompilationError(f"the C build failed ({type(exc).__name__}: {exc})") from None
+    finally:
+        for f in (src, tmp):
+            f.unlink(missing_ok=True)
+    return lib
 
 
 def _describe(fn: Any) -> str:
@@ -98,9 +208,13 @@ class SymbolicConstraint(Constraint):
         name: the name used in messages (default: the function's ``__name__``).
 
     ``is_stationary`` is True when ``h`` does not depend on ``t``. The terms are exact
-    (automatic differentiation; see the module docstring), evaluated by a compiled CasADi
-    function per call. A planar workspace needs nothing special: the robot's task space
-    selects the rows and columns (as for every constraint).
+    (automatic differentiation; see the module docstring). The methods of this class
+    evaluate them in CasADi's virtual machine. A compiled controller evaluates them inside
+    its kernel as C code, generated by CasADi and built on first use with the C compiler
+    Python was built with (:meth:`compiled_terms`); without a compiler it calls this class
+    back for the terms each step and warns once (:class:`~motionforce.errors.CompilationWarning`).
+    A planar workspace needs nothing special: the robot's task space selects the rows and
+    columns (as for every constraint).
 
     Raises:
         MissingDependencyError: CasADi is not installed (the message gives the pip command).
@@ -201,6 +315,9 @@ class SymbolicConstraint(Constraint):
         self._f_all = ca.Function(
             "h_G_ht_drift", [ca.vertcat(X, nu)], [dense(ca.vertcat(expr, G_rows, h_t, drift))]
         )
+        # the C code of _f_all, compiled on first use (compiled_terms)
+        self._compiled: CompiledTerms | None = None
+        self._compile_failure: CompilationError | None = None
         # ---- preallocated buffers: x = [vec R (9), p (3), t, nu (6)]; the outputs
         self._x = np.zeros(19)
         self._pose = self._x[:12].reshape(4, 3).T  # a 3 x 4 view: [R | p], column-major
@@ -235,6 +352,62 @@ class SymbolicConstraint(Constraint):
         self._expression = str(state["expression"])
         X = ca.SX.sym("x", 13)
         self._compile(ca, f(X), X)
+
+    # ---------------------------------------------------------------- C code
+    def compiled_terms(self) -> CompiledTerms:
+        """The all-terms function (:attr:`function`) as compiled C code, built on first call.
+
+        CasADi generates the C code, the C compiler Python was built with compiles it
+        (``-O2 -shared -fPIC``) into a shared library, cached by a hash of the source under
+        ``tempfile.gettempdir()`` (see the module docstring), and :mod:`ctypes` loads it. The
+        constraint keeps the library loaded; a pickled or copied constraint does not carry
+        it and builds (or loads) it again on its first call. The compiled kernel of
+        :class:`~motionforce.MotionForceController` calls this; it takes 0.1-1 s the first
+        time in a process when the library is not cached.
+
+        Returns:
+            the function's address, its work-size function's address and the library
+            (:class:`CompiledTerms`).
+
+        Raises:
+            CompilationError: there is no C compiler, the build failed or the library
+                cannot be loaded (the message says which; a failure is remembered, so later
+                calls raise at once). The constraint itself still works.
+        """
+        if self._compiled is not None:
+            return self._compiled
+        if self._compile_failure is not None:
+            raise self._compile_failure
+        try:
+            self._compiled = self._build_compiled()
+        except CompilationError as exc:
+            self._compile_failure = exc
+            raise
+        return self._compiled
+
+    def _build_compiled(self) -> CompiledTerms:
+        ca = import_casadi()
+        cg = ca.CodeGenerator(f"{_C_NAME}.c", {"with_header": False})
+        cg.add(self._f_all)
+        path = _build_library(cg.dump())
+        try:
+            lib = ctypes.CDLL(str(path))
+            int_size = lib[f"{_C_NAME}_casadi_int_size"]
+            real_size = lib[f"{_C_NAME}_casadi_real_size"]
+            f, work = lib[_C_NAME], lib[f"{_C_NAME}_work"]
+        except (OSError, AttributeError) as exc:
+            raise CompilationError(f"cannot load the compiled library {path} ({exc})") from None
+        int_size.restype = real_size.restype = ctypes.c_int
+        if int_size() != 8 or real_size() != 8:
+            raise CompilationError(
+                f"the generated code uses a {int_size()}-byte casadi_int and a {real_size()}-byte "
+                "casadi_real; the compiled kernel needs long long and double"
+            )
+        address = ctypes.cast(f, ctypes.c_void_p).value
+        work_address = ctypes.cast(work, ctypes.c_void_p).value
+        if not address or not work_address:
+            raise CompilationError(f"the compiled library {path} has a null entry point")
+        return CompiledTerms(int(address), int(work_address), lib, path)
 
     def _bind(self, f: Any, x: FloatArray, out: FloatArray) -> Callable[[], None]:
         """``f`` reading ``x`` and writing ``out`` in place: a call without arguments."""
