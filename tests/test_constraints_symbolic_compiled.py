@@ -11,6 +11,7 @@ differences in tests/test_constraints_symbolic.py) and the Python law
 
 from __future__ import annotations
 
+import os
 import pickle
 import warnings
 from collections.abc import Callable
@@ -20,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from _fd import random_placement, random_twist
+from test_compiled_constraints import TERMS, Compiled
 
 import motionforce as mf
 from motionforce._compiled import compiled_step_module
@@ -33,8 +35,7 @@ from motionforce.errors import (
 )
 
 ca = pytest.importorskip("casadi", reason="SymbolicConstraint needs CasADi")
-CSTEP = compiled_step_module()
-if CSTEP is None:
+if compiled_step_module() is None:
     pytest.skip(
         "motionforce._cstep is not built for this pin release (or MOTIONFORCE_NO_COMPILED "
         "is set): no compiled kernel to run the generated code in",
@@ -45,7 +46,6 @@ from motionforce.constraints import SymbolicConstraint  # noqa: E402
 from motionforce.constraints import symbolic as symbolic_module  # noqa: E402
 
 RTOL = 1e-12  # two evaluations of the same expression graph: round-off only
-TERMS = ("h", "G", "h_t", "drift")
 C0 = np.array([0.1, -0.2, 0.3])
 TIP = np.array([0.01, -0.02, 0.1])  # a tool tip in the end-effector frame (m)
 
@@ -71,25 +71,6 @@ def _surfaces() -> dict[str, SymbolicConstraint]:
 SURFACES = _surfaces()
 
 
-class Compiled:
-    """The kernel's compiled constraint of ``c`` (``encode``) with output buffers."""
-
-    def __init__(self, c: Any) -> None:
-        program = encode(c)
-        assert program is not None
-        self.kernel = CSTEP.CompiledConstraint(program)
-        m = c.dim
-        self.out = {name: np.zeros(6 * m if name == "G" else m) for name in TERMS}
-
-    def terms(self, M: pin.SE3, t: float, nu: np.ndarray) -> dict[str, np.ndarray] | None:
-        o = self.out
-        ok = self.kernel.terms(M.rotation, M.translation, t, nu, o["h"], o["G"], o["h_t"],
-                               o["drift"])  # fmt: skip
-        if not ok:
-            return None
-        return {n: (v.reshape(-1, 6) if n == "G" else v).copy() for n, v in o.items()}
-
-
 def _compare(c: Any, reference: Callable[[pin.SE3, float, np.ndarray], Any], n: int,
              seed: int, rtol: float) -> None:  # fmt: skip
     """``|compiled - reference| <= rtol (1 + |reference|)`` on ``n`` seeded states."""
@@ -97,13 +78,13 @@ def _compare(c: Any, reference: Callable[[pin.SE3, float, np.ndarray], Any], n: 
     rng = np.random.default_rng(seed)
     for i in range(n):
         M, t, nu = random_placement(rng, 0.6), float(rng.uniform(-2.0, 5.0)), random_twist(rng)
-        ours, ref = k.terms(M, t, nu), reference(M, t, nu)
-        assert ours is not None, f"state {i}: the compiled terms declined"
+        ref = reference(M, t, nu)
+        assert k.terms(M, t, nu), f"state {i}: the compiled terms declined"
         for name in TERMS:
-            b = np.asarray(getattr(ref, name), dtype=float)
-            err = np.abs(ours[name] - b) - rtol * (1.0 + np.abs(b))
-            assert ours[name].shape == b.shape and not np.any(err > 0.0), (
-                f"state {i} {name}: compiled {ours[name].tolist()} vs {b.tolist()}"
+            a, b = k.get(name), np.asarray(getattr(ref, name), dtype=float)
+            err = np.abs(a - b) - rtol * (1.0 + np.abs(b))
+            assert a.shape == b.shape and not np.any(err > 0.0), (
+                f"state {i} {name}: compiled {a.tolist()} vs {b.tolist()}"
             )
 
 
@@ -146,7 +127,7 @@ def test_compiled_terms_decline_outside_the_domain() -> None:
     M = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.1]))  # sqrt of -0.1
     with pytest.raises(ConstraintOutputError):
         c.evaluate(M, 0.0, np.ones(6))
-    assert Compiled(c).terms(M, 0.0, np.ones(6)) is None
+    assert not Compiled(c).terms(M, 0.0, np.ones(6))
 
 
 # ------------------------------------------------------------------ the controller
@@ -230,7 +211,7 @@ def test_a_compiled_controller_does_not_call_python_for_the_terms(panda: mf.Robo
         calls.append(args)
         return python_evaluate(*args)
 
-    c.evaluate = counted  # type: ignore[method-assign]
+    c.evaluate = counted  # type: ignore[method-assign,assignment]
     for t, q, v, w in _random_states(panda, 50, seed=25):
         fast.compute(t, q, v, 0.1 * w)
     assert calls == []
@@ -287,3 +268,16 @@ def test_a_failing_build_raises_compilation_error_and_is_remembered(
     with pytest.raises(CompilationError, match="failed"):  # remembered: not built again
         c.compiled_terms()
     assert c.value(pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.29])))[0] == pytest.approx(0.0)
+
+
+def test_a_cache_folder_others_can_write_is_not_used(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Any
+) -> None:
+    shared = tmp_path / f"motionforce-{os.getuid()}"
+    shared.mkdir()
+    shared.chmod(0o777)  # another user could plant a library there
+    monkeypatch.setattr(symbolic_module.tempfile, "gettempdir", lambda: str(tmp_path))
+    c = SymbolicConstraint(lambda p, R, t: p[2] - 0.123 * ca.cos(p[1]))
+    path = c.compiled_terms().path
+    assert shared not in path.parents and list(shared.iterdir()) == []
+    _compare(c, c.evaluate, 20, seed=27, rtol=RTOL)

@@ -47,6 +47,7 @@ imports without it, and :class:`SymbolicConstraint` raises
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import hashlib
 import os
@@ -139,9 +140,12 @@ def _c_compiler() -> list[str]:
     return cmd
 
 
+_PRIVATE_DIR: list[Path] = []  # the fallback folder of this process (removed at exit)
+
+
 def _cache_dir() -> Path:
     """A folder for the compiled libraries that only this user can write: under
-    ``tempfile.gettempdir()``, or a new private temporary folder if that one is not safe."""
+    ``tempfile.gettempdir()``, or else a private folder of this process, removed at exit."""
     uid = os.getuid() if hasattr(os, "getuid") else 0
     d = Path(tempfile.gettempdir()) / f"motionforce-{uid}"
     try:
@@ -150,7 +154,12 @@ def _cache_dir() -> Path:
         safe = d.is_dir() and not d.is_symlink() and st.st_uid == uid and not st.st_mode & 0o022
     except OSError:
         safe = False
-    return d if safe else Path(tempfile.mkdtemp(prefix="motionforce-"))
+    if safe:
+        return d
+    if not _PRIVATE_DIR:
+        _PRIVATE_DIR.append(Path(tempfile.mkdtemp(prefix="motionforce-")))
+        atexit.register(shutil.rmtree, _PRIVATE_DIR[0], ignore_errors=True)
+    return _PRIVATE_DIR[0]
 
 
 def _build_library(source: str) -> Path:
@@ -467,7 +476,7 @@ class SymbolicConstraint(Constraint):
 
         Input (19): ``[vec(R) (9, column-major), p (3), t, nu (6)]``; output (``9 m``):
         ``[h (m), G (6 m, row-major), h_t (m), drift (m)]``. For code that evaluates the
-        terms itself (e.g. a compiled control law: ``function.generate()`` writes C).
+        terms itself; :meth:`compiled_terms` gives it as compiled C code.
         """
         return self._f_all
 
