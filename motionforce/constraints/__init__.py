@@ -16,11 +16,12 @@ from .orientation import AxisAlignment, FixedOrientation, FlatFaceOnPlane
 from .plane import Plane
 from .sphere import Sphere
 from .stack import Stack
-from .symbolic import SymbolicConstraint
+from .symbolic import CompiledTerms, SymbolicConstraint
 
 __all__ = [
     "AxisAlignment",
     "Circle",
+    "CompiledTerms",
     "Constraint",
     "ConstraintTerms",
     "Cylinder",

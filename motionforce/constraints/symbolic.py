@@ -73,7 +73,7 @@ from ..errors import (
 from .base import Constraint, ConstraintTerms, FloatArray
 from .function import parse_unilateral
 
-__all__ = ["SymbolicConstraint"]  # CompiledTerms: the record of compiled_terms()
+__all__ = ["CompiledTerms", "SymbolicConstraint"]
 
 INSTALL_HINT = 'pip install "motionforce[casadi]" (or pip install "casadi>=3.6")'
 
