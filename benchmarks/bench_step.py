@@ -194,10 +194,11 @@ def _kind_case(
     q0, v0 = mf.ConstraintManifold(robot, c).project(_start(robot), 0.0, np.full(robot.nv, 0.1))
     f = [10.0 if u else 0.0 for u in c.unilateral]
     k = robot.workspace_dim
+    push = -10.0 * np.eye(k)[2 if k == 6 else 1]  # a constant wrench (the package's cost)
     ref: mf.ForceReference = (
         mf.ConstraintForce(f)
         if force == "ConstraintForce"
-        else mf.WrenchFunction(lambda M, t: -10.0 * np.eye(k)[2 if k == 6 else 1])
+        else mf.WrenchFunction(lambda M, t: push)
     )
     ctrl = mf.MotionForceController(
         robot, c, mf.FixedJoint(q0, robot.nv), ref,

@@ -92,16 +92,12 @@ class CompiledKernel:
         return x.reshape(r, c) if name in _MATRICES else x
 
     # ------------------------------------------------------------------ callbacks
-    def _placement(self) -> pin.SE3:
-        v = self.views
-        return pin.SE3(v["R"].copy(), v["p"].copy())
-
-    def _terms_callback(self, t: float) -> None:
+    def _terms_callback(self, t: float, placement: pin.SE3, nu: FloatArray) -> None:
         """The Python constraint's terms into the buffer (a wrong shape raises, and the
         kernel declines: the Python law then diagnoses it)."""
         v = self.views
         m = self._m
-        terms = self._constraint.evaluate(self._placement(), t, v["nu"].copy())
+        terms = self._constraint.evaluate(placement, t, nu)
         h, G, h_t, c = terms.h, terms.G, terms.h_t, terms.drift
         if np.shape(h) != (m,) or np.shape(G) != (m, 6) or np.shape(h_t) != (m,):
             raise ValueError("constraint terms of the wrong shape")
@@ -112,10 +108,10 @@ class CompiledKernel:
         v["h_t"][:] = h_t
         v["drift"][:] = c
 
-    def _force_callback(self, t: float) -> None:
+    def _force_callback(self, t: float, placement: pin.SE3) -> None:
         """The force reference's wrench into the buffer."""
         v = self.views
-        w = self._force.wrench(self._placement(), t, v["G_w"].copy())
+        w = self._force.wrench(placement, t, v["G_w"].copy())
         if not self._trusted_force:
             w = as_vector(w, self._k, "wrench", error=InvalidReferenceError)
         v["w_raw"][:] = w
@@ -251,6 +247,8 @@ class CompiledSteps:
     _last_output: Any
     _state_stale: bool
     _warned_projection: bool
+    _trusted_motion: bool
+    _motion: Any
 
     if TYPE_CHECKING:  # the controller's, used here
 
@@ -292,11 +290,15 @@ class CompiledSteps:
     def _compute_compiled(self, t: Any, q: Any, v: Any, wrench: Any) -> FloatArray | None:
         """The compiled kernel's step (all state updates included); None when it declines:
         :meth:`compute` then runs the Python law, which reports errors."""
-        if not self._fast.accepts(t, q, v, wrench, self._nq, self._nv, self._k):  # type: ignore[union-attr]
-            return None
-        ref = self._sample(t)
-        fast = self._prepare_kernel()
         filt = self._filter
+        if not (type(t) is float and math.isfinite(t)):
+            return None  # (the kernel checks q, v and the wrench itself)
+        if filt is not None and not CompiledKernel.accepts(
+            t, q, v, wrench, self._nq, self._nv, self._k
+        ):
+            return None
+        ref = self._motion.sample(t) if self._trusted_motion else self._sample(t)
+        fast = self._prepare_kernel()
         if filt is not None:
             saved = filt.state
             w = filt.update(wrench)
@@ -317,9 +319,6 @@ class CompiledSteps:
         self, t: float, q: Any, v: Any, Z: FloatArray, W: FloatArray
     ) -> ControlOutput | None:
         """:meth:`evaluate` by the compiled kernel (None when it declines)."""
-        fast = self._fast
-        if not fast.accepts(t, q, v, self._zero_k, self._nq, self._nv, self._k):  # type: ignore[union-attr]
-            return None
         if self._kernel_record is not None:  # keep the last compute()'s record first
             self.last_output  # noqa: B018
         ref = self._sample(t)

@@ -94,7 +94,7 @@ BOOST_PYTHON_MODULE(_cstep)
     .def("layout", &mf::Kernel::layout)
     .def("attach", &mf::Kernel::attach)
     .def("set_callbacks", &mf::Kernel::set_callbacks)
-    .def("step", &mf::Kernel::step);
+    .def("step", &mf::Kernel::step_py);
   bp::class_<CompiledConstraint, boost::noncopyable>("CompiledConstraint",
                                                      bp::init<VectorXd>())
     .add_property("dim", &CompiledConstraint::dim)

@@ -61,6 +61,33 @@ enum Decline
   CONSTRAINT = -4,   // the constraint is undefined here, or a callback raised
   WORKSPACE = -5,    // the constraint uses coordinates outside the workspace
   OVERFLOW_ = -6,    // the integral state overflows
+  BAD_INPUT = -7,    // an input of the wrong type or size
+};
+
+// a contiguous float64 vector of length n from a Python object (the buffer protocol), held
+// for the duration of a call; ok is false for anything else (no exception is left set)
+struct Input
+{
+  Py_buffer view;
+  bool held = false, ok = false;
+  Input(PyObject * o, int n)
+  {
+    if (PyObject_GetBuffer(o, &view, PyBUF_ND | PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) != 0) {
+      PyErr_Clear();
+      return;
+    }
+    held = true;
+    ok = view.ndim == 1 && view.shape[0] == n && view.itemsize == 8 && view.format != nullptr &&
+         view.format[0] == 'd' && view.format[1] == '\0';
+  }
+  ~Input()
+  {
+    if (held) PyBuffer_Release(&view);
+  }
+  Eigen::Map<const Eigen::VectorXd> map() const
+  {
+    return Eigen::Map<const Eigen::VectorXd>(static_cast<const double *>(view.buf), view.shape[0]);
+  }
 };
 
 enum Force
@@ -93,6 +120,64 @@ struct Options
 
 class Kernel
 {
+  // the sections of the buffer, in layout order
+  enum Sec
+  {
+    S_R,
+    S_p,
+    S_nu,
+    S_h,
+    S_G,
+    S_h_t,
+    S_drift,
+    S_G_w,
+    S_w_raw,
+    S_Z_in,
+    S_W_in,
+    S_q_in,
+    S_v_in,
+    S_t_prev,
+    S_has_last,
+    S_sat_prev,
+    S_Z,
+    S_W,
+    S_rate,
+    S_ferr,
+    S_tf,
+    S_has_y,
+    S_y,
+    S_dep,
+    S_tau,
+    S_tau_free,
+    S_gain,
+    S_e,
+    S_e_dot,
+    S_z,
+    S_u,
+    S_qdd,
+    S_w_des,
+    S_rate_out,
+    S_ferr_out,
+    S_tau_motion,
+    S_sat,
+    S_A,
+    S_gamma,
+    S_grad_g,
+    S_J_g,
+    S_gbar,
+    S_accel,
+    S_J_E,
+    S_Pi_f,
+    S_cond,
+    S_repartitioned,
+    S_L,
+    S_alpha,
+    S_Z_used,
+    S_W_used,
+    S_leak,
+    N_SECTIONS
+  };
+
   struct Section
   {
     std::string name;
@@ -204,39 +289,51 @@ public:
   // sample (qD, vD, aD). mode 0: compute() (the integrals advance from the state section,
   // which is committed on success); mode 1: evaluate() (the integrals Z_in, W_in, nothing
   // committed).
-  int step(double t, const Eigen::Ref<const VectorXd> & q, const Eigen::Ref<const VectorXd> & v,
-           const Eigen::Ref<const VectorXd> & w, const Eigen::Ref<const VectorXd> & qD,
-           const Eigen::Ref<const VectorXd> & vD, const Eigen::Ref<const VectorXd> & aD, int mode)
+  // The binding's entry: Python objects in, read through the buffer protocol (no copy, no
+  // conversion); anything but a float t and contiguous float64 vectors of the right
+  // lengths declines (BAD_INPUT), and the Python law reports what is wrong.
+  int step_py(bp::object t, bp::object q, bp::object v, bp::object w, bp::object qD,
+              bp::object vD, bp::object aD, int mode)
   {
     if (!attached) throw std::invalid_argument("attach a buffer first");
-    if (q.size() != nq || v.size() != nv || w.size() != k || qD.size() != nq ||
-        vD.size() != nv || aD.size() != nv)
-      throw std::invalid_argument("wrong input sizes");
+    if (!PyFloat_CheckExact(t.ptr())) return BAD_INPUT;
+    Input iq(q.ptr(), nq), iv(v.ptr(), nv), iw(w.ptr(), k), iqD(qD.ptr(), nq), ivD(vD.ptr(), nv),
+      iaD(aD.ptr(), nv);
+    if (!(iq.ok && iv.ok && iw.ok && iqD.ok && ivD.ok && iaD.ok)) return BAD_INPUT;
+    return step(PyFloat_AS_DOUBLE(t.ptr()), iq.map(), iv.map(), iw.map(), iqD.map(), ivD.map(),
+                iaD.map(), mode);
+  }
+
+  typedef Eigen::Map<const VectorXd> CMap;
+
+  int step(double t, const CMap & q, const CMap & v, const CMap & w, const CMap & qD,
+           const CMap & vD, const CMap & aD, int mode)
+  {
     if (!std::isfinite(t) || !q.allFinite() || !v.allFinite() || !w.allFinite() ||
         !qD.allFinite() || !vD.allFinite() || !aD.allFinite())
       return NON_FINITE;
     const bool compute = (mode == 0);
-    vec("q_in") = q;
-    vec("v_in") = v;
+    vec(S_q_in) = q;
+    vec(S_v_in) = v;
     // ---- the integrals (forward Euler with the previous call's rates; compute() only)
-    VMap Zu = vec("Z_used"), Wu = vec("W_used");
+    VMap Zu = vec(S_Z_used), Wu = vec(S_W_used);
     double dt = 0.0;
     if (compute) {
-      Zu = vec("Z");
-      Wu = vec("W");
-      if (B[off("has_last")] != 0.0) {
-        dt = t - B[off("t_prev")];
+      Zu = vec(S_Z);
+      Wu = vec(S_W);
+      if (B[off(S_has_last)] != 0.0) {
+        dt = t - B[off(S_t_prev)];
         if (dt < 0.0) return TIME_BACK;
-        if (B[off("sat_prev")] == 0.0) {
-          Zu += dt * vec("rate");
-          Wu += dt * vec("ferr");
+        if (B[off(S_sat_prev)] == 0.0) {
+          Zu += dt * vec(S_rate);
+          Wu += dt * vec(S_ferr);
           if (clamp_w) Wu = Wu.cwiseMax(-w_lim).cwiseMin(w_lim);
         }
         if (!Zu.allFinite() || !Wu.allFinite()) return OVERFLOW_;
       }
     } else {
-      Zu = vec("Z_in");
-      Wu = vec("W_in");
+      Zu = vec(S_Z_in);
+      Wu = vec(S_W_in);
     }
     // ---- the Pinocchio terms, once
     using namespace pinocchio;
@@ -255,25 +352,26 @@ public:
     nu.noalias() = J6 * v;
     const pinocchio::SE3 & oMf = data.oMf[fid];
     // ---- the constraint terms
-    RMap Rb = mat("R");
+    RMap Rb = mat(S_R);
     Rb = oMf.rotation();
-    vec("p") = oMf.translation();
-    vec("nu") = nu;
-    VMap h = vec("h"), h_t = vec("h_t"), c = vec("drift");
-    RMap G = mat("G");
+    vec(S_p) = oMf.translation();
+    vec(S_nu) = nu;
+    VMap h = vec(S_h), h_t = vec(S_h_t), c = vec(S_drift);
+    RMap G = mat(S_G);
     if (con) {
       Eigen::Map<GMat> Gm(G.data(), m, 6);
       if (!con->terms(oMf.rotation(), oMf.translation(), t, nu, h, Gm, h_t, c))
         return CONSTRAINT;
     } else {
       try {
-        terms_cb(t);
+        placement_obj = bp::object(pinocchio::SE3(oMf));  // a pin.SE3 (a copy)
+        terms_cb(t, placement_obj, Vec6(nu));
       } catch (const bp::error_already_set &) {
         PyErr_Clear();
         return CONSTRAINT;
       }
     }
-    VMap gamma = vec("gamma");
+    VMap gamma = vec(S_gamma);
     gamma.noalias() = G * drift6;
     gamma += c;
     if (!h.allFinite() || !G.allFinite() || !h_t.allFinite() || !gamma.allFinite())
@@ -281,9 +379,9 @@ public:
     const double gmax = G.cwiseAbs().maxCoeff();
     for (int i : off_rows)
       if (G.col(i).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + gmax)) return WORKSPACE;
-    RMap A = mat("A");
+    RMap A = mat(S_A);
     A.noalias() = G * J6;
-    RMap G_w = mat("G_w"), J_E = mat("J_E");
+    RMap G_w = mat(S_G_w), J_E = mat(S_J_E);
     for (int j = 0; j < k; ++j) {
       G_w.col(j) = G.col(opt.rows[j]);
       J_E.row(j) = J6.row(opt.rows[j]);
@@ -291,7 +389,7 @@ public:
     // ---- the partition (ConstraintManifold.evaluate's rule)
     const double scale = std::sqrt(G.squaredNorm() * J6.squaredNorm());
     const double normA = A.norm();
-    VMap depb = vec("dep");
+    VMap depb = vec(S_dep);
     bool have = depb[0] >= 0.0;
     std::vector<int> part(m), best(m);
     if (have) {
@@ -318,8 +416,8 @@ public:
     if (!(singular <= opt.sing_thr)) return PARTITION;
     set_indices(part);
     // ---- J_g, gbar, the acceleration drift (eqns 3.5, 3.7'')
-    RMap grad_g = mat("grad_g"), J_g = mat("J_g");
-    VMap gbar = vec("gbar"), accel = vec("accel");
+    RMap grad_g = mat(S_grad_g), J_g = mat(S_J_g);
+    VMap gbar = vec(S_gbar), accel = vec(S_accel);
     for (int j = 0; j < l; ++j) grad_g.col(j).noalias() = -A2inv * A.col(ind[j]);
     J_g.setZero();
     for (int j = 0; j < l; ++j) J_g(ind[j], j) = 1.0;
@@ -331,7 +429,7 @@ public:
       accel[dep[i]] = -A2inv.row(i).dot(gamma);
     }
     // ---- Pi_f = G_w' (G_w G_w')^-1 G_w (eqn 3.9)
-    RMap Pi_f = mat("Pi_f");
+    RMap Pi_f = mat(S_Pi_f);
     if (m == 1) {
       const double gg = G_w.row(0).squaredNorm();
       Pi_f.noalias() = G_w.row(0).transpose() * (G_w.row(0) * (1.0 / gg));
@@ -342,7 +440,7 @@ public:
     // ---- the motion law (eqn 4.17)
     difference(model, q, qD, err);
     errd = vD - v;
-    VMap e = vec("e"), ed = vec("e_dot"), z = vec("z"), u = vec("u");
+    VMap e = vec(S_e), ed = vec(S_e_dot), z = vec(S_z), u = vec(S_u);
     for (int j = 0; j < l; ++j) {
       e[j] = err[ind[j]];
       ed[j] = errd[ind[j]];
@@ -350,11 +448,11 @@ public:
       u[j] = aD[ind[j]] + opt.kp[j] * e[j] + opt.kd[j] * ed[j];
       if (has_ki) u[j] += opt.ki[j] * z[j];
     }
-    VMap qdd = vec("qdd");
+    VMap qdd = vec(S_qdd);
     qdd.noalias() = J_g * u;
     qdd += accel;
     // ---- the desired wrench
-    VMap w_raw = vec("w_raw"), w_des = vec("w_des");
+    VMap w_raw = vec(S_w_raw), w_des = vec(S_w_des);
     if (opt.force == ZERO_FORCE) {
       w_raw.setZero();
     } else if (opt.force == CONSTRAINT_FORCE) {
@@ -371,7 +469,8 @@ public:
       }
     } else {
       try {
-        force_cb(t);
+        if (con) placement_obj = bp::object(pinocchio::SE3(oMf));
+        force_cb(t, placement_obj);
       } catch (const bp::error_already_set &) {
         PyErr_Clear();
         return CONSTRAINT;
@@ -380,10 +479,10 @@ public:
     }
     w_des.noalias() = Pi_f * w_raw;
     // the test of warn_projection: a desired wrench with a motion-subspace part
-    B[off("leak")] = (w_raw - w_des).norm() > 1e-6 * std::max(1.0, w_raw.norm()) ? 1.0 : 0.0;
+    B[off(S_leak)] = (w_raw - w_des).norm() > 1e-6 * std::max(1.0, w_raw.norm()) ? 1.0 : 0.0;
     // ---- the torque (eqn 4.24)
-    VMap tau_free = vec("tau_free");
-    RMap gain = mat("gain");
+    VMap tau_free = vec(S_tau_free);
+    RMap gain = mat(S_gain);
     tau_free.noalias() = data.M * qdd;
     tau_free += data.nle;
     if (opt.kf_scalar) {
@@ -410,7 +509,7 @@ public:
       gain.noalias() = -(J_E.transpose() * S);
     }
     // ---- the measured friction compensation (MeasuredCompensation.terms)
-    VMap L = vec("L"), alpha_b = vec("alpha");
+    VMap L = vec(S_L), alpha_b = vec(S_alpha);
     alpha_b[0] = 1.0;
     if (opt.fric != 0) {
       shape_S(Pi_f, oMf.rotation());
@@ -425,17 +524,17 @@ public:
         RMap Lm(L.data(), m, k);
         if (m == 1) Lm = X2.rightCols(k) / X2(0, 0);
         else Lm = X2.leftCols(m).partialPivLu().solve(MatrixXd(X2.rightCols(k)));
-        const bool has_y = B[off("has_y")] != 0.0;
-        const double a = has_y ? 1.0 - std::exp(-opt.fric_rate * std::max(t - B[off("tf")], 0.0)) : 1.0;
+        const bool has_y = B[off(S_has_y)] != 0.0;
+        const double a = has_y ? 1.0 - std::exp(-opt.fric_rate * std::max(t - B[off(S_tf)], 0.0)) : 1.0;
         alpha_b[0] = a;
         if (a < 1.0) {
           gain.noalias() -= (1.0 - a) * (A.transpose() * Lm);
-          if (has_y) tau_free.noalias() += (1.0 - a) * (A.transpose() * vec("y"));
+          if (has_y) tau_free.noalias() += (1.0 - a) * (A.transpose() * vec(S_y));
         }
       }
     }
     // ---- tau for the measured wrench, the saturation rule (ControlOutput.torque)
-    VMap tau = vec("tau"), tau_motion = vec("tau_motion"), sat = vec("sat");
+    VMap tau = vec(S_tau), tau_motion = vec(S_tau_motion), sat = vec(S_sat);
     tau = tau_free;
     tau.noalias() += gain * w;
     tmp_l = u;
@@ -447,31 +546,31 @@ public:
       saturate(tau, tau_motion, sat);
     if (!tau.allFinite() || !tau_free.allFinite() || !gain.allFinite()) return NON_FINITE;
     // ---- the rates of the integrals, the outputs of ManifoldState
-    VMap rate_out = vec("rate_out"), ferr_out = vec("ferr_out");
+    VMap rate_out = vec(S_rate_out), ferr_out = vec(S_ferr_out);
     tmp_nv.noalias() = J_g * e;
     rate_out = tmp_nv;
     ferr_out = w_des;
     ferr_out.noalias() -= Pi_f * w;
-    B[off("cond")] = cond;
-    B[off("repartitioned")] = repart ? 1.0 : 0.0;
+    B[off(S_cond)] = cond;
+    B[off(S_repartitioned)] = repart ? 1.0 : 0.0;
     for (int i = 0; i < m; ++i) depb[i] = dep[i];
     if (compute) {  // commit
-      vec("Z") = Zu;
-      vec("W") = Wu;
-      B[off("t_prev")] = t;
-      B[off("has_last")] = 1.0;
-      B[off("sat_prev")] = sat[1];
-      vec("rate") = rate_out;
-      vec("ferr") = ferr_out;
+      vec(S_Z) = Zu;
+      vec(S_W) = Wu;
+      B[off(S_t_prev)] = t;
+      B[off(S_has_last)] = 1.0;
+      B[off(S_sat_prev)] = sat[1];
+      vec(S_rate) = rate_out;
+      vec(S_ferr) = ferr_out;
       if (opt.fric != 0 && opt.fric_rate > 0.0) {
         RMap Lm(L.data(), m, k);
-        VMap y = vec("y");
-        const bool has_y = B[off("has_y")] != 0.0;
+        VMap y = vec(S_y);
+        const bool has_y = B[off(S_has_y)] != 0.0;
         tmp_m.noalias() = Lm * w;
         if (has_y) y += alpha_b[0] * (tmp_m - y);
         else y = tmp_m;
-        B[off("tf")] = t;
-        B[off("has_y")] = 1.0;
+        B[off(S_tf)] = t;
+        B[off(S_has_y)] = 1.0;
       }
     }
     return (repart || !have) ? 1 : 0;  // 1: the partition changed
@@ -500,7 +599,7 @@ private:
   Options opt;
   pinocchio::FrameIndex fid;
   std::unique_ptr<Constraint> con;
-  bp::object terms_cb, force_cb, owner;
+  bp::object terms_cb, force_cb, owner, placement_obj;
   int nq, nv, m, k, l;
   bool stationary, has_ki, has_kfi, clamp_w, all_rows, moment;
   VectorXd w_lim;
@@ -518,8 +617,9 @@ private:
   Eigen::LLT<MatrixXd> llt;
   Eigen::PartialPivLU<MatrixXd> lu;
 
-  void add(const std::string & name, int rows, int cols)
+  void add(Sec id, const std::string & name, int rows, int cols)
   {
+    if (id != static_cast<int>(sections.size())) throw std::logic_error("layout order");
     index[name] = static_cast<int>(sections.size());
     sections.push_back(Section{name, total, rows, cols});
     total += rows * cols;
@@ -528,27 +628,37 @@ private:
   void build_layout()
   {
     // the callbacks' inputs and outputs (and the compiled constraint's terms)
-    add("R", 3, 3); add("p", 3, 1); add("nu", 6, 1);
-    add("h", m, 1); add("G", m, 6); add("h_t", m, 1); add("drift", m, 1);
-    add("G_w", m, k); add("w_raw", k, 1);
-    add("Z_in", nv, 1); add("W_in", k, 1); add("q_in", nq, 1); add("v_in", nv, 1);
+    add(S_R, "R", 3, 3); add(S_p, "p", 3, 1); add(S_nu, "nu", 6, 1);
+    add(S_h, "h", m, 1); add(S_G, "G", m, 6); add(S_h_t, "h_t", m, 1); add(S_drift, "drift", m, 1);
+    add(S_G_w, "G_w", m, k); add(S_w_raw, "w_raw", k, 1);
+    add(S_Z_in, "Z_in", nv, 1); add(S_W_in, "W_in", k, 1); add(S_q_in, "q_in", nq, 1); add(S_v_in, "v_in", nv, 1);
     // the controller's state
-    add("t_prev", 1, 1); add("has_last", 1, 1); add("sat_prev", 1, 1);
-    add("Z", nv, 1); add("W", k, 1); add("rate", nv, 1); add("ferr", k, 1);
-    add("tf", 1, 1); add("has_y", 1, 1); add("y", m, 1); add("dep", m, 1);
+    add(S_t_prev, "t_prev", 1, 1); add(S_has_last, "has_last", 1, 1); add(S_sat_prev, "sat_prev", 1, 1);
+    add(S_Z, "Z", nv, 1); add(S_W, "W", k, 1); add(S_rate, "rate", nv, 1); add(S_ferr, "ferr", k, 1);
+    add(S_tf, "tf", 1, 1); add(S_has_y, "has_y", 1, 1); add(S_y, "y", m, 1); add(S_dep, "dep", m, 1);
     // the outputs
-    add("tau", nv, 1); add("tau_free", nv, 1); add("gain", nv, k);
-    add("e", l, 1); add("e_dot", l, 1); add("z", l, 1); add("u", l, 1);
-    add("qdd", nv, 1); add("w_des", k, 1); add("rate_out", nv, 1); add("ferr_out", k, 1);
-    add("tau_motion", nv, 1); add("sat", 3, 1);
-    add("A", m, nv); add("gamma", m, 1); add("grad_g", m, l); add("J_g", nv, l);
-    add("gbar", nv, 1); add("accel", nv, 1); add("J_E", k, nv); add("Pi_f", k, k);
-    add("cond", 1, 1); add("repartitioned", 1, 1); add("L", m, k); add("alpha", 1, 1);
-    add("Z_used", nv, 1); add("W_used", k, 1); add("leak", 1, 1);
+    add(S_tau, "tau", nv, 1); add(S_tau_free, "tau_free", nv, 1); add(S_gain, "gain", nv, k);
+    add(S_e, "e", l, 1); add(S_e_dot, "e_dot", l, 1); add(S_z, "z", l, 1); add(S_u, "u", l, 1);
+    add(S_qdd, "qdd", nv, 1); add(S_w_des, "w_des", k, 1); add(S_rate_out, "rate_out", nv, 1); add(S_ferr_out, "ferr_out", k, 1);
+    add(S_tau_motion, "tau_motion", nv, 1); add(S_sat, "sat", 3, 1);
+    add(S_A, "A", m, nv); add(S_gamma, "gamma", m, 1); add(S_grad_g, "grad_g", m, l); add(S_J_g, "J_g", nv, l);
+    add(S_gbar, "gbar", nv, 1); add(S_accel, "accel", nv, 1); add(S_J_E, "J_E", k, nv); add(S_Pi_f, "Pi_f", k, k);
+    add(S_cond, "cond", 1, 1); add(S_repartitioned, "repartitioned", 1, 1); add(S_L, "L", m, k); add(S_alpha, "alpha", 1, 1);
+    add(S_Z_used, "Z_used", nv, 1); add(S_W_used, "W_used", k, 1); add(S_leak, "leak", 1, 1);
     tmp_m.resize(m);
   }
 
-  int off(const char * name) const { return sections[index.at(name)].off; }
+  int off(Sec id) const { return sections[id].off; }
+  VMap vec(Sec id)
+  {
+    const Section & x = sections[id];
+    return VMap(B + x.off, x.rows * x.cols);
+  }
+  RMap mat(Sec id)
+  {
+    const Section & x = sections[id];
+    return RMap(B + x.off, x.rows, x.cols);
+  }
 
   double ramp_scale(double t) const
   {
