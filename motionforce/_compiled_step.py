@@ -28,6 +28,12 @@ __all__ = ["CompiledKernel", "CompiledSteps", "make_compiled_step"]
 _ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK = 0, 1, 2
 #: the sections of the kernel's buffer that are matrices (row-major; the others are vectors)
 _MATRICES = frozenset(("R", "G", "G_w", "gain", "A", "grad_g", "J_g", "J_E", "Pi_f", "L"))
+#: the sections a record copies, in the order CompiledKernel.record unpacks them
+_RECORD = (
+    "h", "G", "G_w", "h_t", "A", "gamma", "grad_g", "J_g", "gbar", "accel", "J_E", "Pi_f",
+    "tau_free", "gain", "e", "e_dot", "z", "rate_out", "u", "qdd", "w_des", "w_raw",
+    "tau_motion",
+)  # fmt: skip
 
 
 class CompiledKernel:
@@ -79,6 +85,14 @@ class CompiledKernel:
         self.compiled_terms = not python_constraint
         self.owns_state = False  # True while the state section is the controller's state
         self.partition: Partition | None = None  # the partition the kernel last used
+        self._dep_raw: list[float] = []  # its dependent joints as the buffer holds them
+        # the record's sections: (slice, shape or None) in the order record() reads them
+        where = {name: (off, r, c) for name, off, r, c in self._layout}
+        self._record_slices = [
+            (slice(where[n][0], where[n][0] + where[n][1] * where[n][2]),
+             (where[n][1], where[n][2]) if n in _MATRICES else None)
+            for n in _RECORD
+        ]  # fmt: skip
 
     @property
     def kernel(self) -> Any:
@@ -162,6 +176,7 @@ class CompiledKernel:
         if part is not self.partition:
             self.views["dep"][:] = -1.0 if part is None else part.dependent
             self.partition = part
+            self._dep_raw = self.views["dep"].tolist()
 
     def changed_partition(self, code: int, part: Partition | None) -> Partition | None:
         """The partition the manifold must take after a step that returned ``code`` (1:
@@ -172,11 +187,13 @@ class CompiledKernel:
 
     def used_partition(self) -> Partition:
         """The partition of the last successful step (built when it changed)."""
-        dep = tuple(int(x) for x in self.views["dep"])
+        raw = self.views["dep"].tolist()
         part = self.partition
-        if part is None or part.dependent != dep:
+        if part is None or raw != self._dep_raw:
+            dep = tuple(int(x) for x in raw)
             part = Partition(tuple(i for i in range(self._nv) if i not in dep), dep)
             self.partition = part
+            self._dep_raw = raw
         return part
 
     # ------------------------------------------------------------------ the step
@@ -211,19 +228,22 @@ class CompiledKernel:
     def record(self, t: float, velocity_scale: float = 1.0) -> ControlOutput:
         """The :class:`ControlOutput` of the last step, from a copy of the buffer."""
         buf = self._buf.copy()
-        x = {name: self._view(buf, name, off, r, c) for name, off, r, c in self._layout}
-        part = self.used_partition()
+        (h, G, G_w, h_t, A, gamma, grad_g, J_g, gbar, accel, J_E, Pi_f, tau_free, gain, e,
+         e_dot, z, rate, u, qdd, w_des, w_raw, tau_motion) = [
+            buf[sl] if shape is None else buf[sl].reshape(shape)
+            for sl, shape in self._record_slices
+        ]  # fmt: skip
+        scalars = self.views
+        cond, rep = float(scalars["cond"][0]), bool(scalars["repartitioned"][0])
         ms = ManifoldState(
-            t, x["h"], x["G"], x["G_w"], x["h_t"], x["A"], x["gamma"], part, x["grad_g"],
-            x["J_g"], x["gbar"], x["accel"], x["J_E"], x["Pi_f"], float(x["cond"][0]),
-            bool(x["repartitioned"][0]),
+            t, h, G, G_w, h_t, A, gamma, self.used_partition(), grad_g, J_g, gbar, accel, J_E,
+            Pi_f, cond, rep,
         )  # fmt: skip
-        sat = x["sat"]
+        s, saturated, clipped = scalars["sat"].tolist()
         return ControlOutput(
-            t, x["tau_free"], x["gain"], x["e"], x["e_dot"], x["z"], x["rate_out"], x["u"],
-            x["qdd"], x["w_des"], x["w_raw"], ms,
-            None if self._limits is None else x["tau_motion"], self._limits,
-            float(sat[0]), bool(sat[1]), bool(sat[2]), velocity_scale,
+            t, tau_free, gain, e, e_dot, z, rate, u, qdd, w_des, w_raw, ms,
+            None if self._limits is None else tau_motion, self._limits,
+            s, bool(saturated), bool(clipped), velocity_scale,
         )  # fmt: skip
 
 
