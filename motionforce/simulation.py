@@ -72,6 +72,7 @@ from .errors import (
 )
 from .log import LogBuffer, SimulationLog, logged_rows
 from .manifold import ConstraintManifold
+from ._compiled_plant import CompiledStage, make_plant_kernel
 from .plants.contact_dynamics import ContactSolution, LiftOffCounter, PlantTerms
 from .plants.pinocchio import PinocchioPlant
 from .robot import Robot
@@ -195,6 +196,12 @@ class Simulator:
             a whole sensor (rate, delay, frame, faults) for loops that read one.
         noise_seed: seed of the noise, an int; every :meth:`run` restarts it, so two runs
             see the same noise sequence.
+        compiled: continuous mode: run each RK4 step in one C++ call (the controller's
+            compiled kernel and the compiled plant, ``motionforce/_ext/plant.hpp``) where
+            they apply: a controller with a compiled kernel and no torque limits, a plant
+            surface of the built-in constraints (or none). ``False``, or any step the C++
+            declines, runs the Python path (the reference implementation); the two agree
+            to round-off.
 
     Raises:
         SimulationOptionError: an option of the wrong type or out of its range, or a plant
@@ -223,6 +230,7 @@ class Simulator:
         friction: Friction | None = None,
         wrench_noise: float | ArrayLike | None = None,
         noise_seed: int = 0,
+        compiled: bool = True,
     ) -> None:
         # every check first: a rejected construction changes nothing
         if not isinstance(controller, MotionForceController):
@@ -320,9 +328,24 @@ class Simulator:
         eff = np.array(p.model.effortLimit, dtype=float)
         self._effort = np.where(eff > 0, eff, np.inf)
         self._clip = limits == "clip"
+        if not isinstance(compiled, bool | np.bool_):
+            raise SimulationOptionError(
+                f"compiled must be True or False, got {compiled!r} (type "
+                f"{type(compiled).__name__}). Pass compiled=False to run the Python reference "
+                "path."
+            )
+        self._compiled = bool(compiled)
+        self._plant_kernel: Any = None  # the compiled plant (False: not available)
+        self._compiled_steps = 0
         if mode_ == "sampled" and not self._dyn.compliant:
             # rigid contact: the stiff limit; a compliant one is checked at the run's start
             controller.check_sampled_stability(self._Tc)
+
+    @property
+    def compiled_steps(self) -> int:
+        """How many steps of the last continuous :meth:`run` ran compiled (one C++ call per
+        RK4 step, see ``compiled``); the others ran the Python path."""
+        return self._compiled_steps
 
     @staticmethod
     def _check_plant(plant: Robot, robot: Robot) -> None:
@@ -636,43 +659,142 @@ class Simulator:
             P, sol,
         )  # fmt: skip
 
+    def _compiled_stage(self, t: float, q: FloatArray, v: FloatArray) -> CompiledStage | None:
+        """The compiled RK4 step of the continuous mode, or None (the Python path): it
+        needs the controller's compiled kernel, a plant surface the C++ knows and no
+        controller torque limits (their saturation rule stays in Python)."""
+        ctrl = self._ctrl
+        kernel = ctrl.compiled_kernel
+        if kernel is None or not self._compiled:
+            return None
+        if self._plant_kernel is None:
+            self._plant_kernel = make_plant_kernel(self._dyn, self._effort, self._clip) or False
+        if self._plant_kernel is False:
+            return None
+        r = self._plant
+        # the controller's output at the start: its limits, and its partition in the kernel
+        out = ctrl.evaluate(t, q, v, np.zeros(r.nv), np.zeros(self._k))
+        if out.limits is not None:
+            return None
+        return CompiledStage(
+            kernel, self._plant_kernel, ctrl.motion,
+            check=self._check != "ignore" and self._m > 0, nq=r.nq, nv=r.nv,
+        )  # fmt: skip
+
+    def _sync_partition(self) -> None:
+        """The partition the compiled kernel used last becomes the manifold's."""
+        kernel, man = self._ctrl.compiled_kernel, self._ctrl.manifold
+        if kernel is not None and man is not None:
+            part = kernel.used_partition()
+            if part is not man.partition:
+                man.set_partition(part)
+
+    def _record_compiled(self, buf: LogBuffer, rec: dict[str, FloatArray]) -> None:
+        """The log row of a compiled step (``t``, ``q``, ``v`` already written)."""
+        i = buf.row
+        buf.row = i + 1
+        tau, wrench = rec["tau"], rec["wrench"]
+        buf.tau[i] = tau
+        buf.wrench[i] = wrench
+        buf.wrench_measured[i] = wrench
+        buf.wrench_desired[i] = rec["w_des"]
+        buf.e[i] = rec["e"]
+        buf.e_dot[i] = rec["e_dot"]
+        buf.integral[i] = rec["z"]
+        buf.lam[i] = rec["lam"]
+        buf.h[i] = rec["h"]
+        buf.hdot[i] = rec["hdot"]
+        buf.motion_leak[i] = rec["motion_leak"][0]
+        buf.position[i] = rec["position"]
+        buf.dependent[i] = rec["dep"]
+        buf.saturated[i] = np.abs(tau) >= self._effort
+        buf.in_contact[i] = bool(rec["in_contact"][0])
+        buf.penetration[i] = rec["penetration"][0]
+        buf.normal_force[i] = rec["normal_force"][0]
+        if buf.friction is not None:
+            buf.friction[i] = rec["friction"]
+
+    def _python_step(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        Z: FloatArray,
+        W: FloatArray,
+        record: bool,
+        last: bool,
+        buf: LogBuffer,
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """One RK4 step of the continuous mode in Python (the reference path)."""
+        model, dt = self._plant_model, self._dt
+        h2 = 0.5 * dt
+        s1 = self._rhs(t, q, v, Z, W)
+        self._contact_guard(s1.plant, s1.sol)
+        if self._dyn.compliant:
+            self._watch_lift_off(s1.plant)
+        if record:
+            self._record(buf, t, q, v, s1.out, s1.wrench, s1.plant, s1.sol)
+        if last:
+            return q, v, Z, W
+        a1, z1, w1 = s1.qdd, s1.integral_rate, s1.force_error
+        q2 = pin.integrate(model, q, h2 * v)
+        v2, Z2, W2 = v + h2 * a1, Z + h2 * z1, W + h2 * w1
+        s2 = self._rhs(t + h2, q2, v2, Z2, W2)
+        a2, z2, w2 = s2.qdd, s2.integral_rate, s2.force_error
+        q3 = pin.integrate(model, q, h2 * v2)
+        v3, Z3, W3 = v + h2 * a2, Z + h2 * z2, W + h2 * w2
+        s3 = self._rhs(t + h2, q3, v3, Z3, W3)
+        a3, z3, w3 = s3.qdd, s3.integral_rate, s3.force_error
+        q4 = pin.integrate(model, q, dt * v3)
+        v4, Z4, W4 = v + dt * a3, Z + dt * z3, W + dt * w3
+        s4 = self._rhs(t + dt, q4, v4, Z4, W4)
+        a4, z4, w4 = s4.qdd, s4.integral_rate, s4.force_error
+        q = pin.integrate(model, q, dt / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
+        v = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        Z = Z + dt / 6.0 * (z1 + 2 * z2 + 2 * z3 + z4)
+        W = W + dt / 6.0 * (w1 + 2 * w2 + 2 * w3 + w4)
+        return q, v, Z, W
+
     def _run_continuous(
         self, q: FloatArray, v: FloatArray, t: float, n: int, buf: LogBuffer, bar: Any, every: int
     ) -> None:
-        model, dt = self._plant_model, self._dt
+        dt = self._dt
         Z = np.zeros(self._plant.nv)
         W = np.zeros(self._k)
-        h2 = 0.5 * dt
+        fast = self._compiled_stage(t, q, v)
+        self._compiled_steps = 0
         watch = self._dyn.compliant
+        lift = self._lift
+        q, v = np.array(q, dtype=float), np.array(v, dtype=float)
         for i in range(n + 1):
-            s1 = self._rhs(t, q, v, Z, W)
-            self._contact_guard(s1.plant, s1.sol)
-            if watch:
-                self._watch_lift_off(s1.plant)
-            if i % every == 0 or i == n:
-                self._record(buf, t, q, v, s1.out, s1.wrench, s1.plant, s1.sol)
-            if i == n:
+            last = i == n
+            record = last or i % every == 0
+            code = -1
+            if fast is not None:
+                if record:
+                    row = buf.row
+                    buf.t[row], buf.q[row], buf.v[row] = t, q, v
+                code = fast.step(t, dt, q, v, Z, W, not last)
+            if code == 0:
+                self._compiled_steps += 1
+                rec = fast.record() if record or watch else None  # type: ignore[union-attr]
+                if watch and rec is not None:
+                    rows = rec["rows_contact"]
+                    self._report(lift.update_rows(rows > 0.5 if rows.size else None, t))
+                if record and rec is not None:
+                    self._record_compiled(buf, rec)
+            else:
+                if fast is not None:
+                    self._sync_partition()
+                q, v, Z, W = self._python_step(t, q, v, Z, W, record, last, buf)
+                q, v = np.array(q, dtype=float), np.array(v, dtype=float)
+            if last:
                 break
-            a1, z1, w1 = s1.qdd, s1.integral_rate, s1.force_error
-            q2 = pin.integrate(model, q, h2 * v)
-            v2, Z2, W2 = v + h2 * a1, Z + h2 * z1, W + h2 * w1
-            s2 = self._rhs(t + h2, q2, v2, Z2, W2)
-            a2, z2, w2 = s2.qdd, s2.integral_rate, s2.force_error
-            q3 = pin.integrate(model, q, h2 * v2)
-            v3, Z3, W3 = v + h2 * a2, Z + h2 * z2, W + h2 * w2
-            s3 = self._rhs(t + h2, q3, v3, Z3, W3)
-            a3, z3, w3 = s3.qdd, s3.integral_rate, s3.force_error
-            q4 = pin.integrate(model, q, dt * v3)
-            v4, Z4, W4 = v + dt * a3, Z + dt * z3, W + dt * w3
-            s4 = self._rhs(t + dt, q4, v4, Z4, W4)
-            a4, z4, w4 = s4.qdd, s4.integral_rate, s4.force_error
-            q = pin.integrate(model, q, dt / 6.0 * (v + 2 * v2 + 2 * v3 + v4))
-            v = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
-            Z = Z + dt / 6.0 * (z1 + 2 * z2 + 2 * z3 + z4)
-            W = W + dt / 6.0 * (w1 + 2 * w2 + 2 * w3 + w4)
             t = t + dt
             if bar is not None:
                 bar.update(1)
+        if fast is not None:
+            self._sync_partition()
         if not (all_finite(q) and all_finite(v)):
             raise SimulationError(
                 f"the simulation diverged before t = {t:.6g} s (non-finite state). Reduce dt "

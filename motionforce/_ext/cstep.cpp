@@ -10,6 +10,7 @@
 #include <boost/python.hpp>
 
 #include "kernel.hpp"
+#include "plant.hpp"
 
 namespace bp = boost::python;
 using Eigen::VectorXd;
@@ -83,6 +84,60 @@ static mf::Kernel * make_kernel(bp::object pymodel, bp::dict d, const VectorXd &
   return new mf::Kernel(ex(), o, program, m, stationary);
 }
 
+// ---- the compiled plant and the Simulator's RK4 step (plant.hpp)
+
+// the plant of one Simulator; `options` is the dict of ContactDynamics.kernel_options()
+static mf::Plant * make_plant(bp::object pymodel, bp::dict d, const VectorXd & program)
+{
+  bp::extract<const pinocchio::Model &> ex(pymodel);
+  if (!ex.check()) throw std::invalid_argument("model is not a pinocchio.Model");
+  mf::PlantOptions o;
+  o.frame = get<int>(d, "frame");
+  const VectorXd rows = get<VectorXd>(d, "rows");
+  for (int i = 0; i < rows.size(); ++i) o.rows.push_back(static_cast<int>(rows[i]));
+  o.baumgarte = get<double>(d, "baumgarte");
+  o.compliant = get<bool>(d, "compliant");
+  o.stiffness = get<double>(d, "stiffness");
+  o.damping = get<double>(d, "damping");
+  const VectorXd uni = get<VectorXd>(d, "unilateral");
+  for (int i = 0; i < uni.size(); ++i) o.unilateral.push_back(uni[i] != 0.0 ? 1 : 0);
+  o.friction = get<bool>(d, "friction");
+  o.mu = get<double>(d, "mu");
+  o.viscous = get<double>(d, "viscous");
+  o.slip = get<double>(d, "slip_velocity");
+  o.effort = get<VectorXd>(d, "effort");
+  o.clip = get<bool>(d, "clip");
+  o.pull_tol = get<double>(d, "pull_tolerance");
+  o.res_lim = get<double>(d, "residual_limit");
+  return new mf::Plant(ex(), o, program);
+}
+
+// the plant solved for tau = tau_free + B omega_c (use_gain false: B = 0); 0 or a code < 0
+static int plant_solve(mf::Plant & p, double t, const VectorXd & q, const VectorXd & v,
+                       const VectorXd & tau_free, const mf::RMat & B, bool use_gain)
+{
+  if (q.size() != p.nq_() || v.size() != p.dof() || tau_free.size() != p.dof() ||
+      (use_gain && (B.rows() != p.dof() || B.cols() != p.workspace_dim())))
+    throw std::invalid_argument("wrong input sizes");
+  if (!p.terms(t, q, v)) return mf::PLANT_UNDEFINED;
+  return p.solve(tau_free, use_gain ? &B : nullptr) ? 0 : mf::PLANT_SINGULAR;
+}
+static VectorXd plant_qdd(const mf::Plant & p) { return p.qdd; }
+static VectorXd plant_lam(const mf::Plant & p) { return p.lam; }
+static VectorXd plant_wrench(const mf::Plant & p) { return p.wrench; }
+static VectorXd plant_tau(const mf::Plant & p) { return p.tau; }
+
+// a Stage that keeps its kernel and plant (Python objects) alive
+struct PyStage : mf::Stage
+{
+  bp::object kernel_obj, plant_obj;
+  PyStage(bp::object k, bp::object p, bool check)
+  : mf::Stage(bp::extract<mf::Kernel &>(k)(), bp::extract<mf::Plant &>(p)(), check),
+    kernel_obj(k), plant_obj(p)
+  {
+  }
+};
+
 BOOST_PYTHON_MODULE(_cstep)
 {
   eigenpy::enableEigenPy();
@@ -100,4 +155,17 @@ BOOST_PYTHON_MODULE(_cstep)
     .add_property("dim", &CompiledConstraint::dim)
     .add_property("stationary", &CompiledConstraint::stationary)
     .def("terms", &CompiledConstraint::terms);
+  bp::class_<mf::Plant, boost::noncopyable>("Plant", bp::no_init)
+    .def("__init__", bp::make_constructor(&make_plant))
+    .def("solve", &plant_solve)
+    .def("qdd", &plant_qdd)
+    .def("lam", &plant_lam)
+    .def("wrench", &plant_wrench)
+    .def("tau", &plant_tau)
+    .def("check_fails", &mf::Plant::check_fails);
+  bp::class_<PyStage, boost::noncopyable>("Stage", bp::init<bp::object, bp::object, bool>())
+    .def("size", &PyStage::size)
+    .def("layout", &PyStage::layout)
+    .def("record", &PyStage::record)
+    .def("rk4", &PyStage::rk4);
 }

@@ -63,7 +63,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple, cast
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -349,6 +349,28 @@ class ContactDynamics:
         """No surface from now on (the table disappears)."""
         self._set_constraint(None)
 
+    def kernel_options(self) -> dict[str, Any]:
+        """The options of the compiled twin of this law (``motionforce/_ext/plant.hpp``,
+        :mod:`motionforce._compiled_plant`): frame, workspace rows, Baumgarte rate, contact
+        model, unilateral rows, friction and the check's tolerances."""
+        fr = self._friction
+        cm = self._contact
+        return {
+            "frame": int(self._robot.ee_frame_id),
+            "rows": self._rows.astype(float),
+            "baumgarte": float(self._a),
+            "compliant": bool(cm.compliant),
+            "stiffness": float(getattr(cm, "stiffness", 0.0)),
+            "damping": float(getattr(cm, "damping", 0.0)),
+            "unilateral": self._unilateral.astype(float),
+            "friction": fr is not None,
+            "mu": 0.0 if fr is None else float(fr.mu),
+            "viscous": 0.0 if fr is None else float(fr.viscous),
+            "slip_velocity": 0.0 if fr is None else float(fr.slip_velocity),
+            "pull_tolerance": float(self._pull_tol),
+            "residual_limit": float(self._res_lim),
+        }
+
     # ------------------------------------------------------------------ terms
     def terms(
         self,
@@ -426,7 +448,7 @@ class ContactDynamics:
                 Ms, vel, _ = mv.motion.state(t)
                 v_rel = v_rel - vel[:3] - _cross(vel[3:], st.position - Ms.translation)
             n = Gl * inv_g[:, None]
-            vt = v_rel - np.outer(n @ v_rel, n)  # (m, 3) sliding velocity per row
+            vt = v_rel - (n @ v_rel)[:, None] * n  # (m, 3) sliding velocity per row
             inv_nrm = 1.0 / np.sqrt(np.einsum("ij,ij->i", vt, vt) + fr.slip_velocity**2)
         if not self._contact.compliant and fr is not None and vt is not None:
             # (a rigid contact comes here only with friction: the plain path has none)
@@ -651,7 +673,11 @@ class LiftOffCounter:
 
     def update(self, dyn: ContactDynamics, P: PlantTerms) -> str | None:
         """The message of a lift-off at ``P`` (None if none), counting it."""
-        rows = dyn.row_contact(P)
+        return self.update_rows(dyn.row_contact(P), P.t)
+
+    def update_rows(self, rows: BoolArray | None, t: float) -> str | None:
+        """:meth:`update` from the rows in contact (:meth:`ContactDynamics.row_contact`) at
+        ``t`` (s)."""
         prev, self._prev = self._prev, rows
         if rows is None or prev is None or prev.shape != rows.shape:
             return None
@@ -660,7 +686,7 @@ class LiftOffCounter:
             return None
         self.count += lost
         return (
-            f"the tool lifted off the surface at t = {P.t:.6g} s (compliant contact, "
+            f"the tool lifted off the surface at t = {t:.6g} s (compliant contact, "
             f"{self.count} lift-off(s) so far). Raise the desired normal force or slow the "
             "motion, or pass contact_check='warn' or 'ignore' where lift-off is expected."
         )

@@ -1,0 +1,226 @@
+"""The compiled plant and Simulator step (``_ext/plant.hpp``, ``motionforce._compiled_plant``)
+against the Python plant (``ContactDynamics``) and the Python Simulator path.
+
+``ContactDynamics`` is the reference implementation (held to the KKT system, closed forms
+and energy in test_plants_contact_dynamics.py). Here the compiled plant solves the same
+seeded random states ``(t, q, v)`` with a random affine torque ``tau_free + B omega_c``, for
+each contact model (rigid, compliant, with and without friction, a moving surface, mixed
+rigid and compliant rows, no surface), with a plant model other than the controller's
+(scaled inertias), and must agree to 1e-10 relative on ``qdd``, ``lambda``, the wrench and
+the torque. Then whole Simulator runs, compiled and ``compiled=False``, must log the same
+``q``, ``v`` and wrench to round-off.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+import motionforce as mf
+from motionforce._compiled import compiled_step_module
+from motionforce._compiled_plant import make_plant_kernel
+from motionforce.apps import paper
+from motionforce.constraints import Circle, FlatFaceOnPlane, Moving, Oscillation, Plane, Sphere
+from motionforce.contact_models import CompliantContact, Friction, RigidContact
+from motionforce.plants.contact_dynamics import ContactDynamics
+
+if compiled_step_module() is None:
+    pytest.skip("motionforce._cstep is not built here", allow_module_level=True)
+
+LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
+RTOL = 1e-10
+N_STATES = 1000
+
+
+@pytest.fixture(scope="module")
+def panda() -> mf.Robot:
+    return mf.Robot.from_example("panda", "panda_hand", locked_joints=LOCK)
+
+
+def _planar() -> mf.Robot:
+    return mf.Robot.from_urdf(mf.planar_arm_urdf(2), "ee", workspace="xy", gravity=(0, -9.81, 0))
+
+
+def _close(a: Any, b: Any, what: str) -> None:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, what
+    if not b.size:
+        return
+    scale = max(1.0, float(np.max(np.abs(b))))
+    err = float(np.max(np.abs(a - b)))
+    assert err <= RTOL * scale, f"{what}: {err:.3g} > {RTOL} x {scale:.3g}"
+
+
+RIGID, FRICTION = RigidContact(), Friction(0.3, viscous=2.0, slip_velocity=1e-2)
+SOFT = CompliantContact(2e4, 150.0)
+
+
+def _surfaces(robot: mf.Robot) -> dict[str, Any]:
+    """Surfaces through the hand at ``q_ref`` (the random states straddle them)."""
+    p = robot.state_at(robot.q_ref).position
+    if robot.nv == 2:
+        return {"circle": Circle(p[:2] + np.array([0.0, -0.3]), 0.3)}
+    up = np.array([0.0, 0.0, 1.0])
+    return {
+        "sphere": Sphere(p - 0.3 * up, 0.3),
+        "moving plane": Moving(Plane(p, up), Oscillation(up, 0.01, 3.0)),
+        "flat face": FlatFaceOnPlane(p, up),
+        "none": None,
+    }
+
+
+CONTACTS = {
+    "rigid": (RIGID, None),
+    "rigid + friction": (RIGID, FRICTION),
+    "compliant": (SOFT, None),
+    "compliant + friction": (SOFT, FRICTION),
+}
+
+
+SURFACES = {"panda": ("sphere", "moving plane", "flat face", "none"), "planar": ("circle",)}
+CASES = [
+    (robot, surface, contact)
+    for robot, names in SURFACES.items()
+    for surface in names
+    for contact in CONTACTS
+    if surface != "none" or contact == "rigid + friction"
+]
+
+
+def _random_states(robot: mf.Robot, seed: int) -> Any:
+    """``(t, q, v, tau_free, B)``: configurations within 0.05 rad of ``q_ref`` (the hand
+    within about a centimetre of the surfaces, above or below), any velocity and torque."""
+    rng = np.random.default_rng(seed)
+    nv, k = robot.nv, robot.workspace_dim
+    for _ in range(N_STATES):
+        q = robot.q_ref + rng.uniform(-0.05, 0.05, nv)
+        v = rng.uniform(-1.0, 1.0, nv)
+        tau = rng.uniform(-20.0, 20.0, nv)
+        B = rng.uniform(-0.2, 0.2, (nv, k))
+        yield float(rng.uniform(0.0, 2.0)), q, v, tau, B
+
+
+@pytest.mark.parametrize(("robot_name", "surface_name", "contact_name"), CASES)
+def test_compiled_plant_matches_contact_dynamics(
+    panda: mf.Robot, robot_name: str, surface_name: str, contact_name: str
+) -> None:
+    robot = panda if robot_name == "panda" else _planar()
+    surface = _surfaces(robot)[surface_name]
+    contact, friction = CONTACTS[contact_name]
+    name = f"{robot_name} {surface_name} {contact_name}"
+    case = CASES.index((robot_name, surface_name, contact_name))
+    plant = robot.with_scaled_inertias(1.3)  # not the controller's model
+    dyn = ContactDynamics(plant, surface, contact=contact, friction=friction, baumgarte=15.0)
+    fast = make_plant_kernel(dyn, np.full(robot.nv, np.inf), False)
+    assert fast is not None, name
+    pressing = 0
+    for t, q, v, tau, B in _random_states(robot, case):
+        P = dyn.terms(q, v, t)
+        for gain in (B, None):
+            sol = dyn.solve(P, tau, gain)
+            code = fast.solve(t, q, v, tau, B if gain is not None else np.zeros_like(B),
+                              gain is not None)  # fmt: skip
+            assert code == 0, name
+            for what, a, b in (
+                ("qdd", fast.qdd(), sol.qdd), ("lam", fast.lam(), sol.lam),
+                ("wrench", fast.wrench(), sol.wrench), ("tau", fast.tau(), sol.tau),
+            ):  # fmt: skip
+                _close(a, b, f"{name}: {what}")
+        pressing += bool(dyn.m and np.any(sol.lam < 0.0))
+    # the states are not all free flight: the contact carries force in many of them
+    assert surface is None or pressing > N_STATES // 10, (name, pressing)
+
+
+def test_compiled_plant_clips_like_the_simulator(panda: mf.Robot) -> None:
+    """With effort limits, the plant re-solves with the clipped torque and no gain (the
+    Simulator's rule: ``solve(P, clip(tau), None)``)."""
+    surface = _surfaces(panda)["sphere"]
+    dyn = ContactDynamics(panda, surface, contact=RIGID, friction=FRICTION)
+    limit = np.full(panda.nv, 5.0)
+    fast = make_plant_kernel(dyn, limit, True)
+    clipped = 0
+    for t, q, v, tau, B in _random_states(panda, 99):
+        P = dyn.terms(q, v, t)
+        sol = dyn.solve(P, tau, B)
+        if np.any(np.abs(sol.tau) > limit):
+            sol = dyn.solve(P, np.clip(sol.tau, -limit, limit), None)
+            clipped += 1
+        assert fast.solve(t, q, v, tau, B, True) == 0
+        _close(fast.qdd(), sol.qdd, "qdd")
+        _close(fast.wrench(), sol.wrench, "wrench")
+        _close(fast.tau(), sol.tau, "tau")
+    assert clipped > N_STATES // 2
+
+
+def test_python_surface_has_no_compiled_plant(panda: mf.Robot) -> None:
+    c = mf.constraints.FunctionConstraint(lambda M, t: np.array([M.translation[2]]), 1)
+    assert make_plant_kernel(ContactDynamics(panda, c), np.full(panda.nv, np.inf), True) is None
+
+
+# ---------------------------------------------------------------------- Simulator runs
+def _compare_runs(make: Any, steps_run: int) -> None:
+    logs = {}
+    for compiled in (True, False):
+        sim, q0, v0, t_final = make(compiled)
+        logs[compiled] = sim.run(q0, v0, t_final)
+        assert sim.compiled_steps == (steps_run if compiled else 0)
+    a, b = logs[True], logs[False]
+    for field in ("t", "q", "v", "wrench", "tau", "lam", "e", "wrench_desired", "h",
+                  "normal_force", "penetration", "motion_leak"):  # fmt: skip
+        x, y = getattr(a, field), getattr(b, field)
+        scale = max(1.0, float(np.max(np.abs(y))))
+        assert np.max(np.abs(x - y)) <= 1e-9 * scale, field
+    for field in ("in_contact", "dependent", "saturated"):
+        assert np.array_equal(getattr(a, field), getattr(b, field)), field
+
+
+def test_paper_run_compiled_matches_python() -> None:
+    """The paper's planar arm (circle, WrenchFunction, a plant with other inertias)."""
+    config = paper.PaperConfig(t_final=0.3)
+
+    def make(compiled: bool) -> Any:
+        plant, model = paper.build_robots(config)
+        ctrl = paper.make_controller(config, model)
+        q0, v0 = paper.initial_state(config, ctrl)
+        sim = mf.Simulator(ctrl, plant=plant, dt=config.dt, baumgarte=config.baumgarte,
+                           compiled=compiled)  # fmt: skip
+        return sim, q0, v0, config.t_final
+
+    _compare_runs(make, 301)
+
+
+@pytest.mark.parametrize("kind", ["rigid", "compliant + friction"])
+def test_panda_sphere_run_compiled_matches_python(panda: mf.Robot, kind: str) -> None:
+    sphere = _surfaces(panda)["sphere"]
+    man = mf.ConstraintManifold(panda, sphere)
+    q0, v0 = man.project(panda.q_ref + 0.02, 0.0, np.full(panda.nv, 0.05))
+    contact, friction = CONTACTS[kind]
+
+    def make(compiled: bool) -> Any:
+        ref = mf.FixedJoint(q0, panda.nv)
+        gains = mf.Gains.from_poles([-10, -10, -10], kf=0.5)
+        ctrl = mf.MotionForceController(panda, sphere, ref, mf.ConstraintForce(10.0), gains)
+        sim = mf.Simulator(ctrl, plant=panda.with_scaled_inertias(1.1), dt=1e-3,
+                           contact=contact, friction=friction, compiled=compiled)  # fmt: skip
+        return sim, q0, v0, 0.2
+
+    _compare_runs(make, 201)
+
+
+def test_lost_contact_raises_the_python_message(panda: mf.Robot) -> None:
+    """A pull on the surface: the compiled step declines and the Python path raises."""
+    sphere = _surfaces(panda)["sphere"]
+    q0, v0 = mf.ConstraintManifold(panda, sphere).project(panda.q_ref, 0.0, np.zeros(panda.nv))
+    messages = []
+    for compiled in (True, False):
+        ctrl = mf.MotionForceController(
+            panda, sphere, mf.FixedJoint(q0, panda.nv), mf.ConstraintForce(-5.0),
+            mf.Gains.from_poles([-10, -10, -10], kf=0.5),
+        )  # fmt: skip
+        with pytest.raises(mf.errors.ContactLostError) as info:
+            mf.Simulator(ctrl, compiled=compiled).run(q0, v0, 0.05)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    assert "pull" in messages[0]
