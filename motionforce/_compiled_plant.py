@@ -59,10 +59,16 @@ class CompiledStage:
         if module is None:  # pragma: no cover - the caller built the plant with it
             raise RuntimeError("internal: no compiled module")
         self._stage = module.Stage(kernel.kernel, plant, check)
+        self._buf = np.zeros(self._stage.size())
+        self._stage.attach(self._buf)
         self._motion = motion
         self._nq, self._nv = nq, nv
-        self._refs = np.zeros((3, nq + 2 * nv))
-        self._layout = {str(n): (int(o), int(s)) for n, o, s in self._stage.layout()}
+        #: views on the buffer, by section name: the state ``q``, ``v``, ``Z``, ``W`` (a
+        #: step updates them in place), ``refs`` and the first stage's record
+        self.views: dict[str, FloatArray] = {
+            str(n): self._buf[int(o) : int(o) + int(z)] for n, o, z in self._stage.layout()
+        }
+        self._refs = self.views["refs"].reshape(3, nq + 2 * nv)
         self._t_end: float | None = None  # the time of the sample in row 2
 
     def _put(self, row: int, t: float) -> bool:
@@ -86,18 +92,9 @@ class CompiledStage:
         r[nq + nv :] = a
         return True
 
-    def step(
-        self,
-        t: float,
-        dt: float,
-        q: FloatArray,
-        v: FloatArray,
-        Z: FloatArray,
-        W: FloatArray,
-        full: bool,
-    ) -> int:
-        """One step from ``(t, q, v, Z, W)``, updated in place (0); ``full`` False: the
-        first stage only (the record). A code != 0: declined, nothing changed."""
+    def step(self, t: float, dt: float, full: bool) -> int:
+        """One step from the state in :attr:`views` at ``t``, updated in place (0); ``full``
+        False: the first stage only (the record). A code != 0: declined, nothing changed."""
         refs = self._refs
         if self._t_end == t:
             refs[0] = refs[2]  # the last step's end sample is this step's start
@@ -108,12 +105,7 @@ class CompiledStage:
             if not (self._put(1, t + 0.5 * dt) and self._put(2, t + dt)):
                 return -100
             self._t_end = t + dt
-        code: int = self._stage.rk4(t, dt, q, v, Z, W, refs, full)
+        code: int = self._stage.rk4(t, dt, full)
         if code != 0:
             self._t_end = None
         return code
-
-    def record(self) -> dict[str, FloatArray]:
-        """The first stage's figures of the last step (copies), by name."""
-        rec = self._stage.record()
-        return {name: rec[o : o + s] for name, (o, s) in self._layout.items()}

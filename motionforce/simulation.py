@@ -49,6 +49,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from ._compiled_plant import CompiledStage, make_plant_kernel
 from ._validation import (
     FloatArray,
     all_finite,
@@ -72,7 +73,6 @@ from .errors import (
 )
 from .log import LogBuffer, SimulationLog, logged_rows
 from .manifold import ConstraintManifold
-from ._compiled_plant import CompiledStage, make_plant_kernel
 from .plants.contact_dynamics import ContactSolution, LiftOffCounter, PlantTerms
 from .plants.pinocchio import PinocchioPlant
 from .robot import Robot
@@ -765,36 +765,45 @@ class Simulator:
         self._compiled_steps = 0
         watch = self._dyn.compliant
         lift = self._lift
-        q, v = np.array(q, dtype=float), np.array(v, dtype=float)
-        for i in range(n + 1):
-            last = i == n
-            record = last or i % every == 0
-            code = -1
-            if fast is not None:
+        if fast is None:
+            for i in range(n + 1):
+                last = i == n
+                q, v, Z, W = self._python_step(t, q, v, Z, W, last or i % every == 0, last, buf)
+                if last:
+                    break
+                t = t + dt
+                if bar is not None:
+                    bar.update(1)
+        else:
+            x = fast.views  # the state lives in the compiled step's buffer
+            xq, xv, xZ, xW = x["q"], x["v"], x["Z"], x["W"]
+            xq[:], xv[:], xZ[:], xW[:] = q, v, Z, W
+            rows = x["rows_contact"]
+            for i in range(n + 1):
+                last = i == n
+                record = last or i % every == 0
                 if record:
                     row = buf.row
-                    buf.t[row], buf.q[row], buf.v[row] = t, q, v
-                code = fast.step(t, dt, q, v, Z, W, not last)
-            if code == 0:
-                self._compiled_steps += 1
-                rec = fast.record() if record or watch else None  # type: ignore[union-attr]
-                if watch and rec is not None:
-                    rows = rec["rows_contact"]
-                    self._report(lift.update_rows(rows > 0.5 if rows.size else None, t))
-                if record and rec is not None:
-                    self._record_compiled(buf, rec)
-            else:
-                if fast is not None:
+                    buf.t[row], buf.q[row], buf.v[row] = t, xq, xv
+                if fast.step(t, dt, not last) == 0:
+                    self._compiled_steps += 1
+                    if watch:
+                        self._report(lift.update_rows(rows > 0.5 if rows.size else None, t))
+                    if record:
+                        self._record_compiled(buf, x)
+                else:  # declined: the Python path takes this step (and reports)
                     self._sync_partition()
-                q, v, Z, W = self._python_step(t, q, v, Z, W, record, last, buf)
-                q, v = np.array(q, dtype=float), np.array(v, dtype=float)
-            if last:
-                break
-            t = t + dt
-            if bar is not None:
-                bar.update(1)
-        if fast is not None:
+                    out = self._python_step(
+                        t, xq.copy(), xv.copy(), xZ.copy(), xW.copy(), record, last, buf
+                    )
+                    xq[:], xv[:], xZ[:], xW[:] = out
+                if last:
+                    break
+                t = t + dt
+                if bar is not None:
+                    bar.update(1)
             self._sync_partition()
+            q, v = xq.copy(), xv.copy()
         if not (all_finite(q) and all_finite(v)):
             raise SimulationError(
                 f"the simulation diverged before t = {t:.6g} s (non-finite state). Reduce dt "

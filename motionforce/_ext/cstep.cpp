@@ -166,6 +166,6 @@ BOOST_PYTHON_MODULE(_cstep)
   bp::class_<PyStage, boost::noncopyable>("Stage", bp::init<bp::object, bp::object, bool>())
     .def("size", &PyStage::size)
     .def("layout", &PyStage::layout)
-    .def("record", &PyStage::record)
+    .def("attach", &PyStage::attach)
     .def("rk4", &PyStage::rk4);
 }

@@ -15,7 +15,8 @@
 //
 // Stage runs one step of Simulator._run_continuous: the four RK4 stages (the controller's
 // Kernel in mode 1, then the plant) and the update (pinocchio::integrate for q), with the
-// motion reference sampled by the caller at t, t + dt/2 and t + dt. A code < 0 (the kernel
+// motion reference sampled by the caller at t, t + dt/2 and t + dt; it works in one float64
+// numpy buffer (the state, the samples and the first stage's record; layout() names them). A code < 0 (the kernel
 // declines, the dynamics are singular or not finite) or 2 (the contact check fails at the
 // first stage) leaves the state untouched: the caller runs the Python path for that step,
 // which raises or warns with the package's message.
@@ -389,11 +390,17 @@ public:
       a[s].resize(nv); zr[s].resize(nv); wr[s].resize(k);
     }
     q2.resize(nq); v2.resize(nv); Z2.resize(nv); W2.resize(k); dq.resize(nv);
+    // the state (updated in place by a step) and the motion samples (written by the caller)
+    add("q", nq); add("v", nv); add("Z", nv); add("W", k); add("refs", 3 * (nq + 2 * nv));
     add("tau", nv); add("wrench", k); add("lam", m); add("h", m); add("hdot", m);
     add("position", 3); add("w_des", k); add("e", l); add("e_dot", l); add("z", l);
     add("motion_leak", 1); add("dep", mc); add("in_contact", 1); add("penetration", 1);
     add("normal_force", 1); add("friction", k); add("rows_contact", plant.soft_rows());
-    rec = VectorXd::Zero(total);
+  }
+
+  ~Stage()
+  {
+    if (attached) PyBuffer_Release(&view);
   }
 
   bp::list layout() const
@@ -403,7 +410,22 @@ public:
     return out;
   }
   int size() const { return total; }
-  VectorXd record() const { return rec; }
+
+  // the buffer (a contiguous float64 numpy array of size()) the step works in: its
+  // sections (layout()) hold the state, the motion samples and the first stage's record
+  void attach(bp::object array)
+  {
+    if (attached) throw std::invalid_argument("a buffer is already attached");
+    if (PyObject_GetBuffer(array.ptr(), &view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0)
+      bp::throw_error_already_set();
+    if (view.len != static_cast<Py_ssize_t>(sizeof(double)) * total || view.itemsize != 8 ||
+        view.format == nullptr || std::string(view.format) != "d") {
+      PyBuffer_Release(&view);
+      throw std::invalid_argument("the buffer must be a contiguous float64 array of size()");
+    }
+    attached = true;
+    B = static_cast<double *>(view.buf);
+  }
 
   // one evaluation of the closed loop (Simulator._rhs) into stage slot s
   int stage(int s, double t, const Eigen::Ref<const VectorXd> & q,
@@ -428,13 +450,11 @@ public:
   // one step from (t, q, v, Z, W) (updated in place on success); refs (3, nq + 2 nv): the
   // motion samples [qD, vD, aD] at t, t + dt/2, t + dt; full = false: the first stage only
   // (the record of the last instant)
-  int rk4(double t, double dt, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> v,
-          Eigen::Ref<VectorXd> Z, Eigen::Ref<VectorXd> W, const Eigen::Ref<const RMat> & refs,
-          bool full)
+  int rk4(double t, double dt, bool full)
   {
-    if (q.size() != nq || v.size() != nv || Z.size() != nv || W.size() != k ||
-        refs.rows() != 3 || refs.cols() != nq + 2 * nv)
-      throw std::invalid_argument("wrong input sizes");
+    if (!attached) throw std::invalid_argument("attach a buffer first");
+    VMap q = sec("q"), v = sec("v"), Z = sec("Z"), W = sec("W");
+    const RMap refs(B + sections[index.at("refs")].off, 3, nq + 2 * nv);
     int code = stage(0, t, q, v, Z, W, refs.row(0).transpose());
     if (code < 0) return code;
     if (check && m && plant.check_fails()) return CHECK_FAILED;
@@ -476,7 +496,10 @@ private:
   Plant & plant;
   bool check;
   int nq, nv, k, m, mc, l;
-  VectorXd zero_k, q2, v2, Z2, W2, dq, rec;
+  VectorXd zero_k, q2, v2, Z2, W2, dq;
+  Py_buffer view;
+  bool attached = false;
+  double * B = nullptr;
   VectorXd a[4], zr[4], wr[4], vs[3];
   RMat gain;
   std::vector<Section> sections;
@@ -489,10 +512,10 @@ private:
     sections.push_back(Section{name, total, size});
     total += size;
   }
-  Eigen::VectorBlock<VectorXd> sec(const char * name)
+  VMap sec(const char * name)
   {
     const Section & s = sections[index.at(name)];
-    return rec.segment(s.off, s.size);
+    return VMap(B + s.off, s.size);
   }
 
   void fill_record()
@@ -511,12 +534,12 @@ private:
     sec("motion_leak")[0] = (kernel.mat("J_g").transpose() * jw).norm();
     sec("dep") = kernel.vec("dep");
     double in_contact, pen, normal;
-    auto fr = sec("friction");
+    VMap fr = sec("friction");
     plant.summary(in_contact, pen, normal, fr);
     sec("in_contact")[0] = in_contact;
     sec("penetration")[0] = pen;
     sec("normal_force")[0] = normal;
-    auto rows = sec("rows_contact");
+    VMap rows = sec("rows_contact");
     plant.row_contact(rows);
   }
 };
