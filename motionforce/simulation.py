@@ -779,6 +779,8 @@ class Simulator:
             xq, xv, xZ, xW = x["q"], x["v"], x["Z"], x["W"]
             xq[:], xv[:], xZ[:], xW[:] = q, v, Z, W
             rows = x["rows_contact"]
+            kernel = self._ctrl.compiled_kernel
+            leak = kernel.check_projection  # the controller warns of a projected wrench once
             for i in range(n + 1):
                 last = i == n
                 record = last or i % every == 0
@@ -791,6 +793,11 @@ class Simulator:
                         self._report(lift.update_rows(rows > 0.5 if rows.size else None, t))
                     if record:
                         self._record_compiled(buf, x)
+                    if leak and kernel.leak():
+                        # the controller's own evaluation warns (the compiled step does not)
+                        te = t if last else t + dt  # the flag is from the step's last stage
+                        self._ctrl.evaluate(te, xq.copy(), xv.copy(), xZ.copy(), xW.copy())
+                        leak = False
                 else:  # declined: the Python path takes this step (and reports)
                     self._sync_partition()
                     out = self._python_step(

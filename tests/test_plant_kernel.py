@@ -160,7 +160,7 @@ def test_python_surface_has_no_compiled_plant(panda: mf.Robot) -> None:
 
 
 # ---------------------------------------------------------------------- Simulator runs
-def _compare_runs(make: Any, steps_run: int) -> None:
+def _compare_runs(make: Any, steps_run: int) -> dict[bool, Any]:
     logs = {}
     for compiled in (True, False):
         sim, q0, v0, t_final = make(compiled)
@@ -174,6 +174,7 @@ def _compare_runs(make: Any, steps_run: int) -> None:
         assert np.max(np.abs(x - y)) <= 1e-9 * scale, field
     for field in ("in_contact", "dependent", "saturated"):
         assert np.array_equal(getattr(a, field), getattr(b, field)), field
+    return logs
 
 
 def test_paper_run_compiled_matches_python() -> None:
@@ -224,3 +225,26 @@ def test_lost_contact_raises_the_python_message(panda: mf.Robot) -> None:
         messages.append(str(info.value))
     assert messages[0] == messages[1]
     assert "pull" in messages[0]
+
+
+@pytest.mark.filterwarnings("ignore::motionforce.errors.ForceReferenceWarning")
+def test_lift_off_is_counted_as_in_python(panda: mf.Robot) -> None:
+    """A compliant contact that the controller pulls off the surface after 50 ms: the same
+    lift-offs, warnings and contact flags, compiled and in Python."""
+    sphere = _surfaces(panda)["sphere"]
+    q0, v0 = mf.ConstraintManifold(panda, sphere).project(panda.q_ref, 0.0, np.zeros(panda.nv))
+
+    def wrench(M: Any, t: float) -> np.ndarray:
+        return np.array([0.0, 0.0, -10.0 if t < 0.05 else 30.0, 0.0, 0.0, 0.0])
+
+    def make(compiled: bool) -> Any:
+        ctrl = mf.MotionForceController(
+            panda, sphere, mf.FixedJoint(q0, panda.nv), mf.WrenchFunction(wrench),
+            mf.Gains.from_poles([-10, -10, -10], kf=0.5),
+        )  # fmt: skip
+        sim = mf.Simulator(ctrl, dt=1e-3, contact=SOFT, contact_check="warn", compiled=compiled)
+        return sim, q0, v0, 0.15
+
+    with pytest.warns(mf.errors.ContactWarning, match="lifted off"):
+        logs = _compare_runs(make, 151)
+    assert logs[True].lift_offs == logs[False].lift_offs >= 1
