@@ -3,7 +3,8 @@
 Prints a table: the wall time per plant evaluation (terms + solve, one RK4 stage of
 ``PinocchioPlant``) for the rigid frictionless contact, rigid with friction, compliant, and
 compliant with friction, on the 2-DOF planar arm and the Panda pressing on a plane, and each
-one's ratio to the rigid frictionless case.
+one's ratio to the rigid frictionless case; compiled (``PinocchioPlant(compiled=True)``, the
+default: ``motionforce/_ext/plant.hpp``) and the Python steps (``compiled=False``).
 
 Run: ``python benchmarks/bench_contacts.py``.
 """
@@ -39,10 +40,19 @@ def _robots() -> dict[str, tuple[Robot, np.ndarray]]:
     return {"planar 2-DOF": (planar, np.array([0.6, -1.6])), "Panda": (panda, panda.q_ref)}
 
 
-def _per_eval(robot: Robot, q: np.ndarray, kwargs: dict[str, object], n: int) -> float:
+def _per_eval(
+    robot: Robot, q: np.ndarray, kwargs: dict[str, object], n: int, compiled: bool
+) -> float:
     up = np.array([0.0, 1.0, 0.0]) if robot.workspace == ("x", "y") else np.array([0.0, 0.0, 1.0])
     plane = Plane(robot.state_at(q).position - 1e-5 * up, up)  # the tool 10 um above it
-    plant = PinocchioPlant(robot, plane, step=1e-4, contact_check="ignore", **kwargs)  # type: ignore[arg-type]
+    plant = PinocchioPlant(
+        robot,
+        plane,
+        step=1e-4,
+        contact_check="ignore",
+        compiled=compiled,
+        **kwargs,  # type: ignore[arg-type]
+    )
     v = np.full(robot.nv, 0.01)
     best = np.inf
     for _ in range(5):
@@ -57,13 +67,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=200, help="RK4 steps per timing")
     args = parser.parse_args(argv)
-    print(f"{'robot':<14}{'contact':<24}{'per evaluation':>16}{'ratio':>8}")
+    print(f"{'robot':<14}{'contact':<24}{'compiled':>12}{'ratio':>8}{'Python':>12}{'ratio':>8}")
     for name, (robot, q) in _robots().items():
-        base = None
+        base: dict[bool, float] = {}
         for case, kwargs in CASES.items():
-            t = _per_eval(robot, q, kwargs, args.steps)
-            base = t if base is None else base
-            print(f"{name:<14}{case:<24}{t * 1e6:>13.1f} us{t / base:>8.2f}")
+            row = f"{name:<14}{case:<24}"
+            for compiled in (True, False):
+                t = _per_eval(robot, q, kwargs, args.steps, compiled)
+                b = base.setdefault(compiled, t)
+                row += f"{t * 1e6:>9.1f} us{t / b:>8.2f}"
+            print(row)
     return 0
 
 

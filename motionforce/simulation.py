@@ -199,9 +199,10 @@ class Simulator:
         compiled: continuous mode: run each RK4 step in one C++ call (the controller's
             compiled kernel and the compiled plant, ``motionforce/_ext/plant.hpp``) where
             they apply: a controller with a compiled kernel and no torque limits, a plant
-            surface of the built-in constraints (or none). ``False``, or any step the C++
-            declines, runs the Python path (the reference implementation); the two agree
-            to round-off.
+            surface of the built-in constraints (or none). Sampled mode: the plant's
+            substeps of each period in one C++ call (``PinocchioPlant(compiled=True)``).
+            ``False``, or any step the C++ declines, runs the Python path (the reference
+            implementation); the two agree to round-off.
 
     Raises:
         SimulationOptionError: an option of the wrong type or out of its range, or a plant
@@ -254,6 +255,13 @@ class Simulator:
         mode_ = as_choice(mode, "mode", ("continuous", "sampled"), error=_OPT)
         check = as_choice(contact_check, "contact_check", ("raise", "warn", "ignore"), error=_OPT)
         limits = as_choice(torque_limits, "torque_limits", ("clip", "ignore"), error=_OPT)
+        if not isinstance(compiled, bool | np.bool_):
+            raise SimulationOptionError(
+                f"compiled must be True or False, got {compiled!r} (type "
+                f"{type(compiled).__name__}). Pass compiled=False to run the Python reference "
+                "path."
+            )
+        self._compiled = bool(compiled)
         self._dt = as_positive(
             dt, "dt", what="the integration step in seconds", example="1e-3", error=_OPT
         )
@@ -313,6 +321,7 @@ class Simulator:
             step=self._Tc / self._sub, baumgarte=self._a, torque_limits=cast(Any, limits),
             contact_check=cast(Any, check if compliant else "ignore"),
             residual_limit=self._res_lim, pull_tolerance=self._pull_tol,
+            compiled=self._compiled,
         )  # fmt: skip
         self._dyn = self._pp.dynamics
         # the plant reports a compliant contact's lift-offs (and its rigid rows) itself
@@ -328,13 +337,6 @@ class Simulator:
         eff = np.array(p.model.effortLimit, dtype=float)
         self._effort = np.where(eff > 0, eff, np.inf)
         self._clip = limits == "clip"
-        if not isinstance(compiled, bool | np.bool_):
-            raise SimulationOptionError(
-                f"compiled must be True or False, got {compiled!r} (type "
-                f"{type(compiled).__name__}). Pass compiled=False to run the Python reference "
-                "path."
-            )
-        self._compiled = bool(compiled)
         self._plant_kernel: Any = None  # the compiled plant (False: not available)
         self._compiled_steps = 0
         if mode_ == "sampled" and not self._dyn.compliant:

@@ -16,6 +16,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import motionforce as mf
@@ -248,3 +249,46 @@ def test_lift_off_is_counted_as_in_python(panda: mf.Robot) -> None:
     with pytest.warns(mf.errors.ContactWarning, match="lifted off"):
         logs = _compare_runs(make, 151)
     assert logs[True].lift_offs == logs[False].lift_offs >= 1
+
+
+@pytest.mark.parametrize("kind", ["rigid", "compliant + friction"])
+def test_sampled_run_compiled_matches_python(panda: mf.Robot, kind: str) -> None:
+    """Sampled mode: the plant's substeps in C++ (``PinocchioPlant(compiled=True)``)."""
+    sphere = _surfaces(panda)["sphere"]
+    q0, v0 = mf.ConstraintManifold(panda, sphere).project(panda.q_ref + 0.02, 0.0, np.zeros(7))
+    contact, friction = CONTACTS[kind]
+    logs = {}
+    for compiled in (True, False):
+        ctrl = mf.MotionForceController(
+            panda, sphere, mf.FixedJoint(q0, panda.nv), mf.ConstraintForce(10.0),
+            mf.Gains.from_poles([-10, -10, -10], kf=0.5),
+        )  # fmt: skip
+        sim = mf.Simulator(
+            ctrl, plant=panda.with_scaled_inertias(1.1), mode="sampled", control_period=1e-3,
+            substeps=4, contact=contact, friction=friction, compiled=compiled,
+        )  # fmt: skip
+        logs[compiled] = sim.run(q0, v0, 0.1)
+    for field in ("q", "v", "wrench", "tau", "lam", "normal_force"):
+        x, y = getattr(logs[True], field), getattr(logs[False], field)
+        assert np.max(np.abs(x - y)) <= 1e-9 * max(1.0, float(np.max(np.abs(y)))), field
+
+
+def test_plant_advance_compiled_matches_python(panda: mf.Robot) -> None:
+    """``PinocchioPlant.advance`` under random held torques about gravity's, compliant with
+    friction; the tool slides, presses and may lift off (counted the same)."""
+    sphere = _surfaces(panda)["sphere"]
+    q0, _ = mf.ConstraintManifold(panda, sphere).project(panda.q_ref, 0.0, np.zeros(7))
+    gravity = pin.computeGeneralizedGravity(panda.model, panda.model.createData(), q0)
+    states = []
+    for compiled in (True, False):
+        plant = mf.plants.PinocchioPlant(
+            panda, sphere, contact=SOFT, friction=FRICTION, step=2.5e-4,
+            contact_check="ignore", compiled=compiled,
+        )  # fmt: skip
+        plant.reset(q0, np.zeros(7))
+        rng = np.random.default_rng(3)
+        for _ in range(100):
+            plant.advance(gravity + rng.uniform(-3.0, 3.0, 7), 1e-3)
+        states.append((*plant.state(), plant.contact_wrench(), plant.time, plant.lift_offs))
+    for a, b in zip(states[0], states[1], strict=True):
+        _close(a, b, "state")

@@ -162,7 +162,9 @@ BOOST_PYTHON_MODULE(_cstep)
     .def("lam", &plant_lam)
     .def("wrench", &plant_wrench)
     .def("tau", &plant_tau)
-    .def("check_fails", &mf::Plant::check_fails);
+    .def("check_fails", &mf::Plant::check_fails)
+    .def("soft_rows", &mf::Plant::soft_rows)
+    .def("hold", &mf::Plant::hold);
   bp::class_<PyStage, boost::noncopyable>("Stage", bp::init<bp::object, bp::object, bool>())
     .def("size", &PyStage::size)
     .def("layout", &PyStage::layout)

@@ -222,6 +222,60 @@ public:
 
   const Vec3 & ee_position() const { return position; }
 
+  // PinocchioPlant.integrate: n RK4 steps of h seconds from (t, q, v) with the torque tau
+  // held (already clipped); q, v updated in place on success (0). At each step's first stage
+  // the rows in contact (row_contact) are compared with `rows` (have_rows: a previous set
+  // exists) and, with `check`, the test of ContactDynamics.check runs: a lift-off (3) or a
+  // failed check (CHECK_FAILED) declines, as does a singular or non-finite state (< 0),
+  // with nothing changed; on success `rows` holds the last step's first-stage rows.
+  int hold(double t, double h, int n, Eigen::Ref<VectorXd> q, Eigen::Ref<VectorXd> v,
+           const Eigen::Ref<const VectorXd> & tau_in, Eigen::Ref<VectorXd> rows, bool have_rows,
+           bool check)
+  {
+    const int ns = soft_rows();
+    if (q.size() != nq || v.size() != nv || tau_in.size() != nv || rows.size() != ns)
+      throw std::invalid_argument("wrong input sizes");
+    const VectorXd tq = tau_in;
+    VectorXd qc = q, vc = v, q2(nq), v2(nv), v3(nv), v4(nv), a1, a2, a3, dq(nv);
+    VectorXd prev = rows, now(ns);
+    bool have = have_rows;
+    for (int i = 0; i < n; ++i) {
+      if (!terms(t, qc, vc) || !solve_once(tq, nullptr)) return PLANT_SINGULAR;
+      row_contact(now);
+      if (have && ns)
+        for (int j = 0; j < ns; ++j)
+          if (prev[j] > 0.5 && now[j] < 0.5) return 3;
+      prev = now;
+      have = true;
+      if (check && m && check_fails()) return CHECK_FAILED;
+      a1 = qdd;
+      dq = 0.5 * h * vc;
+      pinocchio::integrate(model, qc, dq, q2);
+      v2 = vc + 0.5 * h * a1;
+      if (!terms(t + 0.5 * h, q2, v2) || !solve_once(tq, nullptr)) return PLANT_SINGULAR;
+      a2 = qdd;
+      dq = 0.5 * h * v2;
+      pinocchio::integrate(model, qc, dq, q2);
+      v3 = vc + 0.5 * h * a2;
+      if (!terms(t + 0.5 * h, q2, v3) || !solve_once(tq, nullptr)) return PLANT_SINGULAR;
+      a3 = qdd;
+      dq = h * v3;
+      pinocchio::integrate(model, qc, dq, q2);
+      v4 = vc + h * a3;
+      if (!terms(t + h, q2, v4) || !solve_once(tq, nullptr)) return PLANT_SINGULAR;
+      dq = h / 6.0 * (vc + 2 * v2 + 2 * v3 + v4);
+      pinocchio::integrate(model, qc, dq, q2);
+      qc = q2;
+      vc = vc + h / 6.0 * (a1 + 2 * a2 + 2 * a3 + qdd);
+      t = t + h;
+    }
+    if (!qc.allFinite() || !vc.allFinite()) return PLANT_NON_FINITE;
+    q = qc;
+    v = vc;
+    rows = prev;
+    return 0;
+  }
+
   // the outputs of the last solve and terms
   VectorXd qdd, lam, wrench, tau, h, hdot;
 

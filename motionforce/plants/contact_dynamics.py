@@ -666,6 +666,11 @@ class LiftOffCounter:
         self._prev: BoolArray | None = None
         self.count = 0
 
+    @property
+    def previous(self) -> BoolArray | None:
+        """The rows in contact at the last update (None before the first, or rigid)."""
+        return self._prev
+
     def reset(self) -> None:
         """Forget the previous step and the count."""
         self._prev = None

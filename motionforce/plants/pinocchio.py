@@ -24,12 +24,13 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from .._compiled_plant import make_plant_kernel
 from .._validation import FloatArray, all_finite, as_choice, as_positive, as_vector
 from ..constraints.base import Constraint
 from ..contact_models import ContactModel, Friction
@@ -73,6 +74,11 @@ class PinocchioPlant:
             compliant contact does, checked at every RK4 step.
         residual_limit: largest admissible ``max |h|`` of a rigid row, > 0.
         pull_tolerance: largest admissible pull on a rigid surface row, N, >= 0.
+        compiled: run the RK4 steps of :meth:`advance` in one C++ call
+            (``motionforce/_ext/plant.hpp``) where the surface is built in (or absent);
+            any call whose steps would report a lost contact or a lift-off, or fail, runs
+            the Python steps (the reference implementation), which report it. ``False``:
+            always the Python steps.
 
     Raises:
         SimulationOptionError: an option of the wrong type or out of range.
@@ -91,7 +97,13 @@ class PinocchioPlant:
         contact_check: Literal["raise", "warn", "ignore"] = "raise",
         residual_limit: float = 1e-6,
         pull_tolerance: float = 1e-9,
+        compiled: bool = True,
     ) -> None:
+        if not isinstance(compiled, bool | np.bool_):
+            raise SimulationOptionError(
+                f"compiled must be True or False, got {compiled!r} (type "
+                f"{type(compiled).__name__}). Pass compiled=False for the Python steps."
+            )
         self._step = as_positive(
             step, "step", what="the largest RK4 step in seconds", example="2.5e-4", error=_OPT
         )
@@ -116,6 +128,8 @@ class PinocchioPlant:
         self._terms: PlantTerms | None = None
         self._lift = LiftOffCounter()
         self._checked_step: float | None = None
+        self._compiled = bool(compiled)
+        self._fast: Any = None if compiled else False  # the compiled plant (False: none)
 
     # ------------------------------------------------------------------ Plant protocol
     @property
@@ -198,6 +212,7 @@ class PinocchioPlant:
 
     def remove_surface(self) -> None:
         self._dyn.remove_surface()
+        self._fast = None if self._compiled else False
         self._cache = None
         self._terms = None
         self._lift.reset()
@@ -230,10 +245,13 @@ class PinocchioPlant:
         model, dyn = self._model, self._dyn
         q, v, t = self._q, self._v, self._t
         self._tau = tau
-        P1, s1 = self.evaluate(tau)
         if self._checked_step != h and dyn.compliant:
+            P1, _ = self.evaluate(tau)
             dyn.check_step(P1, h, lambda hs: f"Build the plant with step <= {hs:.3g} s")
             self._checked_step = h
+        if self._integrate_compiled(tau, h, n):
+            return
+        P1, s1 = self.evaluate(tau)
         for i in range(n):
             if i:
                 P1 = dyn.terms(q, v, t)
@@ -260,6 +278,33 @@ class PinocchioPlant:
         self._q, self._v, self._t = np.asarray(q, dtype=float), v, t
         self._cache = None
         self._terms = None
+
+    def _integrate_compiled(self, tau: FloatArray, h: float, n: int) -> bool:
+        """:meth:`integrate` in one C++ call (``motionforce/_ext/plant.hpp``), where the
+        plant's surface is built in; False (nothing changed) where it is not, or where a
+        step would report a lost contact or a lift-off, or fail: the Python steps then run
+        and report it."""
+        if self._fast is None:
+            self._fast = make_plant_kernel(self._dyn, self._effort, False) or False
+        fast = self._fast
+        if fast is False or type(tau) is not np.ndarray or tau.dtype != np.float64:
+            return False
+        q, v = self._q.copy(), self._v.copy()
+        ns = fast.soft_rows()
+        prev = self._lift.previous
+        have = prev is not None and prev.shape == (ns,)
+        rows = np.asarray(prev, dtype=float) if have else np.zeros(ns)
+        check = self._check != "ignore"
+        if fast.hold(self._t, h, n, q, v, np.ascontiguousarray(tau), rows, have, check) != 0:
+            return False
+        t = self._t
+        for _ in range(n - 1):
+            t = t + h  # the start of the last step (as the Python steps count time)
+        self._lift.update_rows(rows > 0.5 if ns else None, t)
+        self._q, self._v, self._t = q, v, t + h
+        self._cache = None
+        self._terms = None
+        return True
 
     def _watch(self, P: PlantTerms, sol: ContactSolution) -> None:
         """Count lift-offs and report a lost contact per ``contact_check``."""
