@@ -120,6 +120,7 @@ struct Options
 
 class Kernel
 {
+public:
   // the sections of the buffer, in layout order
   enum Sec
   {
@@ -178,6 +179,7 @@ class Kernel
     N_SECTIONS
   };
 
+private:
   struct Section
   {
     std::string name;
@@ -649,6 +651,9 @@ private:
   }
 
   int off(Sec id) const { return sections[id].off; }
+
+public:
+  // a section by its id (no lookup: the step's own accessors)
   VMap vec(Sec id)
   {
     const Section & x = sections[id];
@@ -659,6 +664,8 @@ private:
     const Section & x = sections[id];
     return RMap(B + x.off, x.rows, x.cols);
   }
+
+private:
 
   double ramp_scale(double t) const
   {

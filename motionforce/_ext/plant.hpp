@@ -486,18 +486,20 @@ public:
             const Eigen::Ref<const VectorXd> & v, const Eigen::Ref<const VectorXd> & Z,
             const Eigen::Ref<const VectorXd> & W, const Eigen::Ref<const VectorXd> & ref)
   {
-    kernel.vec("Z_in") = Z;
-    kernel.vec("W_in") = W;
-    const int code = kernel.step(t, q, v, zero_k, ref.segment(0, nq), ref.segment(nq, nv),
-                                 ref.segment(nq + nv, nv), 1);
+    kernel.vec(Kernel::S_Z_in) = Z;
+    kernel.vec(Kernel::S_W_in) = W;
+    typedef Kernel::CMap CM;
+    const int code = kernel.step(t, CM(q.data(), nq), CM(v.data(), nv), CM(zero_k.data(), k),
+                                 CM(ref.data(), nq), CM(ref.data() + nq, nv),
+                                 CM(ref.data() + nq + nv, nv), 1);
     if (code < 0) return code;
     if (!plant.terms(t, q, v)) return PLANT_UNDEFINED;
-    gain = kernel.mat("gain");
-    if (!plant.solve(kernel.vec("tau_free"), &gain)) return PLANT_SINGULAR;
+    gain = kernel.mat(Kernel::S_gain);
+    if (!plant.solve(kernel.vec(Kernel::S_tau_free), &gain)) return PLANT_SINGULAR;
     a[s] = plant.qdd;
-    zr[s] = kernel.vec("rate_out");
-    wr[s] = kernel.vec("w_des");
-    wr[s].noalias() -= kernel.mat("Pi_f") * plant.wrench;
+    zr[s] = kernel.vec(Kernel::S_rate_out);
+    wr[s] = kernel.vec(Kernel::S_w_des);
+    wr[s].noalias() -= kernel.mat(Kernel::S_Pi_f) * plant.wrench;
     return 0;
   }
 
@@ -580,13 +582,13 @@ private:
     sec("h") = plant.h;
     sec("hdot") = plant.hdot;
     sec("position") = plant.ee_position();
-    sec("w_des") = kernel.vec("w_des");
-    sec("e") = kernel.vec("e");
-    sec("e_dot") = kernel.vec("e_dot");
-    sec("z") = kernel.vec("z");
-    const VectorXd jw = kernel.mat("J_E").transpose() * plant.wrench;
-    sec("motion_leak")[0] = (kernel.mat("J_g").transpose() * jw).norm();
-    sec("dep") = kernel.vec("dep");
+    sec("w_des") = kernel.vec(Kernel::S_w_des);
+    sec("e") = kernel.vec(Kernel::S_e);
+    sec("e_dot") = kernel.vec(Kernel::S_e_dot);
+    sec("z") = kernel.vec(Kernel::S_z);
+    const VectorXd jw = kernel.mat(Kernel::S_J_E).transpose() * plant.wrench;
+    sec("motion_leak")[0] = (kernel.mat(Kernel::S_J_g).transpose() * jw).norm();
+    sec("dep") = kernel.vec(Kernel::S_dep);
     double in_contact, pen, normal;
     VMap fr = sec("friction");
     plant.summary(in_contact, pen, normal, fr);
