@@ -22,7 +22,7 @@ from ._compiled import compiled_step_module
 from ._compiled_constraints import encode
 from ._validation import FloatArray
 
-__all__ = ["CompiledStage", "make_plant_kernel"]
+__all__ = ["CompiledStage", "make_plant_kernel", "record_compiled", "sync_partition"]
 
 
 def make_plant_kernel(dynamics: Any, effort: FloatArray, clip: bool) -> Any | None:
@@ -109,3 +109,26 @@ class CompiledStage:
         if code != 0:
             self._t_end = None
         return code
+
+
+def sync_partition(ctrl: Any) -> None:
+    """The partition the controller's compiled kernel used last becomes its manifold's."""
+    kernel, man = ctrl.compiled_kernel, ctrl.manifold
+    if kernel is not None and man is not None:
+        part = kernel.used_partition()
+        if part is not man.partition:
+            man.set_partition(part)
+
+
+def record_compiled(buf: Any, rec: dict[str, FloatArray], effort: FloatArray) -> None:
+    """The log row of a compiled step into ``buf`` (a
+    :class:`~motionforce.log.LogBuffer`; ``t``, ``q``, ``v`` already written there)."""
+    i = buf.row
+    tau = rec["tau"]
+    buf.write(
+        buf.t[i], buf.q[i], buf.v[i], tau, rec["wrench"], rec["wrench"], rec["w_des"],
+        rec["e"], rec["e_dot"], rec["z"], rec["lam"], rec["h"], rec["hdot"],
+        rec["motion_leak"][0], rec["position"], rec["dep"], np.abs(tau) >= effort,
+        (bool(rec["in_contact"][0]), rec["penetration"][0], rec["normal_force"][0],
+         rec.get("friction")),
+    )  # fmt: skip

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import os
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -217,6 +218,51 @@ class LogBuffer:
         self.penetration = np.zeros(rows)
         self.normal_force = np.zeros(rows)
         self.friction = np.zeros((rows, k)) if friction else None
+
+    def write(
+        self,
+        t: float,
+        q: FloatArray,
+        v: FloatArray,
+        tau: FloatArray,
+        wrench: FloatArray,
+        measured: FloatArray,
+        desired: FloatArray,
+        e: FloatArray,
+        e_dot: FloatArray,
+        integral: FloatArray,
+        lam: FloatArray,
+        h: FloatArray,
+        hdot: FloatArray,
+        motion_leak: float,
+        position: FloatArray,
+        dependent: Any,
+        saturated: Any,
+        summary: Any,
+    ) -> None:
+        """Write the next row (``dependent`` None: keep the row's default; ``summary``:
+        ``(in_contact, penetration, normal_force, friction)``, e.g. a
+        :class:`~motionforce.plants.contact_dynamics.ContactSummary`)."""
+        i = self.row
+        self.row = i + 1
+        self.t[i], self.q[i], self.v[i], self.tau[i] = t, q, v, tau
+        self.wrench[i], self.wrench_measured[i], self.wrench_desired[i] = wrench, measured, desired
+        self.e[i], self.e_dot[i], self.integral[i], self.lam[i] = e, e_dot, integral, lam
+        self.h[i], self.hdot[i], self.motion_leak[i], self.position[i] = (
+            h,
+            hdot,
+            motion_leak,
+            position,
+        )
+        if dependent is not None:
+            self.dependent[i] = dependent
+        self.saturated[i] = saturated
+        in_contact, penetration, normal_force, friction = summary
+        self.in_contact[i], self.penetration[i], self.normal_force[i] = (
+            in_contact, penetration, normal_force,
+        )  # fmt: skip
+        if self.friction is not None:
+            self.friction[i] = friction
 
     def to_log(
         self,

@@ -49,7 +49,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ._compiled_plant import CompiledStage, make_plant_kernel
+from ._compiled_plant import CompiledStage, make_plant_kernel, record_compiled, sync_partition
 from ._validation import (
     FloatArray,
     all_finite,
@@ -615,33 +615,13 @@ class Simulator:
         sol: ContactSolution,
     ) -> None:
         ms = out.manifold
-        wrench, tau = sol.wrench, sol.tau
-        i = buf.row
-        buf.row = i + 1
-        buf.t[i] = t
-        buf.q[i] = q
-        buf.v[i] = v
-        buf.tau[i] = tau
-        buf.wrench[i] = wrench
-        buf.wrench_measured[i] = measured
-        buf.wrench_desired[i] = out.wrench_desired
-        buf.e[i] = out.e
-        buf.e_dot[i] = out.e_dot
-        buf.integral[i] = out.integral
-        buf.lam[i] = sol.lam
-        buf.h[i] = P.h
-        buf.hdot[i] = P.hdot
-        buf.motion_leak[i] = 0.0 if ms is None else float(np.linalg.norm(ms.J.T @ wrench))
-        buf.position[i] = P.position
-        if ms is not None:
-            buf.dependent[i] = ms.partition.dependent
-        buf.saturated[i] = np.abs(tau) >= self._effort
-        summary = self._dyn.summary(P, sol)
-        buf.in_contact[i] = summary.in_contact
-        buf.penetration[i] = summary.penetration
-        buf.normal_force[i] = summary.normal_force
-        if buf.friction is not None:
-            buf.friction[i] = summary.friction
+        buf.write(
+            t, q, v, sol.tau, sol.wrench, measured, out.wrench_desired, out.e, out.e_dot,
+            out.integral, sol.lam, P.h, P.hdot,
+            0.0 if ms is None else float(np.linalg.norm(ms.J.T @ sol.wrench)), P.position,
+            None if ms is None else ms.partition.dependent, np.abs(sol.tau) >= self._effort,
+            self._dyn.summary(P, sol),
+        )  # fmt: skip
 
     def _rhs(self, t: float, q: FloatArray, v: FloatArray, Z: FloatArray, W: FloatArray) -> _Stage:
         out = self._ctrl.evaluate(t, q, v, Z, W)
@@ -682,39 +662,6 @@ class Simulator:
             kernel, self._plant_kernel, ctrl.motion,
             check=self._check != "ignore" and self._m > 0, nq=r.nq, nv=r.nv,
         )  # fmt: skip
-
-    def _sync_partition(self) -> None:
-        """The partition the compiled kernel used last becomes the manifold's."""
-        kernel, man = self._ctrl.compiled_kernel, self._ctrl.manifold
-        if kernel is not None and man is not None:
-            part = kernel.used_partition()
-            if part is not man.partition:
-                man.set_partition(part)
-
-    def _record_compiled(self, buf: LogBuffer, rec: dict[str, FloatArray]) -> None:
-        """The log row of a compiled step (``t``, ``q``, ``v`` already written)."""
-        i = buf.row
-        buf.row = i + 1
-        tau, wrench = rec["tau"], rec["wrench"]
-        buf.tau[i] = tau
-        buf.wrench[i] = wrench
-        buf.wrench_measured[i] = wrench
-        buf.wrench_desired[i] = rec["w_des"]
-        buf.e[i] = rec["e"]
-        buf.e_dot[i] = rec["e_dot"]
-        buf.integral[i] = rec["z"]
-        buf.lam[i] = rec["lam"]
-        buf.h[i] = rec["h"]
-        buf.hdot[i] = rec["hdot"]
-        buf.motion_leak[i] = rec["motion_leak"][0]
-        buf.position[i] = rec["position"]
-        buf.dependent[i] = rec["dep"]
-        buf.saturated[i] = np.abs(tau) >= self._effort
-        buf.in_contact[i] = bool(rec["in_contact"][0])
-        buf.penetration[i] = rec["penetration"][0]
-        buf.normal_force[i] = rec["normal_force"][0]
-        if buf.friction is not None:
-            buf.friction[i] = rec["friction"]
 
     def _python_step(
         self,
@@ -794,14 +741,14 @@ class Simulator:
                     if watch:
                         self._report(lift.update_rows(rows > 0.5 if rows.size else None, t))
                     if record:
-                        self._record_compiled(buf, x)
+                        record_compiled(buf, x, self._effort)
                     if leak and kernel.leak():
                         # the controller's own evaluation warns (the compiled step does not)
                         te = t if last else t + dt  # the flag is from the step's last stage
                         self._ctrl.evaluate(te, xq.copy(), xv.copy(), xZ.copy(), xW.copy())
                         leak = False
                 else:  # declined: the Python path takes this step (and reports)
-                    self._sync_partition()
+                    sync_partition(self._ctrl)
                     out = self._python_step(
                         t, xq.copy(), xv.copy(), xZ.copy(), xW.copy(), record, last, buf
                     )
@@ -811,7 +758,7 @@ class Simulator:
                 t = t + dt
                 if bar is not None:
                     bar.update(1)
-            self._sync_partition()
+            sync_partition(self._ctrl)
             q, v = xq.copy(), xv.copy()
         if not (all_finite(q) and all_finite(v)):
             raise SimulationError(
