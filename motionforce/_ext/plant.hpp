@@ -114,19 +114,7 @@ public:
   bool terms(double t, const Eigen::Ref<const VectorXd> & q, const Eigen::Ref<const VectorXd> & v)
   {
     using namespace pinocchio;
-    crba(model, data, q);
-    data.M.triangularView<Eigen::StrictlyLower>() =
-      data.M.transpose().triangularView<Eigen::StrictlyLower>();
-    nonLinearEffects(model, data, q, v);
-    forwardKinematics(model, data, q, v, zeros);
-    computeJointJacobians(model, data);
-    updateFramePlacement(model, data, fid);
-    J6.setZero();
-    getFrameJacobian(model, data, fid, LOCAL_WORLD_ALIGNED, J6);
-    const pinocchio::Motion a6 = getFrameClassicalAcceleration(model, data, fid, LOCAL_WORLD_ALIGNED);
-    drift6.head<3>() = a6.linear();
-    drift6.tail<3>() = a6.angular();
-    nu.noalias() = J6 * v;
+    pinocchio_terms(model, data, fid, q, v, zeros, J6, drift6, nu);
     const pinocchio::SE3 & oMf = data.oMf[fid];
     position = oMf.translation();
     llt.compute(data.M);
