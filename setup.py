@@ -73,8 +73,12 @@ def _extensions() -> list[Extension]:
         Extension(
             "motionforce._cstep",
             ["motionforce/_ext/cstep.cpp"],
-            depends=["motionforce/_ext/kernel.hpp", "motionforce/_ext/constraints.hpp",
-                     "motionforce/_ext/plant.hpp", "motionforce/_ext/terms.hpp"],
+            depends=[
+                "motionforce/_ext/kernel.hpp",
+                "motionforce/_ext/constraints.hpp",
+                "motionforce/_ext/plant.hpp",
+                "motionforce/_ext/terms.hpp",
+            ],
             include_dirs=[str(include), str(eigen), numpy.get_include()],
             library_dirs=[str(prefix / "lib")],
             libraries=["pinocchio_default", "eigenpy", f"boost_python{py}"],
