@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -224,10 +225,12 @@ print(caught[0].message if caught else "")
     ],
     ids=["not-built", "other-pin"],
 )
-def test_without_the_kernel_the_python_law_runs_and_says_why_once(setup: str, reason: str) -> None:
-    out = subprocess.run(
+def test_without_the_kernel_the_python_law_runs_and_says_why_once(
+    setup: str, reason: str, tmp_path: Path
+) -> None:
+    out = subprocess.run(  # outside the source folder: the installed package is imported
         [sys.executable, "-c", _WITHOUT.format(setup=setup)],
-        capture_output=True, text=True, check=True,
+        capture_output=True, text=True, check=True, cwd=tmp_path,
     )  # fmt: skip
     first, message = out.stdout.strip().splitlines()
     assert first == "['CompiledKernelWarning'] False True", out.stdout

@@ -51,6 +51,8 @@ def _study_file(tmp_path, name, kf, t_final):
     return p
 
 
+# the subprocesses run outside the source folder, so that they import the installed package
+# (with its compiled kernel), as the test process does
 def _cli(*args):
     return [sys.executable, "-m", "motionforce.sweep", *map(str, args), "--no-progress"]
 
@@ -79,7 +81,7 @@ def test_a_sweep_killed_halfway_restarts_without_redoing_a_finished_run(tmp_path
     out = tmp_path / "out"
     cache = out / "cache"
     args = _cli(study, "--workers", 0, "--out", out, "--format", "csv", "--no-plots")
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
     try:
         deadline = time.monotonic() + 120
         while len(list(cache.glob("*/*.json"))) < 4:
@@ -92,7 +94,7 @@ def test_a_sweep_killed_halfway_restarts_without_redoing_a_finished_run(tmp_path
     assert proc.returncode == -signal.SIGKILL
     done = {p: (p.stat().st_ino, p.stat().st_mtime_ns) for p in cache.glob("*/*.json")}
     assert 4 <= len(done) < 12
-    again = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    again = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert again.returncode == 0, again.stderr
     assert _counts(again.stdout) == (12 - len(done), len(done), 0)
     for p, stamp in done.items():  # the finished runs' records were not rewritten
@@ -105,7 +107,11 @@ def test_bad_study_file_is_reported_with_its_field_before_any_run(tmp_path):
     study = _study_file(tmp_path, "cli_bad", "[0.0, -1.0]", 0.2)
     out = tmp_path / "out"
     proc = subprocess.run(
-        _cli(study, "--workers", 2, "--out", out), capture_output=True, text=True, timeout=120
+        _cli(study, "--workers", 2, "--out", out),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
     )
     assert proc.returncode == 2
     assert "[grid] kf[1]" in proc.stderr and "'kf'" in proc.stderr
