@@ -13,7 +13,6 @@ compensations and torque limits, two controllers run the same seeded random stat
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -274,11 +273,9 @@ def test_a_step_after_the_python_law_continues_its_state(panda: mf.Robot) -> Non
     c = _kinds(panda)["Plane"]
     fast, slow = _pair(panda, c, mf.ConstraintForce(10.0))
     rng = np.random.default_rng(5)
-    steps: list[Callable[[float], Any]] = []
     for i in range(30):
         q = pin.integrate(panda.model, panda.q_ref, 0.1 * rng.standard_normal(panda.nv))
         v, w = rng.standard_normal(panda.nv), rng.standard_normal(6)
         t: Any = i if i % 3 == 0 else float(i) + 0.5  # an int goes to the Python law
         _close(fast.compute(t, q, v, w), slow.compute(t, q, v, w), f"step {i}")
-    del steps
     _close(fast.integral_state, slow.integral_state, "integral_state")
