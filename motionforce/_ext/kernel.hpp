@@ -65,6 +65,20 @@ enum Decline
   BAD_INPUT = -7,    // an input of the wrong type or size
 };
 
+// the float64 buffer of `total` values a kernel or a stage works in: a writable contiguous
+// numpy array, held in `view` (released by the owner); throws for anything else
+inline double * attach_buffer(PyObject * o, Py_buffer & view, int total)
+{
+  if (PyObject_GetBuffer(o, &view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0)
+    boost::python::throw_error_already_set();
+  if (view.len != static_cast<Py_ssize_t>(sizeof(double)) * total || view.itemsize != 8 ||
+      view.format == nullptr || std::string(view.format) != "d") {
+    PyBuffer_Release(&view);
+    throw std::invalid_argument("the buffer must be a contiguous float64 array of size()");
+  }
+  return static_cast<double *>(view.buf);
+}
+
 // a contiguous float64 vector of length n from a Python object (the buffer protocol), held
 // for the duration of a call; ok is false for anything else (no exception is left set)
 struct Input
@@ -270,15 +284,8 @@ public:
   void attach(bp::object array)
   {
     if (attached) throw std::invalid_argument("a buffer is already attached");
-    if (PyObject_GetBuffer(array.ptr(), &view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0)
-      bp::throw_error_already_set();
-    if (view.len != static_cast<Py_ssize_t>(sizeof(double)) * total || view.itemsize != 8 ||
-        view.format == nullptr || std::string(view.format) != "d") {
-      PyBuffer_Release(&view);
-      throw std::invalid_argument("the buffer must be a contiguous float64 array of size()");
-    }
+    B = attach_buffer(array.ptr(), view, total);
     attached = true;
-    B = static_cast<double *>(view.buf);
     owner = array;
   }
 

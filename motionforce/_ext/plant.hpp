@@ -458,15 +458,8 @@ public:
   void attach(bp::object array)
   {
     if (attached) throw std::invalid_argument("a buffer is already attached");
-    if (PyObject_GetBuffer(array.ptr(), &view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0)
-      bp::throw_error_already_set();
-    if (view.len != static_cast<Py_ssize_t>(sizeof(double)) * total || view.itemsize != 8 ||
-        view.format == nullptr || std::string(view.format) != "d") {
-      PyBuffer_Release(&view);
-      throw std::invalid_argument("the buffer must be a contiguous float64 array of size()");
-    }
+    B = attach_buffer(array.ptr(), view, total);
     attached = true;
-    B = static_cast<double *>(view.buf);
   }
 
   // one evaluation of the closed loop (Simulator._rhs) into stage slot s
