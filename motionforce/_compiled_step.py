@@ -25,7 +25,7 @@ from .partition import ManifoldState, Partition
 
 __all__ = ["CompiledKernel", "CompiledSteps", "make_compiled_step"]
 
-_ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK = 0, 1, 2
+_ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK, _FORCE_FUNCTION = 0, 1, 2, 3
 #: the sections of the kernel's buffer that are matrices (row-major; the others are vectors)
 _MATRICES = frozenset(("R", "G", "G_w", "gain", "A", "grad_g", "J_g", "J_E", "Pi_f", "L"))
 #: the sections a record copies, in the order CompiledKernel.record unpacks them
@@ -81,7 +81,9 @@ class CompiledKernel:
             self._terms_callback if python_constraint else None,
             self._force_callback if force_kind == _FORCE_CALLBACK else None,
         )
-        self.check_projection = force_kind == _FORCE_CALLBACK
+        if force_kind == _FORCE_FUNCTION:  # a WrenchFunction: its function, called directly
+            kernel.set_force_function(force.function, self._force_check)
+        self.check_projection = force_kind in (_FORCE_CALLBACK, _FORCE_FUNCTION)
         self.compiled_terms = not python_constraint
         self.owns_state = False  # True while the state section is the controller's state
         self.partition: Partition | None = None  # the partition the kernel last used
@@ -129,6 +131,10 @@ class CompiledKernel:
         if not self._trusted_force:
             w = as_vector(w, self._k, "wrench", error=InvalidReferenceError)
         v["w_raw"][:] = w
+
+    def _force_check(self, value: Any, t: float) -> None:
+        """A WrenchFunction's value that is not a float64 array (k,), checked, into the buffer."""
+        self.views["w_raw"][:] = self._force.checked(value, t, self._k)
 
     # ------------------------------------------------------------------ state
     def push_state(
@@ -377,7 +383,7 @@ def make_compiled_step(
     None)."""
     from ._compiled import compiled_step_module, warn_unavailable
     from ._compiled_constraints import encode
-    from .references import ConstraintForce, ZeroForce
+    from .references import ConstraintForce, WrenchFunction, ZeroForce
 
     if compiled is False:
         return None
@@ -397,6 +403,8 @@ def make_compiled_step(
         kind, mags, ramp = _CONSTRAINT_FORCE, force.magnitudes, force.ramp_time
     elif type(force) is ZeroForce:
         kind, mags, ramp = _ZERO_FORCE, np.zeros(1), 0.0
+    elif type(force) is WrenchFunction:
+        kind, mags, ramp = _FORCE_FUNCTION, np.zeros(1), 0.0
     else:
         kind, mags, ramp = _FORCE_CALLBACK, np.zeros(1), 0.0
     mode, r_local, fc = (0, np.zeros(3), None) if measured is None else measured.kernel_options()

@@ -100,9 +100,23 @@ class JointFunction(MotionReference):
             else as_int(nv, "JointFunction nv", minimum=1, error=InvalidReferenceError)
         )
 
+    @property
+    def function(self) -> Callable[[float], tuple[npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]]:
+        """The user's callable ``fn(t)`` (the compiled Simulator stage calls it directly and
+        takes its arrays when they are float64 of the right sizes and finite; anything else
+        goes through :meth:`sample`, which reports it)."""
+        return self._fn
+
     def sample(self, t: float) -> JointSample:
         t = as_real(t, "t", error=InvalidReferenceError)
-        out = self._fn(t)
+        return self.checked(self._fn(t), t)
+
+    def checked(self, out: Any, t: float) -> JointSample:
+        """``out`` (what ``fn`` returned at time ``t``) as a checked :class:`JointSample`.
+
+        Raises:
+            InvalidReferenceError: not three vectors, wrong sizes, non-finite values.
+        """
         if not isinstance(out, (tuple, list)) or len(out) != 3:
             raise InvalidReferenceError(
                 "the motion reference must return (q, qd, qdd), got "
@@ -165,10 +179,24 @@ class WrenchFunction(ForceReference):
             )
         self._fn = fn
 
+    @property
+    def function(self) -> Callable[[pin.SE3, float], npt.ArrayLike]:
+        """The user's callable ``fn(placement, t)`` (the compiled kernel calls it directly
+        and reads a float64 array of the right shape without a Python check)."""
+        return self._fn
+
     def wrench(self, placement: pin.SE3, t: float, G_w: FloatArray) -> FloatArray:
-        k = G_w.shape[1]
+        return self.checked(self._fn(placement, t), t, G_w.shape[1])
+
+    @staticmethod
+    def checked(value: npt.ArrayLike, t: float, k: int) -> FloatArray:
+        """``value`` (what ``fn`` returned at time ``t``) as a finite float array (k,).
+
+        Raises:
+            InvalidReferenceError: a wrong shape, or a non-finite or non-real value.
+        """
         return as_array(
-            self._fn(placement, t),
+            value,
             (k,),
             f"the force reference's wrench at t = {t}",
             error=InvalidReferenceError,

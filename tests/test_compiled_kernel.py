@@ -212,6 +212,34 @@ def test_a_wrench_function_agrees(panda: mf.Robot, kind: str) -> None:
         _run(panda, c, mf.WrenchFunction(_wrench_fn), 200, seed=12)
 
 
+def test_a_wrench_function_returning_a_list_agrees(panda: mf.Robot) -> None:
+    """A value that is not a float64 array goes through the reference's own check."""
+    fn = mf.WrenchFunction(lambda M, t: _wrench_fn(M, t).tolist())
+    with pytest.warns(mf.errors.ForceReferenceWarning):
+        _run(panda, _kinds(panda)["Plane"], fn, 50, seed=13)
+
+
+BAD_WRENCHES: dict[str, Any] = {
+    "wrong shape": lambda M, t: np.zeros(5),
+    "NaN": lambda M, t: np.full(6, np.nan),
+    "not numbers": lambda M, t: ["a"] * 6,
+}
+
+
+@pytest.mark.parametrize("bad", list(BAD_WRENCHES))
+def test_a_bad_wrench_function_value_raises_and_keeps_the_state(panda: mf.Robot, bad: str) -> None:
+    """The kernel declines and the Python law raises InvalidReferenceError; the state (the
+    integrals, the step count) is as it was."""
+    fast, slow = _pair(panda, _kinds(panda)["Plane"], mf.WrenchFunction(BAD_WRENCHES[bad]))
+    q, v, w = panda.q_ref, np.full(panda.nv, 0.1), np.zeros(6)
+    before = (fast.integral_state.copy(), fast.compiled_steps)
+    for ctrl in (fast, slow):
+        with pytest.raises(mf.errors.InvalidReferenceError, match="wrench"):
+            ctrl.compute(0.01, q, v, w)
+    np.testing.assert_array_equal(fast.integral_state, before[0])
+    assert fast.compiled_steps == before[1]
+
+
 OPTIONS: dict[str, dict[str, Any]] = {
     "no force": {"force": None},
     "vector K_F and a force integral": {

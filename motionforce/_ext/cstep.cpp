@@ -73,6 +73,8 @@ static mf::Kernel * make_kernel(bp::object pymodel, bp::dict d, const VectorXd &
   o.sing_thr = get<double>(d, "sing_thr");
   o.auto_rep = get<bool>(d, "auto_rep");
   o.force = get<int>(d, "force");
+  if (o.force < mf::ZERO_FORCE || o.force > mf::FORCE_FUNCTION)
+    throw std::invalid_argument("force must be 0 (zero), 1 (ConstraintForce), 2 (callback) or 3 (function)");
   o.magnitudes = get<VectorXd>(d, "magnitudes");
   o.ramp = get<double>(d, "ramp");
   o.fric = get<int>(d, "fric");
@@ -149,6 +151,7 @@ BOOST_PYTHON_MODULE(_cstep)
     .def("layout", &mf::Kernel::layout)
     .def("attach", &mf::Kernel::attach)
     .def("set_callbacks", &mf::Kernel::set_callbacks)
+    .def("set_force_function", &mf::Kernel::set_force_function)
     .def("step", &mf::Kernel::step_py);
   bp::class_<CompiledConstraint, boost::noncopyable>("CompiledConstraint",
                                                      bp::init<VectorXd>())
@@ -169,5 +172,7 @@ BOOST_PYTHON_MODULE(_cstep)
     .def("size", &PyStage::size)
     .def("layout", &PyStage::layout)
     .def("attach", &PyStage::attach)
-    .def("rk4", &PyStage::rk4);
+    .def("rk4", &PyStage::rk4)
+    .def("put_sample", &PyStage::put_sample)
+    .def("bind_log", &PyStage::bind_log);
 }

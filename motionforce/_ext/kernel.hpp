@@ -110,6 +110,7 @@ enum Force
   ZERO_FORCE = 0,
   CONSTRAINT_FORCE = 1,
   FORCE_CALLBACK = 2,
+  FORCE_FUNCTION = 3,  // a WrenchFunction: its user function called directly
 };
 
 // the configuration of a kernel, in the order of Kernel::Kernel's `cfg` vector (written by
@@ -295,6 +296,15 @@ public:
     force_cb = force;
   }
 
+  // FORCE_FUNCTION: fn(placement, t) is the user's function; a float64 vector (k,) it
+  // returns is read here, anything else goes to check(value, t), which validates it and
+  // writes w_raw (or raises: the step declines and the Python law reports it)
+  void set_force_function(bp::object fn, bp::object check)
+  {
+    force_fn = fn;
+    force_cb = check;
+  }
+
   // One step at (t, q, v) with the measured (already filtered) wrench w and the motion
   // sample (qD, vD, aD). mode 0: compute() (the integrals advance from the state section,
   // which is committed on success); mode 1: evaluate() (the integrals Z_in, W_in, nothing
@@ -465,10 +475,28 @@ public:
           w_raw -= G_w.row(i).transpose() * (f * s / G_w.row(i).norm());
         }
       }
-    } else {
+    } else if (opt.force == FORCE_CALLBACK) {
       try {
         if (con) placement_obj = bp::object(pinocchio::SE3(oMf));
         force_cb(t, placement_obj);
+      } catch (const bp::error_already_set &) {
+        PyErr_Clear();
+        return CONSTRAINT;
+      }
+      if (!w_raw.allFinite()) return NON_FINITE;
+    } else {  // FORCE_FUNCTION
+      try {
+        if (con) placement_obj = bp::object(pinocchio::SE3(oMf));
+        bp::object value = force_fn(placement_obj, t);
+        bool read = false;
+        {
+          Input in(value.ptr(), k);
+          if (in.ok) {
+            w_raw = in.map();
+            read = true;
+          }
+        }
+        if (!read) force_cb(value, t);
       } catch (const bp::error_already_set &) {
         PyErr_Clear();
         return CONSTRAINT;
@@ -597,7 +625,7 @@ private:
   Options opt;
   pinocchio::FrameIndex fid;
   std::unique_ptr<Constraint> con;
-  bp::object terms_cb, force_cb, owner, placement_obj;
+  bp::object terms_cb, force_cb, force_fn, owner, placement_obj;
   int nq, nv, m, k, l;
   bool stationary, has_ki, has_kfi, clamp_w, all_rows, moment;
   VectorXd w_lim;
