@@ -21,8 +21,9 @@ import numpy as np
 from ._compiled import compiled_step_module
 from ._compiled_constraints import encode
 from ._validation import FloatArray
+from .references import JointFunction
 
-__all__ = ["CompiledStage", "make_plant_kernel", "record_compiled", "sync_partition"]
+__all__ = ["CompiledStage", "make_plant_kernel", "sync_partition"]
 
 
 def make_plant_kernel(dynamics: Any, effort: FloatArray, clip: bool) -> Any | None:
@@ -62,6 +63,7 @@ class CompiledStage:
         self._buf = np.zeros(self._stage.size())
         self._stage.attach(self._buf)
         self._motion = motion
+        self._fn = motion.function if type(motion) is JointFunction else None
         self._nq, self._nv = nq, nv
         #: views on the buffer, by section name: the state ``q``, ``v``, ``Z``, ``W`` (a
         #: step updates them in place), ``refs`` and the first stage's record
@@ -73,9 +75,23 @@ class CompiledStage:
 
     def _put(self, row: int, t: float) -> bool:
         """The motion sample at ``t`` into row ``row``; False for a sample of the wrong
-        shape or type (the Python path reports it)."""
-        ref = self._motion.sample(t)
+        shape or type, or not finite (the Python path reports it).
+
+        A :class:`~motionforce.references.JointFunction`'s function is called directly: its
+        arrays, if contiguous float64 vectors of the right sizes, are checked finite and
+        copied in C++ (the checks of :meth:`~motionforce.references.JointFunction.sample`);
+        anything else goes through its :meth:`~motionforce.references.JointFunction.checked`
+        (the function is called once either way)."""
         nq, nv = self._nq, self._nv
+        r = self._refs[row]
+        fn = self._fn
+        if fn is None:
+            ref = self._motion.sample(t)
+        else:
+            out = fn(t)
+            if self._stage.put_sample(row, out):
+                return True
+            ref = self._motion.checked(out, t)  # raises for a bad sample
         q, v, a = ref.q, ref.v, ref.a
         if not (
             type(q) is np.ndarray
@@ -86,15 +102,22 @@ class CompiledStage:
             and a.shape == (nv,)
         ):
             return False
-        r = self._refs[row]
         r[:nq] = q
         r[nq : nq + nv] = v
         r[nq + nv :] = a
         return True
 
-    def step(self, t: float, dt: float, full: bool) -> int:
+    def bind_log(self, buf: Any, effort: FloatArray) -> None:
+        """Write the record of each step given a ``log_row`` into that row of ``buf`` (a
+        :class:`~motionforce.log.LogBuffer`; ``effort`` (nv,): the limits of its
+        ``saturated`` column, ``|tau| >= effort``)."""
+        self._stage.bind_log(buf.arrays(), np.asarray(effort, dtype=float))
+
+    def step(self, t: float, dt: float, full: bool, log_row: int = -1) -> int:
         """One step from the state in :attr:`views` at ``t``, updated in place (0); ``full``
-        False: the first stage only (the record). A code != 0: declined, nothing changed."""
+        False: the first stage only (the record). A code != 0: declined, nothing changed.
+        ``log_row`` >= 0: the record (the state at ``t`` and its first stage) is also
+        written into that row of the bound log (:meth:`bind_log`)."""
         refs = self._refs
         if self._t_end == t:
             refs[0] = refs[2]  # the last step's end sample is this step's start
@@ -105,7 +128,7 @@ class CompiledStage:
             if not (self._put(1, t + 0.5 * dt) and self._put(2, t + dt)):
                 return -100
             self._t_end = t + dt
-        code: int = self._stage.rk4(t, dt, full)
+        code: int = self._stage.rk4(t, dt, full, log_row)
         if code != 0:
             self._t_end = None
         return code
@@ -118,17 +141,3 @@ def sync_partition(ctrl: Any) -> None:
         part = kernel.used_partition()
         if part is not man.partition:
             man.set_partition(part)
-
-
-def record_compiled(buf: Any, rec: dict[str, FloatArray], effort: FloatArray) -> None:
-    """The log row of a compiled step into ``buf`` (a
-    :class:`~motionforce.log.LogBuffer`; ``t``, ``q``, ``v`` already written there)."""
-    i = buf.row
-    tau = rec["tau"]
-    buf.write(
-        buf.t[i], buf.q[i], buf.v[i], tau, rec["wrench"], rec["wrench"], rec["w_des"],
-        rec["e"], rec["e_dot"], rec["z"], rec["lam"], rec["h"], rec["hdot"],
-        rec["motion_leak"][0], rec["position"], rec["dep"], np.abs(tau) >= effort,
-        (bool(rec["in_contact"][0]), rec["penetration"][0], rec["normal_force"][0],
-         rec.get("friction")),
-    )  # fmt: skip

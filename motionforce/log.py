@@ -219,6 +219,11 @@ class LogBuffer:
         self.normal_force = np.zeros(rows)
         self.friction = np.zeros((rows, k)) if friction else None
 
+    def arrays(self) -> list[Any]:
+        """The log's arrays in the order of ``__slots__`` after ``row`` (``friction`` None
+        when not kept): a compiled Simulator stage binds them and writes its rows itself."""
+        return [getattr(self, name) for name in self.__slots__[1:]]
+
     def write(
         self,
         t: float,

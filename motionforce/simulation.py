@@ -49,7 +49,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ._compiled_plant import CompiledStage, make_plant_kernel, record_compiled, sync_partition
+from ._compiled_plant import CompiledStage, make_plant_kernel, sync_partition
 from ._validation import (
     FloatArray,
     all_finite,
@@ -730,18 +730,16 @@ class Simulator:
             rows = x["rows_contact"]
             kernel = self._ctrl.compiled_kernel
             leak = kernel.check_projection  # the controller warns of a projected wrench once
+            fast.bind_log(buf, self._effort)  # a step writes its log row itself
             for i in range(n + 1):
                 last = i == n
                 record = last or i % every == 0
-                if record:
-                    row = buf.row
-                    buf.t[row], buf.q[row], buf.v[row] = t, xq, xv
-                if fast.step(t, dt, not last) == 0:
+                if fast.step(t, dt, not last, buf.row if record else -1) == 0:
                     self._compiled_steps += 1
                     if watch:
                         self._report(lift.update_rows(rows > 0.5 if rows.size else None, t))
                     if record:
-                        record_compiled(buf, x, self._effort)
+                        buf.row += 1
                     if leak and kernel.leak():
                         # the controller's own evaluation warns (the compiled step does not)
                         te = t if last else t + dt  # the flag is from the step's last stage

@@ -168,9 +168,13 @@ def _compare_runs(make: Any, steps_run: int) -> dict[bool, Any]:
         logs[compiled] = sim.run(q0, v0, t_final)
         assert sim.compiled_steps == (steps_run if compiled else 0)
     a, b = logs[True], logs[False]
-    for field in ("t", "q", "v", "wrench", "tau", "lam", "e", "wrench_desired", "h",
-                  "normal_force", "penetration", "motion_leak"):  # fmt: skip
+    for field in ("t", "q", "v", "wrench", "wrench_measured", "tau", "lam", "e", "e_dot",
+                  "integral", "wrench_desired", "h", "hdot", "position", "normal_force",
+                  "penetration", "motion_leak", "friction"):  # fmt: skip
         x, y = getattr(a, field), getattr(b, field)
+        if y is None:  # (friction: not kept without a friction model)
+            assert x is None, field
+            continue
         scale = max(1.0, float(np.max(np.abs(y))))
         assert np.max(np.abs(x - y)) <= 1e-9 * scale, field
     for field in ("in_contact", "dependent", "saturated"):
@@ -209,6 +213,50 @@ def test_panda_sphere_run_compiled_matches_python(panda: mf.Robot, kind: str) ->
         return sim, q0, v0, 0.2
 
     _compare_runs(make, 201)
+
+
+def _wavy_reference(q0: np.ndarray, as_lists: bool, bad_after: float = np.inf) -> Any:
+    w = np.linspace(1.0, 2.0, q0.size)
+
+    def fn(t: float) -> Any:
+        q, v, a = q0 + 0.02 * np.sin(w * t), 0.02 * w * np.cos(w * t), -0.02 * w * w * np.sin(w * t)
+        if t > bad_after:
+            a = np.full(q0.size, np.nan)
+        return (q.tolist(), v.tolist(), a.tolist()) if as_lists else (q, v, a)
+
+    return fn
+
+
+@pytest.mark.parametrize("as_lists", [False, True], ids=["arrays", "lists"])
+def test_a_joint_function_run_compiled_matches_python(panda: mf.Robot, as_lists: bool) -> None:
+    """The stage calls the JointFunction's function itself (arrays read in C++, anything
+    else through JointFunction.checked): every step compiled, the same log."""
+    sphere = _surfaces(panda)["sphere"]
+    q0, v0 = mf.ConstraintManifold(panda, sphere).project(panda.q_ref, 0.0, np.zeros(panda.nv))
+
+    def make(compiled: bool) -> Any:
+        ref = mf.JointFunction(_wavy_reference(q0, as_lists), panda.nq)
+        gains = mf.Gains.from_poles([-10, -10, -10], kf=0.5)
+        ctrl = mf.MotionForceController(panda, sphere, ref, mf.ConstraintForce(10.0), gains)
+        return mf.Simulator(ctrl, dt=1e-3, compiled=compiled), q0, v0, 0.1
+
+    _compare_runs(make, 101)
+
+
+def test_a_bad_joint_function_sample_raises_the_python_message(panda: mf.Robot) -> None:
+    sphere = _surfaces(panda)["sphere"]
+    q0, v0 = mf.ConstraintManifold(panda, sphere).project(panda.q_ref, 0.0, np.zeros(panda.nv))
+    messages = []
+    for compiled in (True, False):
+        ref = mf.JointFunction(_wavy_reference(q0, False, bad_after=0.02), panda.nq)
+        ctrl = mf.MotionForceController(
+            panda, sphere, ref, mf.ConstraintForce(10.0), mf.Gains.from_poles([-10, -10, -10])
+        )
+        with pytest.raises(mf.errors.InvalidReferenceError) as info:
+            mf.Simulator(ctrl, dt=1e-3, compiled=compiled).run(q0, v0, 0.05)
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+    assert "qdd_D" in messages[0]
 
 
 def test_lost_contact_raises_the_python_message(panda: mf.Robot) -> None:

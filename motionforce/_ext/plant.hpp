@@ -443,6 +443,7 @@ public:
   ~Stage()
   {
     if (attached) PyBuffer_Release(&view);
+    release_log();
   }
 
   bp::list layout() const
@@ -487,7 +488,8 @@ public:
   // one step from (t, q, v, Z, W) (updated in place on success); refs (3, nq + 2 nv): the
   // motion samples [qD, vD, aD] at t, t + dt/2, t + dt; full = false: the first stage only
   // (the record of the last instant)
-  int rk4(double t, double dt, bool full)
+  // log_row >= 0: the record is also written into row log_row of the bound log (bind_log)
+  int rk4(double t, double dt, bool full, int log_row)
   {
     if (!attached) throw std::invalid_argument("attach a buffer first");
     VMap q = sec("q"), v = sec("v"), Z = sec("Z"), W = sec("W");
@@ -496,6 +498,7 @@ public:
     if (code < 0) return code;
     if (check && m && plant.check_fails()) return CHECK_FAILED;
     fill_record();
+    if (log_row >= 0) write_log(log_row, t, q, v);
     if (!full) return 0;
     const double h2 = 0.5 * dt;
     // stage 2
@@ -528,7 +531,120 @@ public:
     return 0;
   }
 
+  // the motion sample `out` (a tuple (q_D, qd_D, qdd_D) of float64 vectors nq, nv, nv) into
+  // row `row` of refs; false (nothing else done) for anything else, or a non-finite value
+  bool put_sample(int row, bp::object out)
+  {
+    if (!attached || row < 0 || row > 2) throw std::invalid_argument("bad refs row");
+    PyObject * o = out.ptr();
+    if (!PyTuple_Check(o) || PyTuple_GET_SIZE(o) != 3) return false;
+    Input iq(PyTuple_GET_ITEM(o, 0), nq), iv(PyTuple_GET_ITEM(o, 1), nv),
+      ia(PyTuple_GET_ITEM(o, 2), nv);
+    if (!iq.ok || !iv.ok || !ia.ok) return false;
+    if (!iq.map().allFinite() || !iv.map().allFinite() || !ia.map().allFinite()) return false;
+    double * r = B + sections[index.at("refs")].off + row * (nq + 2 * nv);
+    VMap(r, nq) = iq.map();
+    VMap(r + nq, nv) = iv.map();
+    VMap(r + nq + nv, nv) = ia.map();
+    return true;
+  }
+
+  // the arrays of a motionforce.log.LogBuffer, in the order of LogField (None: a field the
+  // log does not keep), and the effort limits of its `saturated` column: rk4's record is
+  // then written into a row of them directly (one call instead of a Python write per field)
+  void bind_log(bp::list arrays, const VectorXd & effort_)
+  {
+    const int sizes[LOG_FIELDS] = {1, nq, nv, nv, k, k, k, l, l, l, m, m, m, 1, 3, mc,
+                                   nv, 1, 1, 1, k};
+    if (bp::len(arrays) != LOG_FIELDS) throw std::invalid_argument("bind_log: 21 arrays");
+    if (effort_.size() != nv) throw std::invalid_argument("bind_log: effort must have nv");
+    release_log();
+    for (int f = 0; f < LOG_FIELDS; ++f) {
+      LogField & L = log_fields[f];
+      bp::object a = arrays[f];
+      L.held = false;
+      if (a.is_none()) continue;
+      if (PyObject_GetBuffer(a.ptr(), &L.view,
+                             PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0)
+        bp::throw_error_already_set();
+      L.held = true;
+      const std::string fmt = L.view.format ? L.view.format : "";
+      L.is_bool = fmt == "?";
+      const Py_ssize_t cols = L.view.ndim == 2 ? L.view.shape[1] : 1;
+      if ((fmt != "d" && !L.is_bool) || L.view.ndim < 1 || L.view.ndim > 2 ||
+          cols != sizes[f] || (L.is_bool != (f == 16 || f == 17))) {
+        release_log();
+        throw std::invalid_argument("bind_log: an array of the wrong type or shape");
+      }
+      L.rows = static_cast<int>(L.view.shape[0]);
+      L.cols = static_cast<int>(cols);
+    }
+    log_objects = arrays;
+    effort = effort_;
+    sat.resize(nv);
+  }
+
 private:
+  static const int LOG_FIELDS = 21;
+  struct LogField
+  {
+    Py_buffer view;
+    bool held = false, is_bool = false;
+    int rows = 0, cols = 0;
+  };
+  LogField log_fields[LOG_FIELDS];
+  bp::object log_objects;
+  VectorXd effort;
+
+  void release_log()
+  {
+    for (auto & L : log_fields)
+      if (L.held) {
+        PyBuffer_Release(&L.view);
+        L.held = false;
+      }
+  }
+  void put_log(int f, int row, const double * x)
+  {
+    LogField & L = log_fields[f];
+    if (!L.held || row >= L.rows) return;
+    if (L.is_bool) {
+      bool * out = static_cast<bool *>(L.view.buf) + static_cast<std::ptrdiff_t>(row) * L.cols;
+      for (int j = 0; j < L.cols; ++j) out[j] = x[j] != 0.0;
+    } else {
+      std::copy(x, x + L.cols, static_cast<double *>(L.view.buf) + static_cast<std::ptrdiff_t>(row) * L.cols);
+    }
+  }
+  void write_log(int row, double t, const VMap & q, const VMap & v)
+  {
+    put_log(0, row, &t);
+    put_log(1, row, q.data());
+    put_log(2, row, v.data());
+    const double * tau = sec("tau").data();
+    put_log(3, row, tau);
+    put_log(4, row, sec("wrench").data());
+    put_log(5, row, sec("wrench").data());
+    put_log(6, row, sec("w_des").data());
+    put_log(7, row, sec("e").data());
+    put_log(8, row, sec("e_dot").data());
+    put_log(9, row, sec("z").data());
+    put_log(10, row, sec("lam").data());
+    put_log(11, row, sec("h").data());
+    put_log(12, row, sec("hdot").data());
+    put_log(13, row, sec("motion_leak").data());
+    put_log(14, row, sec("position").data());
+    put_log(15, row, sec("dep").data());
+    if (log_fields[16].held) {
+      for (int j = 0; j < nv; ++j) sat[j] = std::abs(tau[j]) >= effort[j] ? 1.0 : 0.0;
+      put_log(16, row, sat.data());
+    }
+    put_log(17, row, sec("in_contact").data());
+    put_log(18, row, sec("penetration").data());
+    put_log(19, row, sec("normal_force").data());
+    put_log(20, row, sec("friction").data());
+  }
+  VectorXd sat;
+
   Kernel & kernel;
   Plant & plant;
   bool check;
