@@ -24,9 +24,9 @@ it. The tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over
 ``--calls`` calls (default 100k), compiled and Python.
 
 The machine is shared: every figure is the best of ``--repeat`` batches of ``--number``
-calls (the floor too) in the thread's CPU time, and the tail table is the wall-clock
-distribution of single calls, which a busy machine stretches (read p99 / p50 with that in
-mind).
+calls (the floor too, their batches interleaved) in the thread's CPU time, and the tail
+table is the wall-clock distribution of single calls, which a busy machine stretches (read
+p99 / p50 with that in mind).
 
 Run: ``python benchmarks/bench_step.py [--repeat N] [--number N] [--calls N] [--quick]``.
 """
@@ -213,9 +213,9 @@ def _law_table(cases: list[tuple[str, Case, Case]], repeat: int, number: int) ->
     print(f"\n{'compute(), every kind':<30}{'robot':<7}{'force':<16}{'floor [us]':>11}"
           f"{'compiled':>10}{'ratio':>7}{'Python':>9}{'ratio':>7}  constraint terms")  # fmt: skip
     for force_name, fast, slow in cases:
-        floor = _time(_floor(fast.robot, fast.q, fast.v), repeat, number)
-        cost = _time(_stepper(fast), repeat, number)
-        cost_py = _time(_stepper(slow), repeat, number)
+        floor, cost, cost_py = _interleaved(
+            [_floor(fast.robot, fast.q, fast.v), _stepper(fast), _stepper(slow)], repeat, number
+        )
         assert fast.controller.compiled_steps > 0, fast.name  # the kernel took the steps
         terms = "compiled" if fast.controller.compiled_terms else "Python callback"
         print(f"{fast.name:<30}{fast.robot.name[:6]:<7}{force_name:<16}{floor:>11.2f}"
@@ -277,6 +277,17 @@ def _time(fn: Callable[[], object], repeat: int, number: int) -> float:
     other processes do not count; they still slow the caches)."""
     timer = time.thread_time
     return min(timeit.repeat(fn, number=number, repeat=repeat, timer=timer)) / number * 1e6
+
+
+def _interleaved(fns: list[Callable[[], object]], repeat: int, number: int) -> list[float]:
+    """:func:`_time` of each of ``fns``, their batches interleaved (floor, case, floor, ...),
+    so that a slow spell of the shared machine hits them alike."""
+    timer = time.thread_time
+    best = [math.inf] * len(fns)
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            best[i] = min(best[i], timeit.timeit(fn, number=number, timer=timer))
+    return [b / number * 1e6 for b in best]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -346,14 +357,9 @@ def main(argv: list[str] | None = None) -> int:
     cases += [_user_surface_case(n, r, c) for n, r, c in surfaces]
     print(f"{'case':<30}{'floor [us]':>12}{'compute() [us]':>16}{'ratio':>8}  step")
     for c in cases:
-        floor = _time(_floor(c.robot, c.q, c.v), args.repeat, args.number)
-        clock = [0.0]
-
-        def step(c: Case = c, clock: list[float] = clock) -> None:
-            clock[0] += 1e-3
-            c.controller.compute(clock[0], c.q, c.v, c.wrench)
-
-        cost = _time(step, args.repeat, args.number)
+        floor, cost = _interleaved(
+            [_floor(c.robot, c.q, c.v), _stepper(c)], args.repeat, args.number
+        )
         kind = "compiled" if c.controller.uses_compiled_step else "Python"
         print(f"{c.name:<30}{floor:>12.1f}{cost:>16.1f}{cost / floor:>8.1f}  {kind}")
     print(f"\n{'sine floor terms alone':<30}{'floor [us]':>12}{'evaluate() [us]':>16}{'ratio':>8}")

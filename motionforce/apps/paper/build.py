@@ -392,9 +392,10 @@ def _force_reference(config: PaperConfig) -> WrenchFunction:
     l3 = l**3
 
     def wrench(placement: pin.SE3, t: float) -> FloatArray:
-        p = placement.translation
-        cx, cy = surface_centre(config, t)
-        x, y = float(p[0]) - cx, float(p[1]) - cy
+        x, y, _ = placement.translation.tolist()
+        if config.moving:
+            cx, cy = surface_centre(config, t)
+            x, y = x - cx, y - cy
         scale = a * (l * l + y * y) / l3
         return np.array([scale * x, scale * y])
 
