@@ -217,7 +217,7 @@ def _law_table(cases: list[tuple[str, Case, Case]], repeat: int, number: int) ->
             [_floor(fast.robot, fast.q, fast.v), _stepper(fast), _stepper(slow)], repeat, number
         )
         assert fast.controller.compiled_steps > 0, fast.name  # the kernel took the steps
-        terms = "compiled" if fast.controller.compiled_terms else "Python callback"
+        terms = fast.controller.compiled_kernel.terms  # compiled, finite differences, callback
         print(f"{fast.name:<30}{fast.robot.name[:6]:<7}{force_name:<16}{floor:>11.2f}"
               f"{cost:>10.1f}{cost / floor:>7.1f}{cost_py:>9.1f}{cost_py / floor:>7.1f}"
               f"  {terms}")  # fmt: skip

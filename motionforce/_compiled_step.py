@@ -23,7 +23,7 @@ from .control_output import ControlOutput
 from .errors import InvalidReferenceError
 from .partition import ManifoldState, Partition
 
-__all__ = ["CompiledKernel", "CompiledSteps", "make_compiled_step"]
+__all__ = ["CompiledKernel", "CompiledSteps", "fd_spec", "make_compiled_step"]
 
 _ZERO_FORCE, _CONSTRAINT_FORCE, _FORCE_CALLBACK, _FORCE_FUNCTION = 0, 1, 2, 3
 #: the sections of the kernel's buffer that are matrices (row-major; the others are vectors)
@@ -45,6 +45,8 @@ class CompiledKernel:
         force: the controller's force reference (called back unless it is a
             ``ConstraintForce`` or ``ZeroForce``).
         python_constraint: the kernel has no compiled program for the constraint.
+        fd_spec: the user functions the kernel differentiates itself (:func:`fd_spec`), or
+            None.
         trusted_force: the force reference is one of the package's (no output check).
         limits: the controller's effort limits (nv,) or None.
     """
@@ -61,6 +63,7 @@ class CompiledKernel:
         force_kind: int,
         trusted_force: bool,
         limits: FloatArray | None,
+        fd_spec: dict[str, Any] | None = None,
     ) -> None:
         self._kernel = kernel
         self._buf = np.zeros(kernel.size())
@@ -77,14 +80,21 @@ class CompiledKernel:
         v["dep"][:] = -1.0
         self._constraint, self._force = constraint, force
         self._trusted_force = trusted_force
+        callback = self._terms_callback if python_constraint else None
         kernel.set_callbacks(
-            self._terms_callback if python_constraint else None,
+            fd_spec if fd_spec is not None else callback,  # fd.hpp differentiates fd_spec
             self._force_callback if force_kind == _FORCE_CALLBACK else None,
         )
         if force_kind == _FORCE_FUNCTION:  # a WrenchFunction: its function, called directly
             kernel.set_force_function(force.function, self._force_check)
         self.check_projection = force_kind in (_FORCE_CALLBACK, _FORCE_FUNCTION)
-        self.compiled_terms = not python_constraint
+        self.compiled_terms = not python_constraint and fd_spec is None
+        #: how the kernel gets the constraint's terms: "compiled", "finite differences" (of
+        #: the user's functions, in C++: fd.hpp) or "callback" (the Python constraint)
+        self.terms = (
+            "finite differences" if fd_spec is not None
+            else "callback" if python_constraint else "compiled"
+        )  # fmt: skip
         self.owns_state = False  # True while the state section is the controller's state
         self.partition: Partition | None = None  # the partition the kernel last used
         self._dep_raw: list[float] = []  # its dependent joints as the buffer holds them
@@ -398,6 +408,11 @@ def make_compiled_step(
             raise InvalidReferenceError(f"compiled=True but {why}.")
         return None
     program = encode(constraint)
+    spec = fd_spec(constraint) if program is None else None
+    if spec is not None and spec["kind"] == "motion":  # the kernel runs the inner program
+        program = encode(constraint.constraint)
+        if program is None:
+            spec = None
     l = manifold.l  # noqa: E741
     if type(force) is ConstraintForce:
         kind, mags, ramp = _CONSTRAINT_FORCE, force.magnitudes, force.ramp_time
@@ -441,5 +456,50 @@ def make_compiled_step(
     return CompiledKernel(
         kernel, constraint, force, nq=robot.nq, nv=robot.nv,
         python_constraint=program is None, force_kind=kind, trusted_force=trusted_force,
-        limits=limits,
+        limits=limits, fd_spec=spec,
     )  # fmt: skip
+
+
+def fd_spec(constraint: Any) -> dict[str, Any] | None:
+    """What the kernel differentiates itself (``_ext/fd.hpp``), or None: a
+    :class:`~motionforce.constraints.FunctionConstraint` (kind ``"function"``: its user
+    functions and stencils), or a :class:`~motionforce.constraints.Moving` (the class
+    itself) of a compiled constraint on a :class:`~motionforce.constraints.FunctionMotion`
+    (kind ``"motion"``: the motion's functions and stencil; the kernel gets the inner
+    constraint's program, if it has one)."""
+    from .constraints import FunctionConstraint, FunctionMotion, Moving
+    from .constraints.function import D2_CENTER, STENCIL
+
+    offsets = np.array([k for k, _, _ in STENCIL])
+    if type(constraint) is FunctionConstraint:
+        c = constraint
+        return {
+            "kind": "function",
+            "h": c.function,
+            "jacobian": c.jacobian_function,
+            "time_derivative": c.time_derivative_function,
+            "drift": c.drift_function,
+            "m": c.dim,
+            "stationary": c.is_stationary,
+            "offsets": np.array(c.stencil_offsets),
+            "weights": np.array(c.stencil_weights),
+            "rotations": np.ascontiguousarray(c.stencil_rotations).ravel(),
+            "drift_step": c.drift_step,
+            "drift_offsets": offsets,
+            "drift_weights": np.array([w for _, _, w in STENCIL]),
+            "drift_center": D2_CENTER,
+        }
+    if type(constraint) is Moving and type(constraint.motion) is FunctionMotion:
+        motion = constraint.motion
+        return {
+            "kind": "motion",
+            "placement": motion.placement_function,
+            "velocity": motion.velocity_function,
+            "acceleration": motion.acceleration_function,
+            "step": motion.step,
+            "offsets": offsets,
+            "first": np.array([w for _, w, _ in STENCIL]),
+            "second": np.array([w for _, _, w in STENCIL]),
+            "center": D2_CENTER,
+        }
+    return None

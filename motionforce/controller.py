@@ -341,9 +341,11 @@ class MotionForceController(CompiledSteps):
 
     @property
     def compiled_terms(self) -> bool:
-        """True when the compiled kernel computes the constraint's terms itself (a built-in
-        constraint); False when it calls the Python constraint back (a user subclass, a
-        ``FunctionConstraint``, a ``SymbolicConstraint``), or without the kernel."""
+        """True when the compiled kernel computes the constraint's terms without calling
+        Python (a built-in constraint, a ``SymbolicConstraint``'s generated C); False when it
+        calls the user's functions for finite differences (a ``FunctionConstraint``, a
+        ``Moving`` on a ``FunctionMotion``), calls a Python constraint back (a user
+        subclass), or without the kernel. ``compiled_kernel.terms`` names which."""
         return self._fast is not None and self._fast.compiled_terms
 
     @property

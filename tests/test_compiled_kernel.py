@@ -3,7 +3,8 @@ Python law (``compiled=False``), the reference implementation.
 
 The Python law is itself held to eqn 4.24 re-derived from Pinocchio in test_lean_law.py
 (and to closed forms and ``pinocchio.rnea`` in test_controller.py); here, for every
-built-in constraint kind (and the Python constraints the kernel calls back), both force
+built-in constraint kind (and the user functions the kernel differentiates itself: a
+``FunctionConstraint`` with each option, a ``Moving`` on a ``FunctionMotion``), both force
 references, vector ``K_F``, the force integral, the wrench filter, the friction
 compensations and torque limits, two controllers run the same seeded random states
 ``(t, q, v, omega_c)`` (off the manifold: the law is defined everywhere) and must agree to
@@ -29,6 +30,7 @@ from motionforce.constraints import (
     FixedOrientation,
     FlatFaceOnPlane,
     FunctionConstraint,
+    FunctionMotion,
     Moving,
     Oscillation,
     Plane,
@@ -45,6 +47,14 @@ if compiled_step_module() is None:
 
 LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
 RTOL = 1e-10
+#: Agreement of the finite-difference kind whose ``h`` reads the rotation: the kernel
+#: moves the placement along the stencil in C++, the Python law through ``pinocchio.SE3``
+#: products from Python, and the moved rotations differ by round-off ``~eps``, which the
+#: drift's second difference divides by its parameter step squared (``drift_step /
+#: |(pdot, omega, 1)| >= ~3e-4`` here): ``eps / (3e-4)^2 ~ 3e-9`` (measured: 2e-10). A
+#: wrong stencil or step would differ by the truncation error, ``>= (1e-3 / 0.3)^2 ~ 1e-5``.
+#: (The other finite-difference kinds agree to 1e-15.)
+RTOL_FD = 1e-8
 FIELDS = (
     "tau_free", "wrench_gain", "e", "e_dot", "integral", "integral_rate", "u", "qdd_command",
     "wrench_desired", "wrench_desired_raw", "tau_motion", "saturation", "saturated", "clipped",
@@ -68,7 +78,7 @@ def _planar(continuous: bool) -> mf.Robot:
     return mf.Robot.from_urdf(text, "ee", workspace="xy", gravity=(0, -9.81, 0))
 
 
-def _close(a: Any, b: Any, what: str) -> None:
+def _close(a: Any, b: Any, what: str, rtol: float = RTOL) -> None:
     if b is None or isinstance(b, (bool, np.bool_)):
         assert a == b, what
         return
@@ -76,17 +86,17 @@ def _close(a: Any, b: Any, what: str) -> None:
     assert a.shape == b.shape, what
     scale = max(1.0, float(np.max(np.abs(b)))) if b.size else 1.0
     err = float(np.max(np.abs(a - b))) if b.size else 0.0
-    assert err <= RTOL * scale, f"{what}: {err:.3g} > {RTOL} x {scale:.3g}"
+    assert err <= rtol * scale, f"{what}: {err:.3g} > {rtol} x {scale:.3g}"
 
 
-def _same_output(a: mf.ControlOutput, b: mf.ControlOutput) -> None:
+def _same_output(a: mf.ControlOutput, b: mf.ControlOutput, rtol: float = RTOL) -> None:
     for name in FIELDS:
-        _close(getattr(a, name), getattr(b, name), name)
+        _close(getattr(a, name), getattr(b, name), name, rtol)
     ma, mb = a.manifold, b.manifold
     assert ma is not None and mb is not None
     assert ma.partition == mb.partition
     for name in MANIFOLD:
-        _close(getattr(ma, name), getattr(mb, name), "manifold." + name)
+        _close(getattr(ma, name), getattr(mb, name), "manifold." + name, rtol)
 
 
 def _pair(
@@ -125,6 +135,7 @@ def _run(
     n: int,
     seed: int,
     spread: float = 0.15,
+    rtol: float = RTOL,
     **options: Any,
 ) -> int:
     """``n`` random steps on both controllers; returns how many succeeded (both must raise
@@ -144,13 +155,13 @@ def _run(
                 fast.compute(t, q, v, w)
             continue
         tau_fast = fast.compute(t, q, v, w)
-        _close(tau_fast, tau_slow, f"tau at step {i}")
-        _same_output(fast.last_output, slow.last_output)
+        _close(tau_fast, tau_slow, f"tau at step {i}", rtol)
+        _same_output(fast.last_output, slow.last_output, rtol)
         if i % 10 == 0:
-            _close(fast.integral_state, slow.integral_state, "integral_state")
-            _close(fast.force_integral_state, slow.force_integral_state, "force_integral")
+            _close(fast.integral_state, slow.integral_state, "integral_state", rtol)
+            _close(fast.force_integral_state, slow.force_integral_state, "force_integral", rtol)
             Z = 0.01 * rng.standard_normal(robot.nv)
-            _same_output(fast.evaluate(t, q, v, Z), slow.evaluate(t, q, v, Z))
+            _same_output(fast.evaluate(t, q, v, Z), slow.evaluate(t, q, v, Z), rtol)
         ok += 1
     assert fast.compiled_steps >= ok - 2, (fast.compiled_steps, ok)  # the kernel took them
     return ok
@@ -166,6 +177,29 @@ def _kinds(robot: mf.Robot) -> dict[str, Constraint]:
         x = pl.translation
         return np.array([x[2] - p[2] - 0.05 * np.sin(3.0 * x[0]) - 0.01 * t])
 
+    def h_jacobian(pl: pin.SE3, t: float) -> np.ndarray:
+        return np.array([[-0.15 * np.cos(3.0 * pl.translation[0]), 0.0, 1.0, 0.0, 0.0, 0.0]])
+
+    def h2(pl: pin.SE3, t: float) -> np.ndarray:  # m = 2, on the position and the rotation
+        x, z = pl.translation, pl.rotation[:, 2]
+        return np.array([x[2] - p[2] - 0.05 * np.sin(3.0 * x[0]) + 0.02 * z[0], z[1] - n[1]])
+
+    def h_float(pl: pin.SE3, t: float) -> float:  # stationary, a float, exact drift
+        return float(pl.translation[2] - p[2] - 0.05 * np.sin(3.0 * pl.translation[0]))
+
+    def h_float_drift(pl: pin.SE3, t: float, nu: np.ndarray) -> float:
+        return float(0.45 * np.sin(3.0 * pl.translation[0]) * nu[0] ** 2)
+
+    def wobble(t: float) -> pin.SE3:  # a surface frame turning and lifting
+        return pin.SE3(pin.exp3(np.array([0.1, 0.0, 0.3]) * np.sin(t)),
+                       np.array([0.01 * t, 0.0, 0.02 * np.sin(2.0 * t)]))  # fmt: skip
+
+    def lift(t: float) -> pin.SE3:
+        return pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.02 * np.sin(2.0 * t)]))
+
+    def lift_velocity(t: float) -> np.ndarray:
+        return np.array([0.0, 0.0, 0.04 * np.cos(2.0 * t), 0.0, 0.0, 0.0])
+
     return {
         "Plane": plane,
         "Sphere": Sphere(p - 0.3 * n, 0.3),
@@ -179,13 +213,28 @@ def _kinds(robot: mf.Robot) -> dict[str, Constraint]:
         "Moving(Oscillation)": Moving(plane, Oscillation((0.0, 0.0, 1.0), 0.02, 3.0)),
         "Moving(Rotation)": Moving(Sphere(p - 0.3 * n, 0.3), Rotation((0, 0, 1), p, 0.5)),
         "FunctionConstraint": FunctionConstraint(h_fn, 1),
+        "FunctionConstraint (m=2, stencil=5, stationary)": FunctionConstraint(
+            h2, 2, stationary=True, stencil=5
+        ),
+        "FunctionConstraint (user G and h_t)": FunctionConstraint(
+            h_fn, 1, jacobian=h_jacobian, time_derivative=lambda pl, t: np.array([-0.01])
+        ),
+        "FunctionConstraint (float, user drift)": FunctionConstraint(
+            h_float, 1, drift=h_float_drift, stationary=True, step=1e-5
+        ),
+        "Moving(Plane, FunctionMotion)": Moving(plane, FunctionMotion(wobble)),
+        "Moving(Sphere, FunctionMotion with velocity_fn)": Moving(
+            Sphere(p - 0.3 * n, 0.3), FunctionMotion(lift, lift_velocity, step=2e-3)
+        ),
     }
 
 
 KINDS = [
     "Plane", "Sphere", "Sphere inside", "Cylinder", "Circle", "AxisAlignment",
     "FixedOrientation", "FlatFaceOnPlane", "Stack", "Moving(Oscillation)", "Moving(Rotation)",
-    "FunctionConstraint",
+    "FunctionConstraint", "FunctionConstraint (m=2, stencil=5, stationary)",
+    "FunctionConstraint (user G and h_t)", "FunctionConstraint (float, user drift)",
+    "Moving(Plane, FunctionMotion)", "Moving(Sphere, FunctionMotion with velocity_fn)",
 ]  # fmt: skip
 
 
@@ -196,8 +245,9 @@ def _magnitudes(c: Constraint) -> list[float]:
 @pytest.mark.parametrize("kind", KINDS)
 def test_every_constraint_kind_agrees_on_1000_states(panda: mf.Robot, kind: str) -> None:
     c = _kinds(panda)[kind]
-    n = 300 if kind == "FunctionConstraint" else 1000
-    ok = _run(panda, c, mf.ConstraintForce(_magnitudes(c), ramp_time=0.5), n, seed=11)
+    n = 1000
+    rtol = RTOL_FD if "stencil=5" in kind else RTOL
+    ok = _run(panda, c, mf.ConstraintForce(_magnitudes(c), ramp_time=0.5), n, seed=11, rtol=rtol)
     assert ok >= 0.9 * n
 
 

@@ -4,9 +4,10 @@
 // (MotionForceController._evaluate and compute(), the reference implementation) computes:
 // the Pinocchio terms once (crba, nonLinearEffects, forward kinematics with zero
 // acceleration, the joint Jacobians, the frame placement, Jacobian and classical drift),
-// the constraint terms (a compiled constraint of constraints.hpp, or the Python constraint
-// called back), the partition with the manifold's hysteresis rule, J_g, gbar, the drift,
-// Pi_f, the motion law u, the desired wrench (ConstraintForce and ZeroForce compiled, any
+// the constraint terms (a compiled constraint of constraints.hpp, the finite differences of
+// a FunctionConstraint or FunctionMotion in fd.hpp, or the Python constraint called back),
+// the partition with the manifold's hysteresis rule, J_g, gbar, the drift, Pi_f, the
+// motion law u, the desired wrench (ConstraintForce and ZeroForce compiled, any
 // other reference called back), scalar or vector K_F, the force integral with its clamp,
 // the measured friction compensation (MeasuredFriction, low-passed or not), the torque
 // limits' saturation rule, and every field of ControlOutput and ManifoldState.
@@ -43,6 +44,7 @@
 #include <vector>
 
 #include "constraints.hpp"
+#include "fd.hpp"
 #include "terms.hpp"
 
 namespace mf
@@ -290,8 +292,15 @@ public:
     owner = array;
   }
 
+  // terms: None (a compiled constraint), the Python constraint's terms (a callable), or the
+  // dict of fd.hpp (a FunctionConstraint, or a Moving on a FunctionMotion around the
+  // compiled constraint): user functions the kernel differentiates itself
   void set_callbacks(bp::object terms, bp::object force)
   {
+    if (PyDict_Check(terms.ptr())) {
+      fd::attach(bp::dict(terms), m, con, stationary, fd_terms, fd_motion);
+      terms = bp::object();
+    }
     terms_cb = terms;
     force_cb = force;
   }
@@ -368,7 +377,17 @@ public:
     RMap G = mat(S_G);
     if (con) {
       Eigen::Map<GMat> Gm(G.data(), m, 6);
-      if (!con->terms(oMf.rotation(), oMf.translation(), t, nu, h, Gm, h_t, c))
+      if (!con->terms(oMf.rotation(), oMf.translation(), t, nu, h, Gm, h_t, c) ||
+          (fd_motion && fd_motion->failed))
+        return CONSTRAINT;
+    } else if (fd_terms) {  // the user's h, differentiated here (fd.hpp)
+      try {
+        placement_obj = bp::object(pinocchio::SE3(oMf));  // a pin.SE3 (a copy)
+      } catch (const bp::error_already_set &) {
+        PyErr_Clear();
+        return CONSTRAINT;
+      }
+      if (!fd_terms->terms(oMf, placement_obj, t, nu, h.data(), G.data(), h_t.data(), c.data()))
         return CONSTRAINT;
     } else {
       try {
@@ -625,6 +644,8 @@ private:
   Options opt;
   pinocchio::FrameIndex fid;
   std::unique_ptr<Constraint> con;
+  std::unique_ptr<fd::FunctionTerms> fd_terms;  // a FunctionConstraint (fd.hpp)
+  const fd::FunctionMotion * fd_motion = nullptr;  // the motion of con, a FunctionMotion
   bp::object terms_cb, force_cb, force_fn, owner, placement_obj;
   int nq, nv, m, k, l;
   bool stationary, has_ki, has_kfi, clamp_w, all_rows, moment;

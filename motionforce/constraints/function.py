@@ -37,6 +37,21 @@ output with a cheap type-and-shape test (the full check, and its message, only w
 test fails) and the finiteness of all outputs at once. What is left is the user's
 function: 17 calls per :meth:`~FunctionConstraint.evaluate` for a stationary surface and
 19 for a moving one with the default stencil (29 and 33 with ``stencil=5``).
+
+Under a compiled controller (``docs/compiled-kernel.md``) the kernel does all of this in
+C++ (``motionforce/_ext/fd.hpp``): it builds the same samples (a fresh
+:class:`pinocchio.SE3` for each perturbed placement), calls ``h`` (and the derivatives
+supplied) directly, and combines them with the same weights. The combinations here add
+the weighted samples one by one in the stencil's order (no matrix product), and the
+drift's speed is summed in index order, so that the kernel, doing the same operations in
+the same order, gets the same numbers up to round-off (1e-15 relative; about 1e-10 where
+``h`` reads the rotation, whose moved samples the two form in a different order, amplified
+by the drift's second difference). An output the kernel does not read (anything but a
+float64 array of shape ``(m,)``, or a float when ``m = 1``), a non-finite value or an
+exception make it decline the step: :meth:`~FunctionConstraint.evaluate` then runs and
+reports the error, with its message. The read-only properties :attr:`~FunctionConstraint.function`,
+:attr:`~FunctionConstraint.stencil_offsets`, :attr:`~FunctionConstraint.stencil_weights`
+and :attr:`~FunctionConstraint.stencil_rotations` are what the kernel reads.
 """
 
 from __future__ import annotations
@@ -76,8 +91,6 @@ D2_CENTER = -30.0 / 12.0
 STENCIL3: tuple[tuple[float, float], ...] = ((-1.0, -0.5), (1.0, 0.5))
 
 _F64 = np.dtype(np.float64)
-#: The drift stencil's weights of f in h^2 f'' (offsets -2, -1, 1, 2), as an array.
-_D2_WEIGHTS = np.array([c for _, _, c in STENCIL])
 
 ValueFn = Callable[[pin.SE3, float], FloatArray]
 Point = tuple[pin.SE3, float]
@@ -193,6 +206,13 @@ def fd_drift(
         d = d + c * fun(moved(placement, twist, s), t + dt * s)
     result: FloatArray = d / (hs * hs)
     return result
+
+
+def speed_squared(nu: FloatArray, stationary: bool) -> float:
+    """``|(pdot, omega, 1)|^2`` (``|(pdot, omega)|^2`` if ``stationary``) of the drift's
+    step, summed in index order (as the compiled kernel does, bit for bit)."""
+    a, b, c, d, e, f = nu.tolist()
+    return a * a + b * b + c * c + d * d + e * e + f * f + (0.0 if stationary else 1.0)
 
 
 def positive_step(step: Any, name: str) -> float:
@@ -356,24 +376,19 @@ class FunctionConstraint(Constraint):
     def _precompute(self) -> None:
         """The constant parts of the perturbations: offsets, rotations and weights."""
         first = STENCIL3 if self._stencil == 3 else tuple((k, c) for k, c, _ in STENCIL)
-        n = len(first)
         offsets = [k * self._step for k, _ in first]
-        weights = np.array([c / self._step for _, c in first])
+        n = len(first)
         dp = np.zeros((3 * n, 3))
         rotations: list[pin.SE3] = []  # exp(off [e_j]x) as pure rotations, for E * placement
-        WG = np.zeros((6 * n, 6))  # G' = WG' F over the 6n samples [translations; rotations]
         for j in range(3):
             for i, off in enumerate(offsets):
-                row = j * n + i
-                dp[row, j] = off
+                dp[j * n + i, j] = off
                 twist = np.zeros(6)
                 twist[3 + j] = off
                 rotations.append(pin.exp6(twist))
-                WG[row, j] = weights[i]
-                WG[3 * n + row, 3 + j] = weights[i]
-        self._dp, self._rotations, self._WG = dp, tuple(rotations), WG
-        self._time_offsets = tuple(offsets)
-        self._time_weights = weights
+        self._dp, self._rotations = dp, tuple(rotations)
+        self._offsets = tuple(offsets)
+        self._weights = tuple(c / self._step for _, c in first)
 
     @property
     def name(self) -> str:
@@ -394,6 +409,45 @@ class FunctionConstraint(Constraint):
     def drift_step(self) -> float:
         """The finite-difference step of the drift (m, rad, s)."""
         return self._drift_step
+
+    @property
+    def function(self) -> Callable[[pin.SE3, float], Any]:
+        """The user's ``h(placement, t)``."""
+        return self._h
+
+    @property
+    def jacobian_function(self) -> Callable[[pin.SE3, float], Any] | None:
+        """The user's ``jacobian(placement, t)``, or None (finite differences)."""
+        return self._user_jacobian
+
+    @property
+    def time_derivative_function(self) -> Callable[[pin.SE3, float], Any] | None:
+        """The user's ``time_derivative(placement, t)``, or None (finite differences)."""
+        return self._user_time_derivative
+
+    @property
+    def drift_function(self) -> Callable[[pin.SE3, float, FloatArray], Any] | None:
+        """The user's ``drift(placement, t, twist)``, or None (finite differences)."""
+        return self._user_drift
+
+    @property
+    def stencil_offsets(self) -> tuple[float, ...]:
+        """The offsets of the first-derivative stencil (m, rad or s): ``k step`` for the
+        stencil's points ``k`` (``-1, 1``, or ``-2, -1, 1, 2`` with ``stencil=5``)."""
+        return self._offsets
+
+    @property
+    def stencil_weights(self) -> tuple[float, ...]:
+        """The weights of the samples at :attr:`stencil_offsets` in ``G`` and ``h_t``
+        (``c / step``, 1/m, 1/rad, 1/s)."""
+        return self._weights
+
+    @property
+    def stencil_rotations(self) -> FloatArray:
+        """The rotations ``exp(off [e_j]x)`` of the samples of ``G``'s angular columns,
+        shape (3 n, 3, 3) in the order ``j`` (axis) major, offset minor; a sample is
+        ``(E R, p)`` for the placement ``(R, p)``."""
+        return np.array([E.rotation for E in self._rotations])
 
     @property
     def dim(self) -> int:
@@ -465,7 +519,7 @@ class FunctionConstraint(Constraint):
         return points
 
     def _time_points(self, placement: pin.SE3, t: float) -> list[Point]:
-        return [(placement, t + off) for off in self._time_offsets]
+        return [(placement, t + off) for off in self._offsets]
 
     def _drift_points(
         self, placement: pin.SE3, t: float, nu: FloatArray
@@ -475,7 +529,7 @@ class FunctionConstraint(Constraint):
         The step is ``drift_step / |(pdot, omega, 1)|`` (see :func:`fd_drift`); no samples
         when that speed is zero (then the drift is zero).
         """
-        speed2 = float(nu @ nu) + (0.0 if self._stationary else 1.0)
+        speed2 = speed_squared(nu, self._stationary)
         if speed2 == 0.0:
             return [], 0.0
         hs = self._drift_step / math.sqrt(speed2)
@@ -495,18 +549,32 @@ class FunctionConstraint(Constraint):
         return points, hs
 
     # ---------------------------------------------------------------- the terms
+    # The combinations add the weighted samples one by one in the stencil's order
+    # (elementwise, no matrix product), so that the compiled kernel (_ext/fd.hpp), which
+    # does the same operations in the same order, gets the same numbers up to round-off.
     def _fd_jacobian(self, F: FloatArray) -> FloatArray:
-        G: FloatArray = F.T @ self._WG
+        w = self._weights
+        F3 = F.reshape(6, len(w), self._m)  # rows (column of G, stencil point)
+        acc = F3[:, 0] * w[0]
+        for i in range(1, len(w)):
+            acc += F3[:, i] * w[i]
+        G: FloatArray = acc.T
         return G
 
     def _fd_time_derivative(self, F: FloatArray) -> FloatArray:
-        result: FloatArray = self._time_weights @ F
-        return result
+        w = self._weights
+        acc: FloatArray = F[0] * w[0]
+        for i in range(1, len(w)):
+            acc += F[i] * w[i]
+        return acc
 
     @staticmethod
     def _fd_drift(F: FloatArray, h0: FloatArray, hs: float) -> FloatArray:
-        result: FloatArray = (D2_CENTER * h0 + _D2_WEIGHTS @ F) / (hs * hs)
-        return result
+        acc: FloatArray = h0 * D2_CENTER
+        for i, (_, _, c) in enumerate(STENCIL):
+            acc += F[i] * c
+        acc /= hs * hs
+        return acc
 
     def _user_output(
         self, value: Any, shape: tuple[int, ...], what: str, where: Point

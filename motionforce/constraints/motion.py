@@ -271,6 +271,21 @@ class FunctionMotion(RigidMotion):
         """The time step of the finite differences (s)."""
         return self._step
 
+    @property
+    def placement_function(self) -> Callable[[float], pin.SE3]:
+        """The user's ``placement_fn(t)``."""
+        return self._placement_fn
+
+    @property
+    def velocity_function(self) -> Callable[[float], Any] | None:
+        """The user's ``velocity_fn(t)``, or None (finite differences of the placement)."""
+        return self._velocity_fn
+
+    @property
+    def acceleration_function(self) -> Callable[[float], Any] | None:
+        """The user's ``acceleration_fn(t)``, or None (finite differences)."""
+        return self._acceleration_fn
+
     def placement(self, t: float) -> pin.SE3:
         M = self._placement_fn(t)
         if not isinstance(M, pin.SE3):
