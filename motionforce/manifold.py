@@ -52,6 +52,7 @@ from .errors import (
 from .partition import (
     ManifoldState,
     Partition,
+    StateLayout,
     choose_partition,
     projectors_from_motion_jacobian,
 )
@@ -63,6 +64,7 @@ __all__ = [
     "ConstraintManifold",
     "ManifoldState",
     "Partition",
+    "StateLayout",
     "choose_partition",
     "projectors_from_motion_jacobian",
 ]
@@ -175,11 +177,9 @@ class ConstraintManifold:
         self._model = robot.model
         self._data = robot.model.createData()  # for Newton; never the controller's Data
         self._workspace_checked = False
-        self._index_cache: dict[Any, Any] = {}
+        self._layouts: dict[Partition, StateLayout] = {}
+        self._last_layout: StateLayout | None = None
         self._last_part: Partition | None = None
-        self._last_idx: tuple[Any, Any] = (None, None)
-        self._last_tpl_part: Partition | None = None
-        self._last_tpl: FloatArray = np.zeros((0, 0))
         self._stationary = bool(constraint.is_stationary)
         # workspace columns of G: None (all six), a slice (contiguous) or an index array
         if len(rows) == 6:
@@ -189,11 +189,6 @@ class ConstraintManifold:
         else:
             self._G_cols = rows
         self._last_scale = 1.0  # |G| |J_E| at the last Newton evaluation
-        self._arange_l = np.arange(nv - m)
-        self._eye_k = np.eye(len(rows))
-        self._eye_k.flags.writeable = False
-        self._zero_nv = np.zeros(nv)  # gbar of a stationary surface (shared, read-only)
-        self._zero_nv.flags.writeable = False
         # the built-in surfaces return terms of the right shapes by construction (a
         # structural fact): only other constraints get the shape test at each step
         self._trusted_shapes = type(constraint) in _SHAPE_SAFE
@@ -360,32 +355,20 @@ class ConstraintManifold:
                 "constraint of the workspace coordinates only."
             )
 
-    def _index_arrays(self, part: Partition) -> tuple[Any, Any]:
+    def layout(self, part: Partition) -> StateLayout:
+        """The :class:`~motionforce.partition.StateLayout` of ``part`` (index arrays and the
+        ``J_g`` template; cached: the same object for the same partition)."""
         if part is self._last_part:
-            return self._last_idx
-        cached = self._index_cache.get(part)
-        if cached is None:
-            cached = (
-                np.array(part.independent, dtype=np.intp),
-                np.array(part.dependent, dtype=np.intp),
-            )
-            for arr in cached:
-                arr.flags.writeable = False
-            self._index_cache[part] = cached
-        self._last_part, self._last_idx = part, cached
-        return cached
+            return self._last_layout  # type: ignore[return-value]
+        lay = self._layouts.get(part)
+        if lay is None:
+            lay = self._layouts[part] = StateLayout(part, self._nv, self._stationary)
+        self._last_part, self._last_layout = part, lay
+        return lay
 
-    def _J_g_template(self, part: Partition) -> FloatArray:
-        if part is self._last_tpl_part:
-            return self._last_tpl
-        key = ("J_g", part)
-        tpl = self._index_cache.get(key)
-        if tpl is None:
-            tpl = np.zeros((self._nv, self.l))
-            tpl[list(part.independent), self._arange_l] = 1.0
-            self._index_cache[key] = tpl
-        self._last_tpl_part, self._last_tpl = part, tpl
-        return tpl
+    def _index_arrays(self, part: Partition) -> tuple[Any, Any]:
+        lay = self.layout(part)
+        return lay.ind, lay.dep
 
     def _conditioning(self, A: FloatArray, A2inv: FloatArray) -> float:
         return math.sqrt(float(np.vdot(A, A)) * float(np.vdot(A2inv, A2inv)))
@@ -443,8 +426,7 @@ class ConstraintManifold:
         if not finite or not self._workspace_checked:
             self._check_terms(terms, placement, t, twist6, G, gamma, state)
         A = G.dot(J6)
-        J6f, Gf = J6.ravel(), G.ravel()
-        scale = math.sqrt(float(Gf.dot(Gf)) * float(J6f.dot(J6f)))
+        scale = math.sqrt(float(np.vdot(G, G)) * float(np.vdot(J6, J6)))
         repartitioned = False
         part = self._partition
         if part is None:
@@ -464,55 +446,31 @@ class ConstraintManifold:
         else:
             singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv)))
         if not singular <= self._sing_thr:
-            raise SingularPartitionError(
-                f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
-                f"(|G| |J_E| |A2^-1| = {singular:.3g} > singular_threshold "
-                f"{self._sing_thr:.3g}, dependent joints "
-                f"{[self._robot.joint_names[i] for i in part.dependent]}). The arm is at a "
-                "configuration where it cannot move along a constraint direction; choose a "
-                "start or path away from it (or, if the partition was fixed by hand, let the "
-                "manifold choose it: auto_repartition=True, no partition=)."
-            )
-        ind, dep = self._index_arrays(part)
-        J_g = self._J_g_template(part).copy()
-        nv = self._nv
-        accel = np.zeros(nv)
-        if m == 1:  # scalar A2: no small matrix products
-            d0, inv = part.dependent[0], float(A2inv[0, 0])
-            grad_g = A[:, ind] * (-inv)
-            J_g[d0] = grad_g[0]
-            if self._stationary:
-                gbar = self._zero_nv
-            else:
-                gbar = np.zeros(nv)
-                gbar[d0] = -inv * float(h_t[0])
-            accel[d0] = -inv * float(gamma[0])
-        else:
-            grad_g = -A2inv.dot(A[:, ind])
-            J_g[dep] = grad_g
-            if self._stationary:
-                gbar = self._zero_nv
-            else:
-                gbar = np.zeros(nv)
-                gbar[dep] = -A2inv.dot(h_t)
-            accel[dep] = -A2inv.dot(gamma)
+            self._raise_singular(singular, part, state, t)
         G_w = G if self._G_cols is None else G[:, self._G_cols]
-        # Force subspace = span of the constraint wrenches G_w' (eqn 3.9); equal to
-        # I - J (J'J)^-1 J' whenever J has rank k - m (see projectors_from_motion_jacobian).
-        if m == 1:
-            g0 = G_w[0]
-            Pi_f = np.multiply.outer(g0, g0 * (1.0 / float(g0.dot(g0))))
-        else:
-            Pi_f = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
         if commit:
             self._partition = part
+        # grad_g, J_g, gbar, accel_drift and Pi_f are built on first read (ManifoldState)
         return ManifoldState(
-            t, h, G, G_w, h_t, A, gamma, part, grad_g, J_g, gbar, accel, state.J_E, Pi_f, cond,
-            repartitioned,
+            t, h, G, G_w, h_t, A, gamma, part, None, None, None, None, state.J_E, None, cond,
+            repartitioned, A2inv, self.layout(part),
         )  # fmt: skip
 
-    def frozen_drift(self, state: RobotState, ms: ManifoldState, t: float) -> FloatArray:
-        """Acceleration drift with the surface's time terms removed (the controller's
+    def _raise_singular(
+        self, singular: float, part: Partition, state: RobotState, t: float
+    ) -> None:
+        raise SingularPartitionError(
+            f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
+            f"(|G| |J_E| |A2^-1| = {singular:.3g} > singular_threshold "
+            f"{self._sing_thr:.3g}, dependent joints "
+            f"{[self._robot.joint_names[i] for i in part.dependent]}). The arm is at a "
+            "configuration where it cannot move along a constraint direction; choose a "
+            "start or path away from it (or, if the partition was fixed by hand, let the "
+            "manifold choose it: auto_repartition=True, no partition=)."
+        )
+
+    def frozen_gamma(self, state: RobotState, ms: ManifoldState, t: float) -> FloatArray:
+        """``gamma`` (m,) with the surface's time terms removed (the controller's
         ``surface_motion_terms=False``, an ablation of eqn 16').
 
         The constraint drift ``c(nu, t)`` is a quadratic form in ``(nu, 1)``; its pure
@@ -522,7 +480,12 @@ class ConstraintManifold:
         c = self._constraint
         pl, nu = state.placement, state.twist6
         curv = 0.5 * (c.drift(pl, t, nu) + c.drift(pl, t, -nu)) - c.drift(pl, t, np.zeros(6))
-        gamma = ms.G @ state.drift6 + curv
+        gamma: FloatArray = ms.G @ state.drift6 + curv
+        return gamma
+
+    def frozen_drift(self, state: RobotState, ms: ManifoldState, t: float) -> FloatArray:
+        """The acceleration drift (nv,) of :meth:`frozen_gamma`: ``[0; -A2^-1 gamma]``."""
+        gamma = self.frozen_gamma(state, ms, t)
         dep = self.partition_indices(ms.partition)[1]
         out = np.zeros(self._nv)
         out[dep] = -np.linalg.solve(ms.A[:, dep], gamma)

@@ -15,7 +15,13 @@ import numpy as np
 from ._validation import FloatArray
 from .errors import SingularPartitionError
 
-__all__ = ["ManifoldState", "Partition", "choose_partition", "projectors_from_motion_jacobian"]
+__all__ = [
+    "ManifoldState",
+    "Partition",
+    "StateLayout",
+    "choose_partition",
+    "projectors_from_motion_jacobian",
+]
 
 
 @dataclass(frozen=True)
@@ -112,9 +118,11 @@ def projectors_from_motion_jacobian(
 class ManifoldState:
     """All manifold terms at one ``(q, v, t)`` (shapes: m equations, k workspace, l = nv - m).
 
-    A plain record (for speed in the control loop): treat it as read-only. :attr:`J` and
-    :attr:`Pi_m` (properties, below), which the control law itself does not need, are
-    computed on first read.
+    A plain record (for speed in the control loop): treat it as read-only. The terms the
+    control law builds from ``A``, ``A2^-1``, ``h_t`` and ``gamma`` (:attr:`A2inv`,
+    :attr:`grad_g`, :attr:`J_g`, :attr:`gbar`, :attr:`accel_drift`, :attr:`Pi_f`) and
+    :attr:`J` and :attr:`Pi_m` are computed on first read when the manifold did not pass
+    them (properties, below).
 
     Attributes:
         t: time, s.
@@ -125,11 +133,6 @@ class ManifoldState:
         A: ``dh/dq = G J_E`` (m, nv).
         gamma: ``hddot - A qdd`` at the measured ``v`` (m,).
         partition: the ``q1``/``q2`` split used.
-        grad_g: ``-A2^-1 A1`` (m, l).
-        J_g: ``[I; grad g]`` in the model's joint order (nv, l) (eqn 3.5).
-        gbar: ``[0; dg/dt]`` in the model's joint order (nv,) (eqn 3.7'').
-        accel_drift: ``Jdot_g qd1 + d gbar/dt`` (nv,): ``qdd = J_g qdd1 + accel_drift``.
-        Pi_f: force-subspace projector ``I - Pi_m`` (k, k) (eqn 3.9).
         conditioning: ``|A|_F |A2^-1|_F`` (>= 1), large near a singular partition.
         repartitioned: True if this evaluation changed the partition.
     """
@@ -138,16 +141,18 @@ class ManifoldState:
         "A",
         "G",
         "G_w",
-        "J_g",
-        "Pi_f",
+        "_A2inv",
         "_J",
         "_J_E",
+        "_J_g",
+        "_Pi_f",
         "_Pi_m",
-        "accel_drift",
+        "_accel",
+        "_gbar",
+        "_grad_g",
+        "_layout",
         "conditioning",
         "gamma",
-        "gbar",
-        "grad_g",
         "h",
         "h_t",
         "partition",
@@ -165,18 +170,23 @@ class ManifoldState:
         A: FloatArray,
         gamma: FloatArray,
         partition: Partition,
-        grad_g: FloatArray,
-        J_g: FloatArray,
-        gbar: FloatArray,
-        accel_drift: FloatArray,
+        grad_g: FloatArray | None,
+        J_g: FloatArray | None,
+        gbar: FloatArray | None,
+        accel_drift: FloatArray | None,
         J_E: FloatArray,
-        Pi_f: FloatArray,
+        Pi_f: FloatArray | None,
         conditioning: float,
         repartitioned: bool,
+        A2inv: FloatArray | None = None,
+        layout: StateLayout | None = None,
     ) -> None:
         """``J_E`` (k, nv) is the workspace Jacobian the terms were computed with (not
         modified afterwards: :class:`~motionforce.robot.RobotState` makes new arrays at each
-        update); ``J = J_E J_g`` and ``Pi_m = I - Pi_f`` are built from it on first read."""
+        update); ``J = J_E J_g`` and ``Pi_m = I - Pi_f`` are built from it on first read.
+        ``grad_g``, ``J_g``, ``gbar``, ``accel_drift``, ``Pi_f`` and ``A2inv`` may be None
+        (built on first read; ``layout``, the partition's index arrays, is then needed for
+        the first four)."""
         self.t = t
         self.h = h
         self.G = G
@@ -185,16 +195,105 @@ class ManifoldState:
         self.A = A
         self.gamma = gamma
         self.partition = partition
-        self.grad_g = grad_g
-        self.J_g = J_g
-        self.gbar = gbar
-        self.accel_drift = accel_drift
+        self._A2inv = A2inv
+        self._grad_g = grad_g
+        self._J_g = J_g
+        self._gbar = gbar
+        self._accel = accel_drift
         self._J_E = J_E
         self._J: FloatArray | None = None
         self._Pi_m: FloatArray | None = None
-        self.Pi_f = Pi_f
+        self._Pi_f = Pi_f
+        self._layout = layout
         self.conditioning = conditioning
         self.repartitioned = repartitioned
+
+    def _lay(self) -> StateLayout:
+        lay = self._layout
+        if lay is None:
+            lay = self._layout = StateLayout(self.partition, self.A.shape[1], False)
+        return lay
+
+    @property
+    def A2inv(self) -> FloatArray:
+        """``(dh/dq2)^-1`` (m, m) of :attr:`partition`."""
+        inv = self._A2inv
+        if inv is None:
+            new = np.asarray(np.linalg.inv(self.A[:, self._lay().dep]), dtype=np.float64)
+            self._A2inv = inv = new
+        return inv
+
+    @property
+    def grad_g(self) -> FloatArray:
+        """``-A2^-1 A1`` (m, l)."""
+        grad = self._grad_g
+        if grad is None:
+            ind = self._lay().ind
+            inv = self.A2inv
+            if inv.shape[0] == 1:  # scalar A2: no small matrix products
+                grad = self.A[:, ind] * (-float(inv[0, 0]))
+            else:
+                grad = -inv.dot(self.A[:, ind])
+            self._grad_g = grad
+        return grad
+
+    @property
+    def J_g(self) -> FloatArray:
+        """``[I; grad g]`` in the model's joint order (nv, l) (eqn 3.5)."""
+        J_g = self._J_g
+        if J_g is None:
+            lay = self._lay()
+            J_g = lay.template.copy()
+            J_g[lay.dep] = self.grad_g
+            self._J_g = J_g
+        return J_g
+
+    @property
+    def gbar(self) -> FloatArray:
+        """``[0; dg/dt]`` in the model's joint order (nv,) (eqn 3.7'')."""
+        gbar = self._gbar
+        if gbar is None:
+            lay = self._lay()
+            gbar = np.zeros(lay.nv)
+            if not lay.stationary:
+                gbar[lay.dep] = self._dependent(self.h_t)
+            self._gbar = gbar
+        return gbar
+
+    @property
+    def accel_drift(self) -> FloatArray:
+        """``Jdot_g qd1 + d gbar/dt`` (nv,): ``qdd = J_g qdd1 + accel_drift``."""
+        acc = self._accel
+        if acc is None:
+            lay = self._lay()
+            acc = np.zeros(lay.nv)
+            acc[lay.dep] = self._dependent(self.gamma)
+            self._accel = acc
+        return acc
+
+    def _dependent(self, x: FloatArray) -> FloatArray:
+        """``-A2^-1 x`` (m,)."""
+        inv = self.A2inv
+        if inv.shape[0] == 1:
+            return np.array([-float(inv[0, 0]) * float(x[0])])
+        out: FloatArray = -inv.dot(x)
+        return out
+
+    @property
+    def Pi_f(self) -> FloatArray:
+        """Force-subspace projector ``I - Pi_m`` (k, k) (eqn 3.9): the projector on the span
+        of the constraint wrenches ``G_w'``; equal to ``I - J (J'J)^-1 J'`` whenever ``J``
+        has rank ``k - m`` (see :func:`projectors_from_motion_jacobian`)."""
+        P = self._Pi_f
+        if P is None:
+            G_w = self.G_w
+            if G_w.shape[0] == 1:
+                g0 = G_w[0]
+                P = np.multiply.outer(g0, g0 * (1.0 / float(g0.dot(g0))))
+            else:
+                P = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
+            self._Pi_f = P
+        return P
 
     @property
     def J(self) -> FloatArray:
@@ -213,3 +312,26 @@ class ManifoldState:
     def q1(self, v_or_q_tangent: FloatArray) -> FloatArray:
         """The ``q1`` components of a velocity-sized vector."""
         return np.asarray(v_or_q_tangent)[list(self.partition.independent)]
+
+
+class StateLayout:
+    """The index arrays of one partition (read-only; built once per partition by
+    :class:`~motionforce.manifold.ConstraintManifold`).
+
+    Attributes:
+        ind, dep: the independent and dependent velocity indices (int arrays).
+        template: ``J_g`` with ``grad g = 0`` (nv, l): the identity rows of ``q1``.
+        nv: number of velocities; stationary: the surface does not move (``gbar = 0``).
+    """
+
+    __slots__ = ("dep", "ind", "nv", "stationary", "template")
+
+    def __init__(self, partition: Partition, nv: int, stationary: bool) -> None:
+        self.ind = np.array(partition.independent, dtype=np.intp)
+        self.dep = np.array(partition.dependent, dtype=np.intp)
+        self.template = np.zeros((nv, len(partition.independent)))
+        self.template[self.ind, np.arange(self.ind.size)] = 1.0
+        for arr in (self.ind, self.dep, self.template):
+            arr.flags.writeable = False
+        self.nv = nv
+        self.stationary = stationary
