@@ -586,6 +586,7 @@ class RobotState:
         self._zero_a = np.zeros(nv)
         self._fid = robot.ee_frame_id
         self._updated = False
+        self._factored = False  # D's Cholesky factors in data (mass_solve)
         self._hint_q = f"The robot {robot.name!r} has nq={nq}."
         self._hint_v = f"The robot {robot.name!r} has nv={nv}."
 
@@ -646,7 +647,19 @@ class RobotState:
         )
         self._placement = data.oMf[fid]  # a reference into data, refreshed by each update
         self._updated = True
+        self._factored = False
         return self
+
+    def mass_solve(self, x: FloatArray) -> FloatArray:
+        """``D^-1 x`` for a float vector ``x`` (nv,), a new array: Pinocchio's sparse
+        Cholesky factorisation of ``D`` (``pinocchio.cholesky``), computed once per update
+        on the first call (in :attr:`data`, from the mass matrix of the update)."""
+        self._check()
+        if not self._factored:
+            pin.cholesky.decompose(self._model, self._data)
+            self._factored = True
+        out: FloatArray = pin.cholesky.solve(self._model, self._data, x)
+        return out
 
     def _check(self) -> None:
         if not self._updated:
