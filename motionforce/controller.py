@@ -56,6 +56,7 @@ from ._controller_checks import (
     raise_non_finite,
     warn_projection,
 )
+from ._python_law import LawStep, PythonLaw
 from ._validation import FloatArray, all_finite, as_real, as_vector
 from .constraints.base import Constraint
 from .control_output import ControlOutput
@@ -207,7 +208,6 @@ class MotionForceController(CompiledSteps):
         self._kfi = gains.kfi if gains.kfi.size == self._k else np.full(self._k, gains.kfi[0])
         self._kf_scalar = float(gains.kf[0]) if gains.kf.size == 1 else None
         self._has_kfi = bool(np.any(self._kfi))
-        self._kfi_limit = gains.kfi_limit
         with np.errstate(divide="ignore"):
             self._w_lim = np.where(self._kfi > 0, gains.kfi_limit / self._kfi, np.inf)
         self._clamp_w = self._has_kfi and math.isfinite(gains.kfi_limit)
@@ -257,12 +257,28 @@ class MotionForceController(CompiledSteps):
             surface_terms=self._surface_terms, measured=self._measured,
             trusted_force=self._trusted_force,
         )  # fmt: skip
-        # the lean law (no deferred terms) applies without friction models and limits
-        self._direct = (
-            self._limits is None and self._model_friction is None and self._measured is None
+        # the Python law of the constrained controller (motionforce._python_law)
+        self._law = (
+            None
+            if self._manifold is None
+            else PythonLaw(
+                self._manifold, self._model, self._force, trusted_force=self._trusted_force,
+                gains=(gains.kp, gains.kd, gains.ki), kf=self._kf, kfi=self._kfi,
+                kf_scalar=self._kf_scalar, kfi_limit=gains.kfi_limit, measured=self._measured,
+                surface_terms=self._surface_terms,
+                in_range=type(self._force) in (ConstraintForce, ZeroForce),
+                warn=self._projection_warned,
+            )
+        )  # fmt: skip
+        # compute() forms the torque in the law's step (no record built unless it is read)
+        # without torque limits, a friction model or the velocity governor
+        self._lean = (
+            self._law
+            if self._limits is None and self._model_friction is None and govern is None
+            else None
         )
-        # a ConstraintForce (or no force) lies in the force subspace by construction
-        self._force_in_range = type(self._force) in (ConstraintForce, ZeroForce)
+        self._pending: LawStep | None = None  # the lean step whose record is not built yet
+        self._evaluated: LawStep | None = None  # the law's step of the last _evaluate
         self._has_ki = bool(np.any(gains.ki))
         if govern is not None:  # the velocity governor wraps the law (motionforce.saturation)
             self._evaluate = govern(type(self)._evaluate, self)  # type: ignore[method-assign]
@@ -366,7 +382,10 @@ class MotionForceController(CompiledSteps):
         """
         if self._last_output is None and self._kernel_record is not None:
             self._last_output = self._fast.record(self._kernel_record)  # type: ignore[union-attr]
-            self._kernel_record = None
+            self._kernel_record = self._pending = None
+        if self._last_output is None and self._pending is not None and self._lean is not None:
+            self._last_output = self._lean.record(self._pending, self._limits)
+            self._pending = None
         if self._last_output is None:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
         return self._last_output
@@ -404,7 +423,7 @@ class MotionForceController(CompiledSteps):
         self._force_integral[:] = 0.0
         self._last = None
         self._last_output = None
-        self._kernel_record = None
+        self._kernel_record = self._pending = None
         if self._fast is not None:
             self._fast.owns_state = False
         if self._filter is not None:
@@ -535,109 +554,43 @@ class MotionForceController(CompiledSteps):
         keep the manifold's partition (the caller does, once its step has succeeded)."""
         state = self._state.update(q, v)
         ref = self._sample(t)
-        err_full = pin.difference(self._model, state.q, ref.q)  # q_D (-) q, tangent (nv,)
-        errd_full = ref.v - state.v
-        g = self._gains
-        D, H = state.D, state.H
-        man = self._manifold
-        if man is None:
-            e, ed, z = err_full, errd_full, Z
-            u = ref.a + g.kp * e + g.kd * ed
-            if self._has_ki:
-                u = u + g.ki * z
-            tau_free = D.dot(u) + H
-            return ControlOutput(
-                t, tau_free, np.zeros((self._nv, self._k)), e, ed, np.array(z), e, u, u,
-                np.zeros(self._k), np.zeros(self._k), None,
-                None if self._limits is None else tau_free - H, self._limits,
-            )  # fmt: skip
-        ms = man.evaluate(state, t, commit=False)
-        accel = ms.accel_drift if self._surface_terms else man.frozen_drift(state, ms, t)
-        ind = man.partition_indices(ms.partition)[0]
-        e = err_full[ind]
-        ed = errd_full[ind]
-        z = Z[ind]
-        u = ref.a[ind] + g.kp * e + g.kd * ed
-        if self._has_ki:  # (adding K_I z = 0 would change nothing)
-            u = u + g.ki * z
-        J_g = ms.J_g
-        qdd = J_g.dot(u) + accel
-        w_raw = self._force.wrench(state.placement, t, ms.G_w)
-        if not self._trusted_force:
-            w_raw = as_vector(
-                w_raw,
-                self._k,
-                f"the force reference's wrench at t = {t}",
-                error=InvalidReferenceError,
-                hint=f"Fix {type(self._force).__name__}.wrench (one value per workspace "
-                "coordinate, [force; torque]).",
-            )
-        Pi_f = ms.Pi_f
-        w_des = Pi_f.dot(w_raw)
-        if not (self._warned_projection or self._force_in_range):
-            self._warn_projection(w_raw, w_des, t)
-        J_E = state.J_E
-        if self._kf_scalar is not None:
-            # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
-            f0 = (1.0 + self._kf_scalar) * w_des
-            if self._has_kfi:
-                f0 = f0 + Pi_f.dot(self._integral_term(Pi_f.dot(Wi)))
-            tau_free = D.dot(qdd) + H + J_E.T.dot(f0)
-        else:
-            f0 = (1.0 + self._kf) * w_des
-            if self._has_kfi:
-                f0 = f0 + self._integral_term(Pi_f.dot(Wi))
-            tau_free = D.dot(qdd) + H + J_E.T.dot(Pi_f.dot(f0))
-        if self._direct:  # the gain is built only if someone reads it
-            wrench_gain: Any = lambda: self._wrench_gain(J_E, ms)  # noqa: E731
-        else:
-            wrench_gain = self._wrench_gain(J_E, ms)
-        if self._measured is not None:  # J_E' omega_f, its constraint-force part low-passed
-            tau_free, wrench_gain = self._measured.terms(state, ms, t, tau_free, wrench_gain)
+        law = self._law
+        if law is None:
+            return self._free_motion(t, state, ref, Z)
+        step = self._evaluated = law.step(state, ref, t, Z, Wi)
+        out = law.record(step, self._limits)
         if self._model_friction is not None:
-            tau_free, wrench_gain = friction_feedforward(
-                self._model_friction,
-                state,
-                ms,
-                self._surface_rows,
-                self._lin,
-                tau_free,
-                wrench_gain,
-            )
+            out.tau_free, out.wrench_gain = friction_feedforward(
+                self._model_friction, state, out.manifold, self._surface_rows,  # type: ignore[arg-type]
+                self._lin, out.tau_free, out.wrench_gain,
+            )  # fmt: skip
+        return out
+
+    def _free_motion(self, t: float, state: RobotState, ref: Any, Z: FloatArray) -> ControlOutput:
+        """The computed-torque law of free motion (Remark 4.1): ``tau = D u + H``."""
+        g = self._gains
+        e = pin.difference(self._model, state.q, ref.q)
+        ed = ref.v - state.v
+        u = ref.a + g.kp * e + g.kd * ed
+        if self._has_ki:
+            u = u + g.ki * Z
+        tau_free = state.D.dot(u) + state.H
         return ControlOutput(
-            t, tau_free, wrench_gain, e, ed, z, J_g.dot(e), u, qdd, w_des, w_raw, ms,
-            None if self._limits is None else D.dot(J_g.dot(u)), self._limits,
+            t, tau_free, np.zeros((self._nv, self._k)), e, ed, np.array(Z), e, u, u,
+            np.zeros(self._k), np.zeros(self._k), None,
+            None if self._limits is None else tau_free - state.H, self._limits,
         )  # fmt: skip
-
-    def _wrench_gain(self, J_E: FloatArray, ms: ManifoldState) -> FloatArray:
-        """``d tau / d omega_c`` of the force loop (nv, k); the friction terms are added after."""
-        Pi_f = ms.Pi_f
-        kf = self._kf_scalar
-        if kf is not None:
-            return (-kf) * J_E.T.dot(Pi_f)
-        gain: FloatArray = -(J_E.T.dot(Pi_f * self._kf).dot(Pi_f))
-        return gain
-
-    def _wrench_torque(
-        self, J_E: FloatArray, ms: ManifoldState, Pfw: FloatArray, w: FloatArray
-    ) -> FloatArray:
-        """``wrench_gain @ w`` without the matrix (``Pfw = Pi_f w``; the lean law)."""
-        kf = self._kf_scalar
-        if kf is not None:
-            return (-kf) * J_E.T.dot(Pfw)
-        x = -ms.Pi_f.dot(self._kf * Pfw)
-        return J_E.T.dot(x)
-
-    def _integral_term(self, W: FloatArray) -> FloatArray:
-        """``K_FI W`` clipped to ``[-kfi_limit, kfi_limit]`` (the anti-windup clamp)."""
-        x = self._kfi * W
-        if self._clamp_w:
-            np.clip(x, -self._kfi_limit, self._kfi_limit, out=x)
-        return x
 
     def _warn_projection(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> None:
         if not self._warned_projection:
             self._warned_projection = warn_projection(w_raw, w_des, t, stacklevel=4)
+
+    def _projection_warned(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> bool:
+        """The law's warning of a projected wrench (once per controller, shared with the
+        compiled step); True once it has warned. Called from :meth:`PythonLaw.step`."""
+        if not self._warned_projection:
+            self._warned_projection = warn_projection(w_raw, w_des, t, stacklevel=5)
+        return self._warned_projection
 
     def compute(
         self,
@@ -706,21 +659,30 @@ class MotionForceController(CompiledSteps):
                     "the time step is too large for the error; pass the real sample times."
                 )
         saved = None if self._filter is None else self._filter.state
+        lean = self._lean
+        step: LawStep | None = None
+        out: ControlOutput | None = None
+        ms: ManifoldState | None
+        self._evaluated = None
         try:
             if self._filter is not None:
                 w = self._filter.update(w)
-            out = self._evaluate(t, q, v, Z, W)
-            ms = out.manifold
-            if not self._direct:
-                tau, ferr = out.torque(w), out.force_error(w)
-            elif ms is None:
-                tau, ferr = out.tau_free.copy(), out.wrench_desired
+            if lean is not None:  # the law forms the torque; the record is built if it is read
+                step = lean.step(self._state.update(q, v), self._sample(t), t, Z, W)
+                tau, ferr = lean.torque(step, w)
+                rate, saturated, ms = step.rate, False, step.ms
+                if not all_finite(tau):  # inputs were finite: report loudly
+                    raise_non_finite(self._state, tau, t, lean.record(step, None), w)
             else:
-                Pfw = ms.Pi_f.dot(w)
-                tau = out.tau_free + self._wrench_torque(self._state.J_E, ms, Pfw, w)
-                ferr = out.wrench_desired - Pfw
-            if not all_finite(tau):  # inputs were finite: report loudly
-                raise_non_finite(self._state, tau, t, out, w)
+                out = self._evaluate(t, q, v, Z, W)
+                step, ms = self._evaluated, out.manifold
+                if ms is None and self._limits is None:
+                    tau, ferr = out.tau_free.copy(), out.wrench_desired
+                else:
+                    tau, ferr = out.torque(w), out.force_error(w)
+                rate, saturated = out.integral_rate, out.saturated
+                if not all_finite(tau):  # inputs were finite: report loudly
+                    raise_non_finite(self._state, tau, t, out, w)
         except BaseException:
             if self._filter is not None:
                 self._filter.state = saved
@@ -728,15 +690,13 @@ class MotionForceController(CompiledSteps):
         if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
             self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
-        self._last = (t, out.integral_rate, ferr, out.saturated)
+        self._last = (t, rate, ferr, saturated)
         self._last_output, self._kernel_record = out, None
-        if self._estimator is not None:
-            if out.manifold is not None:
-                update_estimator(
-                    self._estimator, self._state, out.manifold, self._surface_rows, self._lin, w
-                )
-        if self._measured is not None:
-            self._measured.commit(t, w)
+        self._pending = step if out is None else None
+        if self._estimator is not None and ms is not None:
+            update_estimator(self._estimator, self._state, ms, self._surface_rows, self._lin, w)
+        if self._measured is not None and step is not None and step.fs is not None:
+            self._measured.commit(t, step.fs, w, step.ms.Pi_f)
         return tau
 
     def _sample(self, t: float) -> Any:

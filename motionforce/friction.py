@@ -39,7 +39,7 @@ import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
@@ -55,6 +55,7 @@ __all__ = [
     "WRENCH_PARTS",
     "CoulombViscous",
     "FrictionEstimator",
+    "FrictionStep",
     "MeasuredCompensation",
     "MeasuredFriction",
     "compensation_state",
@@ -405,10 +406,13 @@ CompensationState = tuple[float, "FloatArray | None"]
 class MeasuredCompensation:
     """The controller's terms of :class:`MeasuredFriction` and its filter state.
 
-    :meth:`terms` adds the compensation to the affine law ``tau = tau_free + gain omega``
-    (``gain += J_E' S - (1 - alpha) A' L``, ``tau_free += (1 - alpha) A' y_{k-1}``, with
-    ``L = (A D^-1 A')^-1 A D^-1 J_E' S`` (m, k) so that ``lambda = L omega``); :meth:`commit`
-    advances ``y`` with the measured wrench once the step has succeeded (the controller's
+    The compensation adds to the affine law ``tau = tau_free + gain omega``
+    ``gain += J_E' S - (1 - alpha) A' L``, ``tau_free += (1 - alpha) A' y_{k-1}``, with
+    ``L = (A D^-1 A')^-1 A D^-1 J_E' S`` (m, k) so that ``lambda = L omega``. :meth:`step`
+    computes the factors of one step (a :class:`FrictionStep`, the compensation's state not
+    changed), :meth:`tau_term` and :meth:`gain_term` the two terms (the lean law computes
+    ``lambda`` from :meth:`motion_wrench` instead of ``L``); :meth:`commit` advances ``y``
+    with the step's ``lambda`` once the step has succeeded (the controller's
     :meth:`~motionforce.MotionForceController.compute` calls it; ``evaluate`` does not).
 
     Args:
@@ -424,15 +428,20 @@ class MeasuredCompensation:
         self._axes_lin = rows[self._lin]
         self._axes_ang = rows[self._ang] - 3
         self._k = rows.size
+        # the angular rows as a slice when they are the last ones (no fancy indexing per step)
+        n_ang = self._ang.size
+        self._ang_rows: slice | npt.NDArray[np.intp] = (
+            slice(self._k - n_ang, self._k)
+            if n_ang and np.array_equal(self._ang, np.arange(self._k - n_ang, self._k))
+            else self._ang
+        )
         self._r = np.array(options.contact_point, dtype=float)
         self._contact = options.wrench == "contact"
-        self._moment = self._contact and bool(np.any(self._r)) and self._ang.size > 0
+        self._moment = self._contact and bool(np.any(self._r)) and n_ang > 0
         fc = options.force_cutoff
         self._rate = None if fc is None else 2.0 * math.pi * fc  # 1/s
         self._t = 0.0
         self._y: FloatArray | None = None
-        self._L: FloatArray | None = None  # (m, k) of the last terms()
-        self._alpha = 1.0
 
     @property
     def filtered(self) -> bool:
@@ -459,9 +468,42 @@ class MeasuredCompensation:
             return 1.0
         return 1.0 - math.exp(-self._rate * max(t - self._t, 0.0))
 
-    def shape(self, state: RobotState, ms: ManifoldState) -> FloatArray:
+    def step(self, state: RobotState, A: FloatArray, t: float) -> FrictionStep:
+        """The factors of a step at ``t`` with ``state`` (updated) and ``A = dh/dq`` (m, nv):
+        ``b = D^-1 A'``, ``A D^-1 A'`` and ``J_E D^-1 A'`` (filtered only), ``R r``."""
+        Rr = state.rotation @ self._r if self._moment else None
+        if self._rate is None:
+            return FrictionStep(1.0, None, Rr, None, None)
+        J_E = state.J_E
+        if A.shape[0] == 1:
+            b = state.mass_solve(A[0])
+            AbT = np.array([[float(A[0].dot(b))]])
+            jb = J_E.dot(b)[None, :]
+        else:  # b' = (D^-1 A')' row by row (D symmetric)
+            bt = np.array([state.mass_solve(row) for row in A])
+            AbT = A.dot(bt.T)
+            jb = bt.dot(J_E.T)
+        return FrictionStep(self.alpha(t), self._y, Rr, AbT, jb)
+
+    def motion_wrench(self, w: FloatArray, Pfw: FloatArray, Pi_f: Any, Rr: Any) -> FloatArray:
+        """``omega_f = S omega_c`` (k,), a new array, from ``w = omega_c`` and
+        ``Pfw = Pi_f omega_c``; ``Pi_f`` maps a wrench to its force-subspace part (a
+        projector matrix's ``dot``), ``Rr`` the contact point in world axes (or None)."""
+        x = w - Pfw  # Pi_m omega_c
+        if not self._contact:
+            return x
+        if self._moment:
+            f3 = np.zeros(3)
+            f3[self._axes_lin] = x[self._lin]
+            x[self._ang_rows] = np.cross(Rr, f3)[self._axes_ang]
+        elif self._ang.size:
+            x[self._ang_rows] = 0.0
+        out: FloatArray = x - Pi_f(x)
+        return out
+
+    def shape(self, Pi_m: FloatArray, Rr: FloatArray | None) -> FloatArray:
         """``S`` (k, k): ``omega_f = S omega_c`` (``Pi_m``, or ``Pi_m [f_m; r x f_m]``)."""
-        P = ms.Pi_m
+        P = Pi_m
         if not self._contact:
             return P
         X = np.zeros((self._k, self._k))
@@ -469,48 +511,84 @@ class MeasuredCompensation:
         if self._moment:
             F3 = np.zeros((3, self._k))
             F3[self._axes_lin] = P[self._lin]
-            X[self._ang] = _skew(state.rotation @ self._r)[self._axes_ang] @ F3
+            X[self._ang] = _skew(Rr)[self._axes_ang] @ F3  # type: ignore[arg-type]
         return P @ X
 
-    def terms(
-        self,
-        state: RobotState,
-        ms: ManifoldState,
-        t: float,
-        tau_free: FloatArray,
-        gain: FloatArray,
-    ) -> tuple[FloatArray, FloatArray]:
-        """``(tau_free, gain)`` with the compensation added (new arrays)."""
-        JS = state.J_E.T @ self.shape(state, ms)
-        gain = gain + JS
-        if self._rate is None:
-            return tau_free, gain
-        A = ms.A
-        m = A.shape[0]
-        # one solve: D^-1 [A' | J_E' S]; then L = (A D^-1 A')^-1 A D^-1 J_E' S (D symmetric)
-        X = A.dot(np.linalg.solve(state.D, np.hstack((A.T, JS))))
-        L = X[:, m:] / X[0, 0] if m == 1 else np.linalg.solve(X[:, :m], X[:, m:])
-        a = self.alpha(t)
-        self._L, self._alpha = L, a
-        if a < 1.0:
-            gain = gain - (1.0 - a) * (A.T @ L)
-            if self._y is not None:
-                tau_free = tau_free + (1.0 - a) * (A.T @ self._y)
-        return tau_free, gain
+    @staticmethod
+    def tau_term(fs: FrictionStep, A: FloatArray) -> FloatArray | None:
+        """The step's ``tau_free`` term ``(1 - alpha) A' y_{k-1}`` (nv,), or None (zero)."""
+        if fs.alpha >= 1.0 or fs.y is None:
+            return None
+        out: FloatArray = (1.0 - fs.alpha) * (A.T @ fs.y)
+        return out
 
-    def commit(self, t: float, wrench: FloatArray) -> None:
-        """Advance ``y`` with this step's measured wrench (after a successful step whose
-        :meth:`terms` were the last ones computed)."""
-        if self._L is None:
+    def gain_term(
+        self, fs: FrictionStep, J_E: FloatArray, A: FloatArray, Pi_m: FloatArray
+    ) -> FloatArray:
+        """The step's gain term ``J_E' S - (1 - alpha) A' L`` (nv, k)."""
+        S = self.shape(Pi_m, fs.Rr)
+        gain: FloatArray = J_E.T @ S
+        if fs.alpha >= 1.0 or fs.AbT is None or fs.jb is None:
+            return gain
+        X = fs.jb @ S
+        L = X / fs.AbT[0, 0] if A.shape[0] == 1 else np.linalg.solve(fs.AbT, X)
+        out: FloatArray = gain - (1.0 - fs.alpha) * (A.T @ L)
+        return out
+
+    def commit(self, t: float, fs: FrictionStep, wrench: FloatArray, Pi_f: FloatArray) -> None:
+        """Advance ``y`` after a successful step: with the step's ``lambda`` (``fs.lam``),
+        else with that of the measured wrench ``wrench`` (``Pi_f`` the step's projector)."""
+        if fs.AbT is None:
             return
-        lam = self._L @ wrench
-        self._y = lam if self._y is None else self._y + self._alpha * (lam - self._y)
+        lam = fs.lam
+        if lam is None:
+            lam = fs.constraint_force(self.motion_wrench(wrench, Pi_f @ wrench, Pi_f.dot, fs.Rr))
+        self._y = lam if self._y is None else self._y + fs.alpha * (lam - self._y)
         self._t = float(t)
 
     def kernel_options(self) -> tuple[int, FloatArray, float | None]:
         """``(mode, contact point (3,), force_cutoff)`` for the compiled kernel: mode 1 is
         ``"all"``, 2 ``"contact"``; ``force_cutoff`` None: not low-passed."""
         return (2 if self._contact else 1), self._r.copy(), self.options.force_cutoff
+
+
+class FrictionStep:
+    """The factors of :class:`MeasuredCompensation` at one step (a plain record).
+
+    Attributes:
+        alpha: the filter's ``alpha`` (1: no filtering this step).
+        y: the filter state ``y_{k-1}`` (m,) the step started from, or None.
+        Rr: the contact point in world axes (3,), m, or None (not used).
+        AbT: ``A D^-1 A'`` (m, m), or None when not filtered; jb: ``J_E D^-1 A'``' (m, k).
+        lam: ``lambda = L omega`` (m,) once the controller has computed it.
+    """
+
+    __slots__ = ("AbT", "Rr", "alpha", "jb", "lam", "y")
+
+    def __init__(
+        self,
+        alpha: float,
+        y: FloatArray | None,
+        Rr: FloatArray | None,
+        AbT: FloatArray | None,
+        jb: FloatArray | None,
+    ) -> None:
+        self.alpha = alpha
+        self.y = y
+        self.Rr = Rr
+        self.AbT = AbT
+        self.jb = jb
+        self.lam: FloatArray | None = None
+
+    def constraint_force(self, Sw: FloatArray) -> FloatArray:
+        """``lambda = (A D^-1 A')^-1 (J_E D^-1 A')' omega_f`` (m,) for ``omega_f = Sw``."""
+        AbT, jb = self.AbT, self.jb
+        if AbT is None or jb is None:
+            raise ValueError("constraint_force needs a filtered step")
+        if AbT.shape[0] == 1:
+            return np.array([float(jb[0].dot(Sw)) / float(AbT[0, 0])])
+        out: FloatArray = np.linalg.solve(AbT, jb.dot(Sw))
+        return out
 
 
 @contextmanager

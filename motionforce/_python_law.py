@@ -1,0 +1,298 @@
+"""The Python law of eqn 4.24 on a constraint manifold: the reference implementation.
+
+:class:`PythonLaw` is the step of :class:`~motionforce.MotionForceController` with
+``compiled=False`` (and every step the compiled kernel declines). Its structural facts (the
+gains, the force reference's kind, the friction compensation, the partition's index arrays
+and the gains scattered to them) are fixed at construction or when the partition changes;
+a step does the arithmetic only. With the joint-space vectors
+
+    U = [u; 0],  u = q1D_dd + K_P e + K_D e_d + K_I int e      (eqn 4.17, q1 entries)
+
+the commanded acceleration is ``qdd = J_g u + accel_drift = U + [0; -A2^-1 (A U + gamma)]``
+(eqns 3.5, 3.7''; ``A U = A1 u``), and the integral rate ``J_g e`` likewise. With the
+measured wrench ``omega_c`` (``compute``) the torque ``tau_free + wrench_gain omega_c`` is
+formed directly (one ``J_E'`` product), without the (nv, k) gain; the
+:class:`~motionforce.control_output.ControlOutput` is built from the step's
+:class:`LawStep` only when it is read (:meth:`PythonLaw.record`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ._validation import FloatArray, as_vector
+from .control_output import ControlOutput
+from .errors import InvalidReferenceError
+from .friction import FrictionStep, MeasuredCompensation
+from .manifold import ConstraintManifold, ManifoldState
+from .partition import Partition
+from .references import ForceReference
+from .robot import RobotState
+
+__all__ = ["LawStep", "PythonLaw"]
+
+
+class LawStep:
+    """What one step of :class:`PythonLaw` computed (a plain record; read-only).
+
+    Attributes:
+        t: time, s. D, H, J_E: the robot state's terms of the step.
+        ms: the manifold terms. err, err_dot: ``q_D (-) q`` and ``qd_D - qd`` (nv,).
+        Z: the joint-space integral state used (nv,).
+        qdd: ``J_g u + accel_drift`` (nv,); its ``q1`` entries are ``u``.
+        rate: ``J_g e`` (nv,). w_raw, w_des: ``omega_cD`` and ``Pi_f omega_cD`` (k,).
+        f0: the force loop's wrench for a zero measurement (k; before the outer ``Pi_f``
+            with a vector ``K_F``). fs: the friction compensation's factors, or None.
+        proj: ``x -> Pi_f x`` (k,) -> (k,) of the step.
+    """
+
+    __slots__ = (
+        "D", "H", "J_E", "Z", "err", "err_dot", "f0", "fs", "ms", "proj", "qdd", "rate", "t",
+        "w_des", "w_raw",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        t: float,
+        state: RobotState,
+        ms: ManifoldState,
+        err: FloatArray,
+        err_dot: FloatArray,
+        Z: FloatArray,
+        qdd: FloatArray,
+        rate: FloatArray,
+        w_raw: FloatArray,
+        w_des: FloatArray,
+        f0: FloatArray,
+        fs: FrictionStep | None,
+        proj: Callable[[FloatArray], FloatArray],
+    ) -> None:
+        self.t = t
+        self.D, self.H, self.J_E = state.D, state.H, state.J_E
+        self.ms = ms
+        self.err, self.err_dot, self.Z = err, err_dot, Z
+        self.qdd, self.rate = qdd, rate
+        self.w_raw, self.w_des, self.f0 = w_raw, w_des, f0
+        self.fs = fs
+        self.proj = proj
+
+
+class PythonLaw:
+    """The constrained law of one controller (see the module docstring).
+
+    Args:
+        manifold: the controller's manifold; model: its ``pinocchio.Model``.
+        force: the force reference; trusted_force: it validates its own outputs.
+        gains: kp, kd, ki (size 1 or l); kf (k,), kfi (k,), kf_scalar (the scalar ``K_F``
+            or None), kfi_limit.
+        measured: the measured friction compensation, or None.
+        surface_terms: keep the moving-surface terms of the drift (eqn 16').
+        in_range: the reference's wrench lies in the force subspace by construction (no
+            projection).
+        warn: called with ``(w_raw, w_des, t)`` while a projected wrench may warn (returns
+            True once it has warned).
+
+    """
+
+    def __init__(
+        self,
+        manifold: ConstraintManifold,
+        model: pin.Model,
+        force: ForceReference,
+        *,
+        trusted_force: bool,
+        gains: tuple[FloatArray, FloatArray, FloatArray],
+        kf: FloatArray,
+        kfi: FloatArray,
+        kf_scalar: float | None,
+        kfi_limit: float,
+        measured: MeasuredCompensation | None,
+        surface_terms: bool,
+        in_range: bool,
+        warn: Callable[[FloatArray, FloatArray, float], bool],
+    ) -> None:
+        self._man = manifold
+        self._model = model
+        self._force = force
+        self._trusted_force = trusted_force
+        self._k = kf.size
+        self._m = manifold.m
+        self._nv = model.nv
+        self._gains = gains
+        self._has_ki = bool(np.any(gains[2]))
+        self._kf, self._kfi, self._kf_scalar = kf, kfi, kf_scalar
+        self._has_kfi = bool(np.any(kfi))
+        self._kfi_limit = kfi_limit
+        self._clamp = self._has_kfi and bool(np.isfinite(kfi_limit))
+        self._measured = measured
+        self._surface_terms = surface_terms
+        self._in_range = in_range
+        self._warn = warn
+        self._warned = in_range
+        self._part: Partition | None = None
+        self._mask = self._kp = self._kd = self._ki = np.zeros(0)
+        self._dep = np.zeros(0, dtype=np.intp)
+        self._d0 = 0
+
+    def _set_partition(self, part: Partition) -> None:
+        """The gains scattered to the ``q1`` entries of ``part`` (zero at ``q2``)."""
+        lay = self._man.layout(part)
+        scattered = []
+        for gain in (np.ones(1), *self._gains):
+            x = np.zeros(self._nv)
+            x[lay.ind] = gain
+            x.flags.writeable = False
+            scattered.append(x)
+        self._mask, self._kp, self._kd, self._ki = scattered
+        self._dep, self._d0 = lay.dep, int(lay.dep[0])
+        self._part = part
+
+    def step(
+        self,
+        st: RobotState,
+        ref: Any,
+        t: float,
+        Z: FloatArray,
+        W: FloatArray,
+    ) -> LawStep:
+        """One step at the updated state ``st``, the reference sample ``ref`` and the
+        integral states ``Z`` (nv,), ``W`` (k,): everything but the measured wrench's terms
+        (:meth:`torque`). The manifold's partition and the friction compensation's filter
+        are not changed (the controller commits them once the step has succeeded)."""
+        err = pin.difference(self._model, st.q, ref.q)  # q_D (-) q, tangent (nv,)
+        err_dot = ref.v - st.v
+        man = self._man
+        ms = man.evaluate(st, t, commit=False)
+        gamma = ms.gamma if self._surface_terms else man.frozen_gamma(st, ms, t)
+        if ms.partition is not self._part:
+            self._set_partition(ms.partition)
+        mask = self._mask
+        U = mask * ref.a
+        U += self._kp * err
+        U += self._kd * err_dot
+        if self._has_ki:  # (adding K_I z = 0 would change nothing)
+            U += self._ki * Z
+        E = mask * err
+        A = ms.A
+        if self._m == 1:  # scalar A2: no small matrix products
+            d0, a0, inv = self._d0, A[0], -float(ms.A2inv[0, 0])
+            U[d0] = inv * (float(a0.dot(U)) + float(gamma[0]))
+            E[d0] = inv * float(a0.dot(E))
+        else:
+            inv2 = ms.A2inv
+            U[self._dep] = -inv2.dot(A.dot(U) + gamma)
+            E[self._dep] = -inv2.dot(A.dot(E))
+        G_w = ms.G_w
+        w_raw = self._force.wrench(st.placement, t, G_w)
+        if not self._trusted_force:
+            w_raw = as_vector(
+                w_raw,
+                self._k,
+                f"the force reference's wrench at t = {t}",
+                error=InvalidReferenceError,
+                hint=f"Fix {type(self._force).__name__}.wrench (one value per workspace "
+                "coordinate, [force; torque]).",
+            )
+        proj: Callable[[FloatArray], FloatArray]
+        if self._m == 1:  # Pi_f x = g (g'x) / (g'g)
+            g = G_w[0]
+            c = 1.0 / float(g.dot(g))
+
+            def proj(x: FloatArray) -> FloatArray:
+                return g * (float(g.dot(x)) * c)
+
+        else:
+            Pi_f = ms.Pi_f
+
+            def proj(x: FloatArray) -> FloatArray:
+                out: FloatArray = Pi_f.dot(x)
+                return out
+
+        if self._in_range:
+            w_des = w_raw
+        else:
+            w_des = proj(w_raw)
+            if not self._warned:
+                self._warned = self._warn(w_raw, w_des, t)
+        kf = self._kf_scalar
+        if kf is not None:
+            # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
+            f0 = (1.0 + kf) * w_des
+            if self._has_kfi:
+                f0 = f0 + proj(self._integral_term(proj(W)))
+        else:
+            f0 = (1.0 + self._kf) * w_des
+            if self._has_kfi:
+                f0 = f0 + self._integral_term(proj(W))
+        comp = self._measured
+        fs = None if comp is None else comp.step(st, A, t)
+        return LawStep(t, st, ms, err, err_dot, Z, U, E, w_raw, w_des, f0, fs, proj)
+
+    def torque(self, s: LawStep, w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(tau, force_error)`` of the step ``s`` for the measured wrench ``w = omega_c``
+        (k,): ``tau = tau_free + wrench_gain omega_c`` (nv,), N m or N, with one ``J_E'``
+        product and no (nv, k) matrix, and ``force_error = Pi_f (omega_cD - omega_c)`` (k,).
+        With a filtered friction compensation, the step's ``lambda`` is stored in ``s.fs``
+        (for its commit)."""
+        proj, kf, fs, A = s.proj, self._kf_scalar, s.fs, s.ms.A
+        Pfw = proj(w)
+        force_error = s.w_des - Pfw
+        y = s.f0 - kf * Pfw if kf is not None else proj(s.f0 - self._kf * Pfw)
+        tau: FloatArray = s.D.dot(s.qdd)
+        tau += s.H
+        comp = self._measured
+        if fs is not None and comp is not None:  # J_E' omega_f - A' (1 - alpha) (lambda - y)
+            Sw = comp.motion_wrench(w, Pfw, proj, fs.Rr)
+            y += Sw
+            if fs.AbT is not None:
+                lam = fs.lam = fs.constraint_force(Sw)
+                if fs.alpha < 1.0 and fs.y is not None:  # (alpha < 1 only once y is set)
+                    x = (1.0 - fs.alpha) * (fs.y - lam)
+                    tau += A[0] * float(x[0]) if self._m == 1 else A.T.dot(x)
+        tau += s.J_E.T.dot(y)
+        return tau, force_error
+
+    def _integral_term(self, W: FloatArray) -> FloatArray:
+        """``K_FI W`` clipped to ``[-kfi_limit, kfi_limit]`` (the anti-windup clamp)."""
+        x = self._kfi * W
+        if self._clamp:
+            np.clip(x, -self._kfi_limit, self._kfi_limit, out=x)
+        return x
+
+    def wrench_gain(self, J_E: FloatArray, ms: ManifoldState) -> FloatArray:
+        """``d tau / d omega_c`` of the force loop (nv, k); the friction terms are added after."""
+        Pi_f = ms.Pi_f
+        kf = self._kf_scalar
+        if kf is not None:
+            return (-kf) * J_E.T.dot(Pi_f)
+        gain: FloatArray = -(J_E.T.dot(Pi_f * self._kf).dot(Pi_f))
+        return gain
+
+    def record(self, s: LawStep, limits: FloatArray | None) -> ControlOutput:
+        """The :class:`ControlOutput` of the step ``s`` (``wrench_gain`` built on first
+        read; ``limits``: the controller's torque limits, for ``tau_motion``)."""
+        ms, J_E = s.ms, s.J_E
+        ind = self._man.layout(ms.partition).ind
+        f0 = s.f0 if self._kf_scalar is not None else ms.Pi_f.dot(s.f0)
+        tau_free = s.D.dot(s.qdd) + s.H + J_E.T.dot(f0)
+        fs, comp = s.fs, self._measured
+        if fs is not None and comp is not None:
+            tau_c = comp.tau_term(fs, ms.A)
+            if tau_c is not None:
+                tau_free = tau_free + tau_c
+
+        def gain() -> FloatArray:  # d tau / d omega_c (nv, k), built on first read
+            G = self.wrench_gain(J_E, ms)
+            if fs is not None and comp is not None:
+                G = G + comp.gain_term(fs, J_E, ms.A, ms.Pi_m)
+            return G
+
+        u = s.qdd[ind]
+        return ControlOutput(
+            s.t, tau_free, gain, s.err[ind], s.err_dot[ind], s.Z[ind], s.rate, u, s.qdd,
+            s.w_des, s.w_raw, ms, None if limits is None else s.D.dot(ms.J_g.dot(u)), limits,
+        )  # fmt: skip
