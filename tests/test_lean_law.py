@@ -312,3 +312,43 @@ def test_last_output_is_the_record_of_the_step(panda: mf.Robot) -> None:
         np.testing.assert_allclose(out.tau_free, ref.tau_free, rtol=0, atol=1e-10)
         np.testing.assert_allclose(out.wrench_gain, ref.wrench_gain, rtol=0, atol=1e-12)
         np.testing.assert_allclose(out.manifold.J, ref.manifold.J, rtol=0, atol=1e-12)  # type: ignore[union-attr]
+
+
+def test_the_terms_built_on_read_equal_their_definitions(panda: mf.Robot) -> None:
+    """The :class:`ManifoldState` terms the lean law leaves to first read (``A2inv``,
+    ``grad_g``, ``J_g``, ``gbar``, ``accel_drift``, ``Pi_f``; eqns 3.5, 3.7'', 3.9), the
+    frozen drift (``surface_motion_terms=False``) and ``RobotState.mass_solve`` against their
+    definitions, written out here with numpy from ``A``, ``h_t``, ``gamma``, ``G_w``, ``D``."""
+    rng = np.random.default_rng(41)
+    constraints = _constraints(panda)
+    nv = panda.nv
+    for name in ("Plane", "Stack", "Moving(Oscillation)", "Moving(Rotation)"):
+        man = mf.ConstraintManifold(panda, constraints[name])
+        for _ in range(5):
+            q = pin.integrate(panda.model, panda.q_ref, rng.uniform(-0.1, 0.1, nv))
+            v, t = rng.uniform(-0.5, 0.5, nv), float(rng.uniform(0.0, 2.0))
+            st = panda.state_at(q, v)
+            ms = man.evaluate(st, t)
+            dep, ind = list(ms.partition.dependent), list(ms.partition.independent)
+            inv = np.linalg.inv(ms.A[:, dep])
+            J_g = np.zeros((nv, nv - man.m))
+            J_g[ind] = np.eye(nv - man.m)
+            J_g[dep] = -inv @ ms.A[:, ind]
+            gbar, accel, frozen = np.zeros(nv), np.zeros(nv), np.zeros(nv)
+            gbar[dep] = -inv @ ms.h_t
+            accel[dep] = -inv @ ms.gamma
+            frozen[dep] = -inv @ man.frozen_gamma(st, ms, t)
+            Gw = ms.G_w
+            Pi_f = Gw.T @ np.linalg.solve(Gw @ Gw.T, Gw)
+            for got, expect in (
+                (ms.A2inv, inv), (ms.grad_g, J_g[dep]), (ms.J_g, J_g), (ms.gbar, gbar),
+                (ms.accel_drift, accel), (ms.Pi_f, Pi_f), (man.frozen_drift(st, ms, t), frozen),
+            ):  # fmt: skip
+                np.testing.assert_allclose(got, expect, rtol=1e-12, atol=1e-12)
+            np.testing.assert_allclose(ms.A @ ms.J_g, 0.0, atol=1e-12)  # J_g spans ker A
+            if man.constraint.is_stationary:
+                assert not np.any(ms.gbar)
+            x = rng.normal(size=nv)
+            np.testing.assert_allclose(
+                st.mass_solve(x), np.linalg.solve(st.D, x), rtol=1e-12, atol=1e-12
+            )
