@@ -9,9 +9,10 @@ a step does the arithmetic only. With the joint-space vectors
     U = [u; 0],  u = q1D_dd + K_P e + K_D e_d + K_I int e      (eqn 4.17, q1 entries)
 
 the commanded acceleration is ``qdd = J_g u + accel_drift = U + [0; -A2^-1 (A U + gamma)]``
-(eqns 3.5, 3.7''; ``A U = A1 u``), and the integral rate ``J_g e`` likewise. With the
-measured wrench ``omega_c`` (``compute``) the torque ``tau_free + wrench_gain omega_c`` is
-formed directly (one ``J_E'`` product), without the (nv, k) gain; the
+(eqns 3.5, 3.7''; ``A U = A1 u``), and the integral rate ``J_g e`` likewise
+(:meth:`PythonLaw.step`). With the measured wrench ``omega_c`` (the controller's
+``compute``) the torque ``tau_free + wrench_gain omega_c`` is formed directly, with one
+``J_E'`` product and without the (nv, k) gain (:meth:`PythonLaw.torque`); the
 :class:`~motionforce.control_output.ControlOutput` is built from the step's
 :class:`LawStep` only when it is read (:meth:`PythonLaw.record`).
 """
