@@ -400,19 +400,22 @@ def make_compiled_step(
     module = compiled_step_module()
     if module is None and compiled is None and manifold is not None:
         warn_unavailable(stacklevel=4)
+    program = spec = None
+    if module is not None and constraint is not None:
+        program = encode(constraint)
+        spec = fd_spec(constraint) if program is None else None
+        if spec is not None and spec["kind"] == "motion":  # the kernel runs the inner program
+            program = encode(constraint.constraint)
+            if program is None:
+                spec = None
     why = compiled_step_refusal(
-        module is not None, constraint, governed, other_friction, surface_terms
-    )
+        module is not None, constraint, governed, other_friction, surface_terms,
+        frozen_supported=program is not None and spec is None,
+    )  # fmt: skip
     if why is not None or module is None or manifold is None:
         if compiled:
             raise InvalidReferenceError(f"compiled=True but {why}.")
         return None
-    program = encode(constraint)
-    spec = fd_spec(constraint) if program is None else None
-    if spec is not None and spec["kind"] == "motion":  # the kernel runs the inner program
-        program = encode(constraint.constraint)
-        if program is None:
-            spec = None
     l = manifold.l  # noqa: E741
     if type(force) is ConstraintForce:
         kind, mags, ramp = _CONSTRAINT_FORCE, force.magnitudes, force.ramp_time
@@ -445,6 +448,7 @@ def make_compiled_step(
         "r_local": np.asarray(r_local, dtype=float),
         "fric_rate": -1.0 if fc is None else 2.0 * math.pi * float(fc),
         "limits": np.zeros(0) if limits is None else np.asarray(limits, dtype=float),
+        "frozen": not surface_terms,  # the frozen-surface drift (kernel.hpp, opt.frozen)
     }
     kernel = module.Kernel(
         robot.model,

@@ -260,8 +260,11 @@ def compiled_step_refusal(
     governed: bool,
     other_friction: bool,
     surface_terms: bool,
+    frozen_supported: bool = True,
 ) -> str | None:
-    """Why the compiled kernel cannot run this controller, or None when it can."""
+    """Why the compiled kernel cannot run this controller, or None when it can
+    (``frozen_supported``: the kernel can drop the surface's motion terms for this
+    constraint, i.e. it computes the constraint's terms itself)."""
     if not built:
         return "motionforce._cstep is not built for this pinocchio (or MOTIONFORCE_NO_COMPILED)"
     if constraint is None:
@@ -273,8 +276,12 @@ def compiled_step_refusal(
             "the compiled kernel implements the measured friction compensation (any "
             "MeasuredFriction) or None only, not a model-based feed-forward"
         )
-    if not surface_terms:
-        return "the compiled kernel keeps the moving-surface terms (surface_motion_terms=True)"
+    if not surface_terms and not frozen_supported:
+        return (
+            "the compiled kernel drops the moving-surface terms (surface_motion_terms=False) "
+            "only for a compiled constraint (a built-in one or a SymbolicConstraint), not "
+            "for one it differentiates or calls back in Python"
+        )
     return None
 
 

@@ -134,9 +134,10 @@ class MotionForceController(CompiledSteps):
             and :meth:`evaluate`: the whole law in C++, for every constraint (built-in ones
             compiled, Python ones called back for their terms), force reference, gains,
             filter, ``MeasuredFriction`` and torque limits. It declines a model-based
-            friction feed-forward, ``velocity_limits`` and ``surface_motion_terms=False``
-            (and free motion). ``None`` (default): when available and applicable; ``False``:
-            never; ``True``: required (raises if it cannot be used). Both give the same
+            friction feed-forward, ``velocity_limits``, ``surface_motion_terms=False`` on a
+            constraint whose terms it does not compute itself (and free motion). ``None``
+            (default): when available and applicable; ``False``: never; ``True``: required
+            (raises if it cannot be used). Both give the same
             results to round-off; the Python law (the reference) runs every step the kernel
             declines (a singular partition, a bad input: it raises the error).
 

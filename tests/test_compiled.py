@@ -12,6 +12,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -19,7 +20,7 @@ import pytest
 
 import motionforce as mf
 from motionforce._compiled import compiled_step_module
-from motionforce.constraints import Plane, Sphere
+from motionforce.constraints import FunctionConstraint, Plane, Sphere
 from motionforce.errors import InvalidReferenceError, NonFiniteError
 from motionforce.friction import CoulombViscous, MeasuredFriction
 
@@ -154,7 +155,6 @@ def test_compiled_true_in_free_motion_raises(panda: mf.Robot) -> None:
     [
         ({"velocity_limits": "urdf"}, "velocity governor"),
         ({"friction": CoulombViscous(0.1)}, "model-based"),
-        ({"surface_motion_terms": False}, "surface_motion_terms"),
     ],
 )
 def test_it_declines_the_options_it_does_not_implement(
@@ -176,6 +176,24 @@ def test_it_declines_the_options_it_does_not_implement(
     assert not make(None).uses_compiled_step
     with pytest.raises(InvalidReferenceError, match=word):
         make(True)
+
+
+def test_a_frozen_surface_runs_compiled_only_on_a_compiled_constraint(panda: mf.Robot) -> None:
+    p = panda.state_at(panda.q_ref).position
+
+    def h(pl: pin.SE3, t: float) -> np.ndarray:
+        return np.array([pl.translation[2] - p[2]])
+
+    def make(constraint: Any, compiled: bool | None) -> mf.MotionForceController:
+        return mf.MotionForceController(
+            panda, constraint, mf.FixedJoint(panda.q_ref), mf.ConstraintForce(5.0),
+            mf.Gains(100.0, 20.0, kf=0.5), compiled=compiled, surface_motion_terms=False,
+        )  # fmt: skip
+
+    assert make(Sphere(p - np.array([0.0, 0.0, 0.3]), 0.3), None).uses_compiled_step
+    assert not make(FunctionConstraint(h, 1), None).uses_compiled_step
+    with pytest.raises(InvalidReferenceError, match="surface_motion_terms=False"):
+        make(FunctionConstraint(h, 1), True)
 
 
 def test_environment_variable_disables_it() -> None:

@@ -255,6 +255,45 @@ def _wrench_fn(M: pin.SE3, t: float) -> np.ndarray:
     return np.array([0.0, 0.0, -8.0 - M.translation[2], 0.1 * t, 0.0, 0.0])
 
 
+@pytest.mark.parametrize(
+    "kind", ["Moving(Oscillation)", "Moving(Rotation)", "Sphere", "Cylinder", "Stack"]
+)
+def test_the_frozen_surface_drift_agrees_on_1000_states(panda: mf.Robot, kind: str) -> None:
+    """``surface_motion_terms=False``: the kernel's ``(c(nu) + c(-nu)) / 2 - c(0)`` and the
+    Python law's :meth:`ConstraintManifold.frozen_gamma` give the same torques, and the
+    record keeps the full drift (``manifold.gamma``, ``accel_drift``)."""
+    c = _kinds(panda)[kind]
+    force = mf.ConstraintForce(_magnitudes(c), ramp_time=0.5)
+    ok = _run(panda, c, force, 1000, seed=13, surface_motion_terms=False)
+    assert ok >= 0.9 * 1000
+
+
+def test_the_frozen_surface_drops_only_the_surface_terms_of_the_law(panda: mf.Robot) -> None:
+    """On a moving plane the frozen kernel's command differs from the full one by
+    ``J_g``'s dependent rows times the dropped time terms, and the record's drift is the
+    full one in both."""
+    c = _kinds(panda)["Moving(Oscillation)"]
+    force = mf.ConstraintForce(_magnitudes(c), ramp_time=0.5)
+    frozen = _pair(panda, c, force, surface_motion_terms=False)[0]
+    full = _pair(panda, c, force)[0]
+    q = pin.integrate(panda.model, panda.q_ref, 0.05 * np.ones(panda.nv))
+    v, t = np.linspace(-0.3, 0.3, panda.nv), 0.4
+    a, b = frozen.evaluate(t, q, v, np.zeros(panda.nv)), full.evaluate(t, q, v, np.zeros(panda.nv))
+    assert frozen.compiled_kernel is not None and full.compiled_kernel is not None
+    _close(a.manifold.gamma, b.manifold.gamma, "manifold.gamma")
+    _close(a.manifold.accel_drift, b.manifold.accel_drift, "manifold.accel_drift")
+    # the plane oscillates along z, 0.02 m at 3 rad/s: h_tt = -0.02 * 9 * sin(3 t) * (+-1)
+    ms = b.manifold
+    dep = list(ms.partition.dependent)
+    A2 = ms.A[:, dep]
+    man = mf.ConstraintManifold(panda, c)
+    gf = man.frozen_gamma(panda.state_at(q, v), ms, t)
+    expect = np.zeros(panda.nv)
+    expect[dep] = np.linalg.solve(A2, ms.gamma - gf)  # qdd_frozen - qdd_full
+    _close(a.qdd_command - b.qdd_command, expect, "qdd difference")
+    assert np.max(np.abs(expect)) > 1e-3  # the option changes the command here
+
+
 @pytest.mark.parametrize("kind", ["Plane", "Sphere", "FlatFaceOnPlane", "Moving(Rotation)"])
 def test_a_wrench_function_agrees(panda: mf.Robot, kind: str) -> None:
     c = _kinds(panda)[kind]

@@ -83,6 +83,7 @@ static mf::Kernel * make_kernel(bp::object pymodel, bp::dict d, const VectorXd &
   o.r_local = r;
   o.fric_rate = get<double>(d, "fric_rate");
   o.limits = get<VectorXd>(d, "limits");
+  o.frozen = get<bool>(d, "frozen");
   return new mf::Kernel(ex(), o, program, m, stationary);
 }
 

@@ -134,6 +134,7 @@ struct Options
   Eigen::Vector3d r_local;      // MeasuredFriction.contact_point (frame axes), m
   double fric_rate;             // 2 pi force_cutoff (1/s); <= 0: not low-passed
   VectorXd limits;              // effort limits (nv,); empty: none
+  bool frozen = false;          // surface_motion_terms=False: the frozen-surface drift
 };
 
 class Kernel
@@ -234,6 +235,8 @@ public:
       throw std::invalid_argument("force gains must have k entries");
     if (opt.limits.size() != 0 && opt.limits.size() != nv)
       throw std::invalid_argument("limits must have nv entries");
+    if (opt.frozen && program.size() == 0)
+      throw std::invalid_argument("frozen needs a compiled constraint program");
     has_ki = opt.ki.cwiseAbs().maxCoeff() > 0.0;
     has_kfi = opt.kfi.cwiseAbs().maxCoeff() > 0.0;
     clamp_w = has_kfi && std::isfinite(opt.kfi_limit);
@@ -257,6 +260,8 @@ public:
     zeros = VectorXd::Zero(nv);
     err.resize(nv); errd.resize(nv);
     R_work.resize(m, nv); A2.resize(m, m); A2inv.resize(m, m); best_inv.resize(m, m);
+    fz_h.resize(m); fz_ht.resize(m); fz_cneg.resize(m); fz_c0.resize(m); fz_gamma.resize(m);
+    fz_G.resize(m, 6);
     norms.resize(nv);
     GG.resize(m, m); Dinv_rhs.resize(nv, m + k); X2.resize(m, m + k);
     S.resize(k, k); Xk.resize(k, k); F3.resize(3, k);
@@ -403,6 +408,20 @@ public:
     gamma += c;
     if (!h.allFinite() || !G.allFinite() || !h_t.allFinite() || !gamma.allFinite())
       return NON_FINITE;
+    if (opt.frozen) {
+      // surface_motion_terms=False (ConstraintManifold.frozen_gamma): the drift c(nu, t) is
+      // a quadratic form in (nu, 1); its curvature part (c(nu) + c(-nu)) / 2 - c(0) is what
+      // a controller designed for a stationary surface uses
+      Eigen::Map<GMat> Gz(fz_G.data(), m, 6);
+      if (!con->terms(oMf.rotation(), oMf.translation(), t, -nu, fz_h, Gz, fz_ht, fz_cneg) ||
+          !con->terms(oMf.rotation(), oMf.translation(), t, Vec6::Zero(), fz_h, Gz, fz_ht,
+                      fz_c0) ||
+          (fd_motion && fd_motion->failed))
+        return CONSTRAINT;
+      fz_gamma.noalias() = G * drift6;
+      fz_gamma += 0.5 * (c + fz_cneg) - fz_c0;
+      if (!fz_gamma.allFinite()) return NON_FINITE;
+    }
     const double gmax = G.cwiseAbs().maxCoeff();
     for (int i : off_rows)
       if (G.col(i).cwiseAbs().maxCoeff() > 1e-12 * (1.0 + gmax)) return WORKSPACE;
@@ -477,7 +496,11 @@ public:
     }
     VMap qdd = vec(S_qdd);
     qdd.noalias() = J_g * u;
-    qdd += accel;
+    if (opt.frozen) {  // the law's drift is the frozen surface's (the record keeps accel)
+      for (int i = 0; i < m; ++i) qdd[dep[i]] -= A2inv.row(i).dot(fz_gamma);
+    } else {
+      qdd += accel;
+    }
     // ---- the desired wrench
     VMap w_raw = vec(S_w_raw), w_des = vec(S_w_des);
     if (opt.force == ZERO_FORCE) {
@@ -659,6 +682,9 @@ private:
   double * B = nullptr;
   // work arrays
   MatrixXd J6, R_work, A2, A2inv, best_inv, GG, Dinv_rhs, X2, S, Xk, F3, JS;
+  // the frozen-surface drift (opt.frozen): the terms at -nu and at 0, and its gamma
+  VectorXd fz_h, fz_ht, fz_cneg, fz_c0, fz_gamma;
+  GMat fz_G;
   VectorXd zeros, err, errd, norms, tmp_nv, tmp_k, tmp_k2, tmp_l, tmp_m;
   Vec6 drift6, nu;
   Eigen::LLT<MatrixXd> llt;
