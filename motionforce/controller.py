@@ -36,6 +36,7 @@ controller (Remark 4.1): ``tau = D u + H``.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from typing import Any
@@ -268,7 +269,7 @@ class MotionForceController(CompiledSteps):
                 kf_scalar=self._kf_scalar, kfi_limit=gains.kfi_limit, measured=self._measured,
                 surface_terms=self._surface_terms,
                 in_range=type(self._force) in (ConstraintForce, ZeroForce),
-                warn=self._projection_warned,
+                warn=functools.partial(self._warn_projection, stacklevel=5),
             )
         )  # fmt: skip
         # compute() forms the torque in the law's step (no record built unless it is read)
@@ -582,15 +583,14 @@ class MotionForceController(CompiledSteps):
             None if self._limits is None else tau_free - state.H, self._limits,
         )  # fmt: skip
 
-    def _warn_projection(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> None:
+    def _warn_projection(
+        self, w_raw: FloatArray, w_des: FloatArray, t: float, stacklevel: int = 4
+    ) -> bool:
+        """Warn once per controller (the compiled step and the law share the flag) of a
+        projected wrench; True once it has warned. ``stacklevel`` points at the user's call
+        (5 from :meth:`PythonLaw.step`, one frame deeper)."""
         if not self._warned_projection:
-            self._warned_projection = warn_projection(w_raw, w_des, t, stacklevel=4)
-
-    def _projection_warned(self, w_raw: FloatArray, w_des: FloatArray, t: float) -> bool:
-        """The law's warning of a projected wrench (once per controller, shared with the
-        compiled step); True once it has warned. Called from :meth:`PythonLaw.step`."""
-        if not self._warned_projection:
-            self._warned_projection = warn_projection(w_raw, w_des, t, stacklevel=5)
+            self._warned_projection = warn_projection(w_raw, w_des, t, stacklevel=stacklevel)
         return self._warned_projection
 
     def compute(
