@@ -47,13 +47,13 @@ if compiled_step_module() is None:
 
 LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
 RTOL = 1e-10
-#: Agreement of the finite-difference kind whose ``h`` reads the rotation: the kernel
-#: moves the placement along the stencil in C++, the Python law through ``pinocchio.SE3``
-#: products from Python, and the moved rotations differ by round-off ``~eps``, which the
+#: Agreement of the finite-difference kind whose ``h`` reads the rotation: the kernel and
+#: the Python law form the moved placements by the same ``SE3`` products, but compiled
+#: twice (the kernel's build, the pin wheel's), so the moved rotations differ by round-off
+#: ``~eps`` (the translations are bit for bit: the other kinds agree to 1e-15), which the
 #: drift's second difference divides by its parameter step squared (``drift_step /
 #: |(pdot, omega, 1)| >= ~3e-4`` here): ``eps / (3e-4)^2 ~ 3e-9`` (measured: 2e-10). A
 #: wrong stencil or step would differ by the truncation error, ``>= (1e-3 / 0.3)^2 ~ 1e-5``.
-#: (The other finite-difference kinds agree to 1e-15.)
 RTOL_FD = 1e-8
 FIELDS = (
     "tau_free", "wrench_gain", "e", "e_dot", "integral", "integral_rate", "u", "qdd_command",
@@ -282,14 +282,13 @@ def test_the_frozen_surface_drops_only_the_surface_terms_of_the_law(panda: mf.Ro
     assert frozen.compiled_kernel is not None and full.compiled_kernel is not None
     _close(a.manifold.gamma, b.manifold.gamma, "manifold.gamma")
     _close(a.manifold.accel_drift, b.manifold.accel_drift, "manifold.accel_drift")
-    # the plane oscillates along z, 0.02 m at 3 rad/s: h_tt = -0.02 * 9 * sin(3 t) * (+-1)
+    # the plane z = z0 + 0.02 sin(3 t) (Moving(Plane, Oscillation((0, 0, 1), 0.02, 3.0))):
+    # h = z - z0 - 0.02 sin(3 t) is linear in the pose, so its drift is the time term alone,
+    # c = 0.02 * 9 sin(3 t), and the frozen drift is 0: gamma - gamma_frozen = c
     ms = b.manifold
     dep = list(ms.partition.dependent)
-    A2 = ms.A[:, dep]
-    man = mf.ConstraintManifold(panda, c)
-    gf = man.frozen_gamma(panda.state_at(q, v), ms, t)
-    expect = np.zeros(panda.nv)
-    expect[dep] = np.linalg.solve(A2, ms.gamma - gf)  # qdd_frozen - qdd_full
+    expect = np.zeros(panda.nv)  # qdd_frozen - qdd_full = [0; A2^-1 (gamma - gamma_frozen)]
+    expect[dep] = np.linalg.solve(ms.A[:, dep], [0.02 * 9.0 * np.sin(3.0 * t)])
     _close(a.qdd_command - b.qdd_command, expect, "qdd difference")
     assert np.max(np.abs(expect)) > 1e-3  # the option changes the command here
 
