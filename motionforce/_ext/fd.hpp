@@ -9,8 +9,9 @@
 // the drift's samples along (nu, 1) with exp6 rotations; the same step rules), calls only
 // the user's functions (from C++, with a fresh pinocchio.SE3 for each perturbed sample),
 // and adds the weighted samples one by one in the stencil's order, as the Python classes
-// do: the two agree to round-off (1e-15; about 1e-10 where h reads the rotation, whose
-// moved samples are formed in another order: tests/test_compiled_kernel.py).
+// do: the two agree to round-off (1e-15; about 1e-10 where h reads the rotation: the same
+// rotation products, compiled here and in the pin wheel, differ in the last bits, and the
+// drift's second difference amplifies that: tests/test_compiled_kernel.py).
 //
 // A user output is read when it is a float64 array of the expected shape (or a Python float
 // for one value), all finite. Anything else (another type or shape, a NaN, an exception) makes

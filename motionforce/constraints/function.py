@@ -45,11 +45,12 @@ supplied) directly, and combines them with the same weights. The combinations he
 the weighted samples one by one in the stencil's order (no matrix product), and the
 drift's speed is summed in index order, so that the kernel, doing the same operations in
 the same order, gets the same numbers up to round-off (1e-15 relative; about 1e-10 where
-``h`` reads the rotation, whose moved samples the two form in a different order, amplified
-by the drift's second difference). An output the kernel does not read (anything but a
-float64 array of shape ``(m,)``, or a float when ``m = 1``), a non-finite value or an
-exception make it decline the step: :meth:`~FunctionConstraint.evaluate` then runs and
-reports the error, with its message. The read-only properties :attr:`~FunctionConstraint.function`,
+``h`` reads the rotation: the same rotation products, compiled in the kernel and in the
+``pin`` wheel, differ in the last bits, which the drift's second difference amplifies).
+An output the kernel does not read (anything but a float64 array of shape ``(m,)``, or a
+float when ``m = 1``), a non-finite value or an exception make it decline the step:
+:meth:`~FunctionConstraint.evaluate` then runs and reports the error, with its message.
+The read-only properties :attr:`~FunctionConstraint.function`,
 :attr:`~FunctionConstraint.stencil_offsets`, :attr:`~FunctionConstraint.stencil_weights`
 and :attr:`~FunctionConstraint.stencil_rotations` are what the kernel reads.
 """
