@@ -135,12 +135,13 @@ class PythonLaw:
         self._warn = warn
         self._warned = in_range
         self._part: Partition | None = None
-        self._mask = self._kp = self._kd = self._ki = np.zeros(0)
+        self._mask = self._K = np.zeros(0)
         self._dep = np.zeros(0, dtype=np.intp)
         self._d0 = 0
 
     def _set_partition(self, part: Partition) -> None:
-        """The gains scattered to the ``q1`` entries of ``part`` (zero at ``q2``)."""
+        """The gains scattered to the ``q1`` entries of ``part`` (zero at ``q2``), stacked
+        as ``K`` (nv, 3 nv or 4 nv) so that ``K [qdd_D; e; e_d(; z)]`` is ``U``."""
         lay = self._man.layout(part)
         scattered = []
         for gain in (np.ones(1), *self._gains):
@@ -148,7 +149,10 @@ class PythonLaw:
             x[lay.ind] = gain
             x.flags.writeable = False
             scattered.append(x)
-        self._mask, self._kp, self._kd, self._ki = scattered
+        self._mask = scattered[0]
+        K = np.hstack([np.diag(x) for x in scattered[: 4 if self._has_ki else 3]])
+        K.flags.writeable = False
+        self._K = K
         self._dep, self._d0 = lay.dep, int(lay.dep[0])
         self._part = part
 
@@ -164,23 +168,22 @@ class PythonLaw:
         integral states ``Z`` (nv,), ``W`` (k,): everything but the measured wrench's terms
         (:meth:`torque`). The manifold's partition and the friction compensation's filter
         are not changed (the controller commits them once the step has succeeded)."""
-        err = pin.difference(self._model, st.q, ref.q)  # q_D (-) q, tangent (nv,)
-        err_dot = ref.v - st.v
+        q, v = st.q, st.v
+        err = pin.difference(self._model, q, ref.q)  # q_D (-) q, tangent (nv,)
+        err_dot = ref.v - v
         man = self._man
         ms = man.evaluate(st, t, commit=False)
         gamma = ms.gamma if self._surface_terms else man.frozen_gamma(st, ms, t)
         if ms.partition is not self._part:
             self._set_partition(ms.partition)
-        mask = self._mask
-        U = mask * ref.a
-        U += self._kp * err
-        U += self._kd * err_dot
-        if self._has_ki:  # (adding K_I z = 0 would change nothing)
-            U += self._ki * Z
-        E = mask * err
+        # U = qdd_D + K_P e + K_D e_d (+ K_I z) on q1, zero on q2: one product
+        stacked = (ref.a, err, err_dot, Z) if self._has_ki else (ref.a, err, err_dot)
+        U = self._K.dot(np.concatenate(stacked))
+        E = self._mask * err
         A = ms.A
         if self._m == 1:  # scalar A2: no small matrix products
-            d0, a0, inv = self._d0, A[0], -float(ms.A2inv[0, 0])
+            d0, a0 = self._d0, A[0]
+            inv = -1.0 / float(a0[d0])
             U[d0] = inv * (float(a0.dot(U)) + float(gamma[0]))
             E[d0] = inv * float(a0.dot(E))
         else:
@@ -252,8 +255,10 @@ class PythonLaw:
             if fs.AbT is not None:
                 lam = fs.lam = fs.constraint_force(Sw)
                 if fs.alpha < 1.0 and fs.y is not None:  # (alpha < 1 only once y is set)
-                    x = (1.0 - fs.alpha) * (fs.y - lam)
-                    tau += A[0] * float(x[0]) if self._m == 1 else A.T.dot(x)
+                    if self._m == 1:
+                        tau += A[0] * ((1.0 - fs.alpha) * (float(fs.y[0]) - float(lam[0])))
+                    else:
+                        tau += A.T.dot((1.0 - fs.alpha) * (fs.y - lam))
         tau += s.J_E.T.dot(y)
         return tau, force_error
 

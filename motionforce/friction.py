@@ -36,7 +36,7 @@ surface (:mod:`motionforce.conventions`).
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -477,7 +477,7 @@ class MeasuredCompensation:
         J_E = state.J_E
         if A.shape[0] == 1:
             b = state.mass_solve(A[0])
-            AbT = np.array([[float(A[0].dot(b))]])
+            AbT = A.dot(b[:, None])
             jb = J_E.dot(b)[None, :]
         else:  # b' = (D^-1 A')' row by row (D symmetric)
             bt = np.array([state.mass_solve(row) for row in A])
@@ -535,16 +535,27 @@ class MeasuredCompensation:
         out: FloatArray = gain - (1.0 - fs.alpha) * (A.T @ L)
         return out
 
-    def commit(self, t: float, fs: FrictionStep, wrench: FloatArray, Pi_f: FloatArray) -> None:
+    def commit(
+        self, t: float, fs: FrictionStep, wrench: FloatArray, Pi_f: Callable[[], FloatArray]
+    ) -> None:
         """Advance ``y`` after a successful step: with the step's ``lambda`` (``fs.lam``),
-        else with that of the measured wrench ``wrench`` (``Pi_f`` the step's projector)."""
+        else with that of the measured wrench ``wrench`` (``Pi_f()`` returns the step's
+        projector, read only then)."""
         if fs.AbT is None:
             return
         lam = fs.lam
         if lam is None:
-            lam = fs.constraint_force(self.motion_wrench(wrench, Pi_f @ wrench, Pi_f.dot, fs.Rr))
-        self._y = lam if self._y is None else self._y + fs.alpha * (lam - self._y)
-        self._t = float(t)
+            P = Pi_f()
+            lam = fs.constraint_force(self.motion_wrench(wrench, P.dot(wrench), P.dot, fs.Rr))
+        y = self._y
+        if y is None:
+            self._y = lam
+        elif lam.shape[0] == 1:
+            y0 = float(y[0])
+            self._y = np.array([y0 + fs.alpha * (float(lam[0]) - y0)])
+        else:
+            self._y = y + fs.alpha * (lam - y)
+        self._t = t
 
     def kernel_options(self) -> tuple[int, FloatArray, float | None]:
         """``(mode, contact point (3,), force_cutoff)`` for the compiled kernel: mode 1 is

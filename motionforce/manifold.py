@@ -370,21 +370,21 @@ class ConstraintManifold:
         lay = self.layout(part)
         return lay.ind, lay.dep
 
-    def _conditioning(self, A: FloatArray, A2inv: FloatArray) -> float:
-        return math.sqrt(float(np.vdot(A, A)) * float(np.vdot(A2inv, A2inv)))
-
-    def _invert_A2(self, A: FloatArray, part: Partition) -> tuple[FloatArray, float]:
+    def _invert_A2(self, A: FloatArray, part: Partition) -> tuple[FloatArray | None, float, float]:
+        """``(A2^-1, cond, |A2^-1|_F)``; for ``m = 1`` the inverse is left to the
+        :class:`ManifoldState` (``1 / a``, built if it is read) and only its norm is formed."""
         if self._m == 1:
-            a = float(A[0, part.dependent[0]])
+            a = abs(float(A[0, part.dependent[0]]))
             if a == 0.0:
-                return np.full((1, 1), np.inf), np.inf
-            return np.array([[1.0 / a]]), math.sqrt(float(np.vdot(A, A))) / abs(a)
+                return None, np.inf, np.inf
+            return None, math.sqrt(float(np.vdot(A, A))) / a, 1.0 / a
         A2 = A[:, self._index_arrays(part)[1]]
         try:
             inv: FloatArray = np.asarray(np.linalg.inv(A2), dtype=float)
         except np.linalg.LinAlgError:
-            return np.full_like(A2, np.inf), np.inf
-        return inv, self._conditioning(A, inv)
+            return None, np.inf, np.inf
+        inv_norm = math.sqrt(float(np.vdot(inv, inv)))
+        return inv, math.sqrt(float(np.vdot(A, A))) * inv_norm, inv_norm
 
     # ------------------------------------------------------------------ hot path
     def evaluate(self, state: RobotState, t: float, *, commit: bool = True) -> ManifoldState:
@@ -431,20 +431,15 @@ class ConstraintManifold:
         part = self._partition
         if part is None:
             part = self._choose(A, scale, state, t)
-        A2inv, cond = self._invert_A2(A, part)
+        A2inv, cond, inv_norm = self._invert_A2(A, part)
         if cond > self._rep_thr and self._auto:
             best = self._choose(A, scale, state, t)
             if best != part:
-                inv_b, cond_b = self._invert_A2(A, best)
+                inv_b, cond_b, norm_b = self._invert_A2(A, best)
                 if cond_b < 0.5 * cond:
-                    part, A2inv, cond = best, inv_b, cond_b
+                    part, A2inv, cond, inv_norm = best, inv_b, cond_b, norm_b
                     repartitioned = True
-        if cond == np.inf:
-            singular = np.inf
-        elif m == 1:
-            singular = scale * abs(float(A2inv[0, 0]))
-        else:
-            singular = scale * math.sqrt(float(np.vdot(A2inv, A2inv)))
+        singular = np.inf if cond == np.inf else scale * inv_norm
         if not singular <= self._sing_thr:
             self._raise_singular(singular, part, state, t)
         G_w = G if self._G_cols is None else G[:, self._G_cols]

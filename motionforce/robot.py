@@ -35,6 +35,7 @@ from .errors import (
 __all__ = ["Robot", "RobotState", "WorkspaceDynamics", "parse_workspace"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_F64 = np.dtype(np.float64)
 _FLOATING_JOINTS = ("JointModelFreeFlyer", "JointModelPlanar")
 
 
@@ -583,6 +584,8 @@ class RobotState:
         self._drift = self._twist = np.zeros(0)
         self._nv1 = nv == 1
         self._placement = pin.SE3.Identity()
+        self._oMf = self._data.oMf[robot.ee_frame_id]  # a live reference into data
+        self._shape_q, self._shape_v = (nq,), (nv,)
         self._zero_a = np.zeros(nv)
         self._fid = robot.ee_frame_id
         self._updated = False
@@ -610,8 +613,19 @@ class RobotState:
             NonFiniteError: NaN or inf in ``q`` or ``v``.
         """
         model, data, fid = self._model, self._data, self._fid
-        qa = as_vector(q, model.nq, "q", hint=self._hint_q).copy()
-        va = as_vector(v, model.nv, "v", hint=self._hint_v).copy()
+        if (  # the control loop's case, checked in one pass: float vectors, all finite
+            type(q) is np.ndarray
+            and type(v) is np.ndarray
+            and q.dtype is _F64
+            and v.dtype is _F64
+            and q.shape == self._shape_q
+            and v.shape == self._shape_v
+            and math.isfinite(sum(q.tolist()) + sum(v.tolist()))
+        ):
+            qa, va = q.copy(), v.copy()
+        else:  # anything else (or a sum that overflows): the full checks and their messages
+            qa = as_vector(q, model.nq, "q", hint=self._hint_q).copy()
+            va = as_vector(v, model.nv, "v", hint=self._hint_v).copy()
         # Pinocchio's bindings return fresh arrays (crba's D full and symmetric): they are
         # kept as they are, read-only, so a term read after the next update is still this
         # state's (no copy into shared buffers)
@@ -645,7 +659,7 @@ class RobotState:
             drift,
             twist,
         )
-        self._placement = data.oMf[fid]  # a reference into data, refreshed by each update
+        self._placement = self._oMf  # a reference into data, refreshed by each update
         self._updated = True
         self._factored = False
         return self

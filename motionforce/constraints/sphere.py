@@ -19,6 +19,9 @@ from .base import ConstraintTerms, FloatArray
 
 __all__ = ["Sphere"]
 
+_ZERO1 = np.zeros(1)
+_ZERO1.setflags(write=False)
+
 
 class Sphere(RoundSurface):
     """The end-effector origin on a sphere (eqn 3.1), ``m = 1``, ``h`` in metres.
@@ -90,17 +93,20 @@ class Sphere(RoundSurface):
         return np.array([self._sign * (v @ v - uv * uv) / dist])
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
-        v = as_vector(twist, 6, "twist")[:3]
-        d, dist = self._offset(placement)
-        u = self._unit(d, dist)
-        G = np.zeros((1, 6))
-        G[0, :3] = self._sign * u
-        uv = u @ v
+        # the same terms as value / jacobian / drift, in scalar arithmetic (one step's cost)
+        vx, vy, vz = as_vector(twist, 6, "twist").tolist()[:3]
+        dx, dy, dz = (placement.translation - self._center).tolist()
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if dist <= 1e-12 * self._radius:
+            self._unit(np.zeros(3), dist)  # raises the ConstraintError
+        sign = self._sign
+        uv = (dx * vx + dy * vy + dz * vz) / dist
+        s = sign / dist
         return ConstraintTerms(
-            h=np.array([self._sign * (dist - self._radius)]),
-            G=G,
-            h_t=np.zeros(1),
-            drift=np.array([self._sign * (v @ v - uv * uv) / dist]),
+            h=np.array([sign * (dist - self._radius)]),
+            G=np.array([[s * dx, s * dy, s * dz, 0.0, 0.0, 0.0]]),
+            h_t=_ZERO1,
+            drift=np.array([sign * (vx * vx + vy * vy + vz * vz - uv * uv) / dist]),
         )
 
     def __repr__(self) -> str:
