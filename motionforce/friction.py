@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
+from ._small import inv_small
 from ._validation import FloatArray, as_real, as_vector
 from .errors import FrictionModelError
 
@@ -598,7 +599,10 @@ class FrictionStep:
             raise ValueError("constraint_force needs a filtered step")
         if AbT.shape[0] == 1:
             return np.array([float(jb[0].dot(Sw)) / float(AbT[0, 0])])
-        out: FloatArray = np.linalg.solve(AbT, jb.dot(Sw))
+        inv = inv_small(AbT)
+        if inv is None:  # (A D^-1 A' is positive definite wherever A has full rank)
+            return np.asarray(np.linalg.solve(AbT, jb.dot(Sw)), dtype=np.float64)
+        out: FloatArray = inv.dot(jb.dot(Sw))
         return out
 
 

@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from ._small import inv_small
 from ._validation import (
     ROBOT_HINT,
     FloatArray,
@@ -378,10 +379,8 @@ class ConstraintManifold:
             if a == 0.0:
                 return None, np.inf, np.inf
             return None, math.sqrt(float(np.vdot(A, A))) / a, 1.0 / a
-        A2 = A[:, self._index_arrays(part)[1]]
-        try:
-            inv: FloatArray = np.asarray(np.linalg.inv(A2), dtype=float)
-        except np.linalg.LinAlgError:
+        inv = inv_small(A[:, self._index_arrays(part)[1]])
+        if inv is None:
             return None, np.inf, np.inf
         inv_norm = math.sqrt(float(np.vdot(inv, inv)))
         return inv, math.sqrt(float(np.vdot(A, A))) * inv_norm, inv_norm

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._small import inv_small
 from ._validation import FloatArray
 from .errors import SingularPartitionError
 
@@ -219,7 +220,12 @@ class ManifoldState:
         """``(dh/dq2)^-1`` (m, m) of :attr:`partition`."""
         inv = self._A2inv
         if inv is None:
-            new = np.asarray(np.linalg.inv(self.A[:, self._lay().dep]), dtype=np.float64)
+            new = inv_small(self.A[:, self._lay().dep])
+            if new is None:
+                raise SingularPartitionError(
+                    f"A2 = dh/dq2 is singular for the dependent joints {self.partition.dependent} "
+                    "at this state; choose another partition."
+                )
             self._A2inv = inv = new
         return inv
 
@@ -291,7 +297,11 @@ class ManifoldState:
                 g0 = G_w[0]
                 P = np.multiply.outer(g0, g0 * (1.0 / float(g0.dot(g0))))
             else:
-                P = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
+                gram_inv = inv_small(G_w.dot(G_w.T))
+                if gram_inv is None:  # (G_w rank deficient: LAPACK says so)
+                    P = G_w.T.dot(np.linalg.solve(G_w.dot(G_w.T), G_w))
+                else:
+                    P = G_w.T.dot(gram_inv.dot(G_w))
             self._Pi_f = P
         return P
 

@@ -96,14 +96,22 @@ def assert_terms_match_fd(constraint, placement: pin.SE3, t: float, twist: np.nd
     )
 
 
-def assert_evaluate_matches_methods(constraint, placement: pin.SE3, t: float, twist) -> None:
-    """``evaluate`` returns exactly what the separate methods return."""
+def assert_evaluate_matches_methods(
+    constraint, placement: pin.SE3, t: float, twist, *, drift_scale: float = 1.0
+) -> None:
+    """``evaluate`` returns what the separate methods return, to round-off: built-in
+    constraints fuse the terms in scalar arithmetic, so each entry may differ by a few ulps
+    of the largest one (the bound ``1e-14 (1 + max |x|)`` is ~50 ulps). ``drift_scale`` is
+    the size of the terms the drift is a difference of (``|pdot|^2 / distance`` for the
+    round surfaces, whose drift cancels them), its round-off scale."""
     terms = constraint.evaluate(placement, t, twist)
-    np.testing.assert_allclose(terms.h, constraint.value(placement, t), rtol=0, atol=1e-14)
-    np.testing.assert_allclose(terms.G, constraint.jacobian(placement, t), rtol=0, atol=1e-14)
-    np.testing.assert_allclose(
-        terms.h_t, constraint.time_derivative(placement, t), rtol=0, atol=1e-14
-    )
-    np.testing.assert_allclose(
-        terms.drift, constraint.drift(placement, t, twist), rtol=0, atol=1e-14
-    )
+    pairs = [
+        (terms.h, constraint.value(placement, t)),
+        (terms.G, constraint.jacobian(placement, t)),
+        (terms.h_t, constraint.time_derivative(placement, t)),
+        (terms.drift, constraint.drift(placement, t, twist)),
+    ]
+    for i, (got, ref) in enumerate(pairs):
+        base = drift_scale if i == 3 else 1.0
+        atol = 1e-14 * (base + float(np.abs(ref).max(initial=0.0)))
+        np.testing.assert_allclose(got, ref, rtol=0, atol=atol)

@@ -46,10 +46,16 @@ def test_derivatives_match_finite_differences(side: str, seed: int) -> None:
     assert_terms_match_fd(cyl, random_placement(rng), float(rng.uniform(0, 3)), random_twist(rng))
 
 
-def test_evaluate_matches_separate_methods() -> None:
+@pytest.mark.parametrize("side", ["inside", "outside"])
+def test_evaluate_matches_separate_methods(side: str) -> None:
     rng = np.random.default_rng(5)
-    cyl = Cylinder((0.0, 0.1, 0.0), (0.0, 1.0, 1.0), 0.2)
-    assert_evaluate_matches_methods(cyl, random_placement(rng), 0.0, random_twist(rng))
+    cyl = Cylinder((0.0, 0.1, 0.0), (0.0, 1.0, 1.0), 0.2, side=side)
+    for _ in range(300):
+        M, nu = random_placement(rng), random_twist(rng)
+        d = M.translation - cyl.point
+        rho = float(np.linalg.norm(d - (d @ cyl.axis) * cyl.axis))
+        scale = float(nu[:3] @ nu[:3]) / rho
+        assert_evaluate_matches_methods(cyl, M, 0.0, nu, drift_scale=scale)
 
 
 def test_motion_along_the_axis_has_no_drift() -> None:

@@ -77,7 +77,8 @@ def test_alignment_derivatives_match_finite_differences(seed: int) -> None:
 def test_alignment_evaluate_matches_separate_methods() -> None:
     rng = np.random.default_rng(9)
     c = AxisAlignment((0.0, 1.0, 1.0), (1.0, 0.0, 0.0))
-    assert_evaluate_matches_methods(c, random_placement(rng), 0.0, random_twist(rng))
+    for _ in range(300):
+        assert_evaluate_matches_methods(c, random_placement(rng), 0.0, random_twist(rng))
 
 
 def test_alignment_zero_axis_is_rejected() -> None:
@@ -122,7 +123,8 @@ def test_fixed_orientation_derivatives_match_finite_differences(seed: int) -> No
 def test_fixed_orientation_evaluate_matches_separate_methods() -> None:
     rng = np.random.default_rng(4)
     c = FixedOrientation(pin.exp3(rng.normal(size=3)))
-    assert_evaluate_matches_methods(c, random_placement(rng), 0.0, random_twist(rng))
+    for _ in range(300):  # (rotations within 1e-6 rad of a half turn raise; none is drawn)
+        assert_evaluate_matches_methods(c, random_placement(rng), 0.0, random_twist(rng))
 
 
 def test_fixed_orientation_jacobian_is_identity_at_target() -> None:

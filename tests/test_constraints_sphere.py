@@ -48,10 +48,14 @@ def test_derivatives_match_finite_differences(side: str, seed: int) -> None:
     )
 
 
-def test_evaluate_matches_separate_methods() -> None:
+@pytest.mark.parametrize("side", ["inside", "outside"])
+def test_evaluate_matches_separate_methods(side: str) -> None:
     rng = np.random.default_rng(3)
-    sphere = Sphere((0.1, 0.2, 0.3), 0.4, side="inside")
-    assert_evaluate_matches_methods(sphere, random_placement(rng), 0.0, random_twist(rng))
+    sphere = Sphere((0.1, 0.2, 0.3), 0.4, side=side)
+    for _ in range(300):
+        M, nu = random_placement(rng), random_twist(rng)
+        scale = float(nu[:3] @ nu[:3]) / float(np.linalg.norm(M.translation - sphere.center))
+        assert_evaluate_matches_methods(sphere, M, 0.0, nu, drift_scale=scale)
 
 
 def test_drift_is_curvature_times_tangential_speed_squared() -> None:

@@ -19,6 +19,9 @@ from .base import ConstraintTerms, FloatArray
 
 __all__ = ["Cylinder"]
 
+_ZERO1 = np.zeros(1)
+_ZERO1.setflags(write=False)
+
 
 class Cylinder(RoundSurface):
     """The end-effector origin on an infinite circular cylinder (eqn 3.1), ``m = 1``.
@@ -60,6 +63,7 @@ class Cylinder(RoundSurface):
             {"outside": "tool outside the rod", "inside": "tool inside the pipe"},
         )
         self._axis = a / norm
+        self._n = tuple(self._axis.tolist())
         self._proj = np.eye(3) - np.outer(self._axis, self._axis)
         self._radius = r
         self._side = side
@@ -109,15 +113,26 @@ class Cylinder(RoundSurface):
         return np.array([self._drift(self._unit(e, rho), rho, twist)])
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
-        e, rho = self._radial(placement)
-        u = self._unit(e, rho)
-        G = np.zeros((1, 6))
-        G[0, :3] = self._sign * u
+        # the terms of value / jacobian / drift in scalar arithmetic (one step's cost):
+        # with the unit axis n: e = P d = d - (n.d) n, P v = v - (n.v) n
+        vx, vy, vz = as_vector(twist, 6, "twist").tolist()[:3]
+        dx, dy, dz = (placement.translation - self._point).tolist()
+        nx, ny, nz = self._n
+        nd = nx * dx + ny * dy + nz * dz
+        ex, ey, ez = dx - nd * nx, dy - nd * ny, dz - nd * nz
+        rho = math.sqrt(ex * ex + ey * ey + ez * ez)
+        if rho <= 1e-12 * self._radius:
+            self._unit(np.zeros(3), rho)  # raises the ConstraintError
+        sign = self._sign
+        s = sign / rho
+        uv = (ex * vx + ey * vy + ez * vz) / rho
+        nv = nx * vx + ny * vy + nz * vz
+        px, py, pz = vx - nv * nx, vy - nv * ny, vz - nv * nz  # P v
         return ConstraintTerms(
-            h=np.array([self._sign * (rho - self._radius)]),
-            G=G,
-            h_t=np.zeros(1),
-            drift=np.array([self._drift(u, rho, twist)]),
+            h=np.array([sign * (rho - self._radius)]),
+            G=np.array([[s * ex, s * ey, s * ez, 0.0, 0.0, 0.0]]),
+            h_t=_ZERO1,
+            drift=np.array([sign * (px * px + py * py + pz * pz - uv * uv) / rho]),
         )
 
     def __repr__(self) -> str:

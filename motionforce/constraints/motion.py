@@ -38,10 +38,8 @@ def _unit(value: Any, name: str) -> FloatArray:
     return v / norm
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
 
 
 class RigidMotion(ABC):
@@ -89,6 +87,7 @@ class Oscillation(RigidMotion):
         self, direction: Any, amplitude: float, angular_frequency: float, phase: float = 0.0
     ) -> None:
         self._n = _unit(direction, "Oscillation direction")
+        self._n_tuple = tuple(self._n.tolist())
         self._a = as_scalar(amplitude, "Oscillation amplitude")
         self._w = as_scalar(angular_frequency, "Oscillation angular_frequency")
         self._phase = as_scalar(phase, "Oscillation phase")
@@ -129,11 +128,11 @@ class Oscillation(RigidMotion):
     def state(self, t: float) -> tuple[pin.SE3, FloatArray, FloatArray]:
         angle = self._w * t + self._phase
         s, c = math.sin(angle), math.cos(angle)
-        vel = np.zeros(6)
-        acc = np.zeros(6)
-        vel[:3] = (self._a * self._w * c) * self._n
-        acc[:3] = (-self._a * self._w * self._w * s) * self._n
-        return pin.SE3(np.eye(3), (self._a * s) * self._n), vel, acc
+        n0, n1, n2 = self._n_tuple
+        p, v, a = self._a * s, self._a * self._w * c, -self._a * self._w * self._w * s
+        vel = np.array([v * n0, v * n1, v * n2, 0.0, 0.0, 0.0])
+        acc = np.array([a * n0, a * n1, a * n2, 0.0, 0.0, 0.0])
+        return pin.SE3(_EYE3, np.array([p * n0, p * n1, p * n2])), vel, acc
 
     def __repr__(self) -> str:
         return (
@@ -162,6 +161,7 @@ class Rotation(RigidMotion):
         self._point = as_vector(point, 3, "Rotation point")
         self._rate = as_scalar(rate, "Rotation rate")
         self._omega = self._rate * self._axis
+        self._omega_tuple = tuple(self._omega.tolist())
 
     @property
     def axis(self) -> FloatArray:
@@ -190,12 +190,12 @@ class Rotation(RigidMotion):
 
     def state(self, t: float) -> tuple[pin.SE3, FloatArray, FloatArray]:
         R = pin.exp3(t * self._omega)
-        arm = -(R @ self._point)  # p_s - point
-        vel = np.zeros(6)
-        acc = np.zeros(6)
-        vel[:3] = _cross(self._omega, arm)
-        vel[3:] = self._omega
-        acc[:3] = _cross(self._omega, vel[:3])
+        arm = -R.dot(self._point)  # p_s - point
+        a0, a1, a2 = arm.tolist()
+        o0, o1, o2 = self._omega_tuple
+        v0, v1, v2 = o1 * a2 - o2 * a1, o2 * a0 - o0 * a2, o0 * a1 - o1 * a0  # omega x arm
+        vel = np.array([v0, v1, v2, o0, o1, o2])
+        acc = np.array([o1 * v2 - o2 * v1, o2 * v0 - o0 * v2, o0 * v1 - o1 * v0, 0.0, 0.0, 0.0])
         return pin.SE3(R, self._point + arm), vel, acc
 
     def __repr__(self) -> str:

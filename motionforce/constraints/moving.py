@@ -43,12 +43,6 @@ from .motion import RigidMotion
 __all__ = ["Moving"]
 
 
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
-
-
 class Moving(Constraint):
     """A constraint carried by a rigid motion: ``h(chi, t) = c(M_s(t)^-1 chi, t)`` (eqn 3.1').
 
@@ -121,22 +115,46 @@ class Moving(Constraint):
         acc: FloatArray,
         twist: FloatArray | None,
     ) -> FloatArray:
-        """``[nu_r0; nu_r; nudot_r]`` (18,) in surface axes (the last two zero if no twist)."""
-        vs, ws = vel[:3], vel[3:]
-        d = placement.translation - Ms.translation
-        ws_x_d = _cross(ws, d)
-        cols = np.zeros((3, 6))
-        cols[:, 0] = -vs - ws_x_d
-        cols[:, 1] = -ws
-        if twist is not None:
-            v, w = twist[:3], twist[3:]
-            dv = v - vs
-            cols[:, 2] = dv - ws_x_d
-            cols[:, 3] = w - ws
-            cols[:, 4] = -2.0 * _cross(ws, dv) + _cross(ws, ws_x_d) - acc[:3] - _cross(acc[3:], d)
-            cols[:, 5] = -_cross(ws, w) - acc[3:]
-        result: FloatArray = (Ms.rotation.T @ cols).T.reshape(18)
-        return result
+        """``[nu_r0; nu_r; nudot_r]`` (18,) in surface axes (the last two zero if no twist);
+        the module docstring's formulas, in scalar arithmetic (one step's cost)."""
+        vs0, vs1, vs2, ws0, ws1, ws2 = vel.tolist()
+        as0, as1, as2, al0, al1, al2 = acc.tolist()
+        d0, d1, d2 = (placement.translation - Ms.translation).tolist()
+        x0, x1, x2 = ws1 * d2 - ws2 * d1, ws2 * d0 - ws0 * d2, ws0 * d1 - ws1 * d0  # ws x d
+        cols = [(-vs0 - x0, -vs1 - x1, -vs2 - x2), (-ws0, -ws1, -ws2)]
+        if twist is None:
+            cols += [(0.0, 0.0, 0.0)] * 4
+        else:
+            v0, v1, v2, w0, w1, w2 = twist.tolist()
+            e0, e1, e2 = v0 - vs0, v1 - vs1, v2 - vs2  # v - v_s
+            cols.append((e0 - x0, e1 - x1, e2 - x2))
+            cols.append((w0 - ws0, w1 - ws1, w2 - ws2))
+            cols.append(  # -2 ws x (v - vs) + ws x (ws x d) - a_s - alpha_s x d
+                (
+                    -2.0 * (ws1 * e2 - ws2 * e1) + (ws1 * x2 - ws2 * x1) - as0
+                    - (al1 * d2 - al2 * d1),
+                    -2.0 * (ws2 * e0 - ws0 * e2) + (ws2 * x0 - ws0 * x2) - as1
+                    - (al2 * d0 - al0 * d2),
+                    -2.0 * (ws0 * e1 - ws1 * e0) + (ws0 * x1 - ws1 * x0) - as2
+                    - (al0 * d1 - al1 * d0),
+                )
+            )  # fmt: skip
+            cols.append(  # -ws x w - alpha_s
+                (
+                    -(ws1 * w2 - ws2 * w1) - al0,
+                    -(ws2 * w0 - ws0 * w2) - al1,
+                    -(ws0 * w1 - ws1 * w0) - al2,
+                )
+            )
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = Ms.rotation.tolist()
+        out: list[float] = []
+        for c0, c1, c2 in cols:  # R_s' c
+            out += (
+                r00 * c0 + r10 * c1 + r20 * c2,
+                r01 * c0 + r11 * c1 + r21 * c2,
+                r02 * c0 + r12 * c1 + r22 * c2,
+            )
+        return np.array(out)
 
     def value(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
         return self._c.value(self._motion.placement(t).actInv(placement), t)
@@ -161,11 +179,12 @@ class Moving(Constraint):
         X = Ms.actInv(placement)
         flat = self._relative_velocities(placement, Ms, vel, acc, nu)
         inner = self._c.evaluate(X, t, flat[6:12])
+        G_c = inner.G
         return ConstraintTerms(
             h=inner.h,
-            G=self._rotate_G(inner.G, Ms.rotation),
-            h_t=inner.h_t + inner.G @ flat[0:6],
-            drift=inner.drift + inner.G @ flat[12:18],
+            G=self._rotate_G(G_c, Ms.rotation),
+            h_t=inner.h_t + G_c.dot(flat[0:6]),
+            drift=inner.drift + G_c.dot(flat[12:18]),
         )
 
     def __repr__(self) -> str:

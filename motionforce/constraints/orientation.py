@@ -24,6 +24,11 @@ from .stack import Stack
 __all__ = ["AxisAlignment", "FixedOrientation", "FlatFaceOnPlane"]
 
 
+_ZERO2, _ZERO3 = np.zeros(2), np.zeros(3)
+for _z in (_ZERO2, _ZERO3):
+    _z.setflags(write=False)
+
+
 def _unit(value: Any, name: str, example: str) -> FloatArray:
     v = as_vector(value, 3, name)
     norm = float(np.sqrt(v @ v))
@@ -85,6 +90,7 @@ class AxisAlignment(Constraint):
             ]
         )
         self._T = np.vstack([t1, t2])
+        self._rows = [tuple(row) for row in self._T.tolist()]
 
     @property
     def tool_axis(self) -> FloatArray:
@@ -139,10 +145,17 @@ class AxisAlignment(Constraint):
         return self._drift(placement.rotation @ self._a, twist)
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
-        b = placement.rotation @ self._a
-        return ConstraintTerms(
-            h=self._T @ b, G=self._G(b), h_t=np.zeros(2), drift=self._drift(b, twist)
-        )
+        # the terms of value / jacobian / drift in scalar arithmetic (one step's cost)
+        wx, wy, wz = as_vector(twist, 6, "twist").tolist()[3:]
+        bx, by, bz = placement.rotation.dot(self._a).tolist()
+        wb, ww = wx * bx + wy * by + wz * bz, wx * wx + wy * wy + wz * wz
+        h, G, c = [], [], []
+        for tx, ty, tz in self._rows:
+            tb = tx * bx + ty * by + tz * bz
+            h.append(tb)
+            G.append([0.0, 0.0, 0.0, by * tz - bz * ty, bz * tx - bx * tz, bx * ty - by * tx])
+            c.append((tx * wx + ty * wy + tz * wz) * wb - ww * tb)
+        return ConstraintTerms(h=np.array(h), G=np.array(G), h_t=_ZERO2, drift=np.array(c))
 
     def __repr__(self) -> str:
         return f"AxisAlignment(tool_axis={self._a.tolist()}, direction={self._d.tolist()})"
@@ -244,11 +257,35 @@ class FixedOrientation(Constraint):
         return self._drift(g, self._G_rot(g), twist)
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
-        g = self._gibbs(placement)
-        G_rot = self._G_rot(g)
-        G = np.zeros((3, 6))
-        G[:, 3:] = G_rot
-        return ConstraintTerms(h=2.0 * g, G=G, h_t=np.zeros(3), drift=self._drift(g, G_rot, twist))
+        # the terms of value / jacobian / drift in scalar arithmetic (one step's cost)
+        wx, wy, wz = as_vector(twist, 6, "twist").tolist()[3:]
+        (f00, f01, f02), (f10, f11, f12), (f20, f21, f22) = placement.rotation.dot(
+            self._Rt.T
+        ).tolist()
+        denom = 1.0 + f00 + f11 + f22
+        if denom < 1e-12:
+            self._gibbs(placement)  # raises the ConstraintError
+        g0, g1, g2 = (f21 - f12) / denom, (f02 - f20) / denom, (f10 - f01) / denom
+        # G_rot = I + g g' - [g]x, row by row
+        r0 = (1.0 + g0 * g0, g0 * g1 + g2, g0 * g2 - g1)
+        r1 = (g1 * g0 - g2, 1.0 + g1 * g1, g1 * g2 + g0)
+        r2 = (g2 * g0 + g1, g2 * g1 - g0, 1.0 + g2 * g2)
+        h0 = r0[0] * wx + r0[1] * wy + r0[2] * wz  # hdot = G_rot omega
+        h1 = r1[0] * wx + r1[1] * wy + r1[2] * wz
+        h2 = r2[0] * wx + r2[1] * wy + r2[2] * wz
+        gw, hw = g0 * wx + g1 * wy + g2 * wz, h0 * wx + h1 * wy + h2 * wz
+        return ConstraintTerms(
+            h=np.array([2.0 * g0, 2.0 * g1, 2.0 * g2]),
+            G=np.array([[0.0, 0.0, 0.0, *r0], [0.0, 0.0, 0.0, *r1], [0.0, 0.0, 0.0, *r2]]),
+            h_t=_ZERO3,
+            drift=np.array(
+                [
+                    0.5 * (wy * h2 - wz * h1 + h0 * gw + g0 * hw),
+                    0.5 * (wz * h0 - wx * h2 + h1 * gw + g1 * hw),
+                    0.5 * (wx * h1 - wy * h0 + h2 * gw + g2 * hw),
+                ]
+            ),
+        )
 
     def __repr__(self) -> str:
         return f"FixedOrientation(rotation={self._Rt.tolist()})"

@@ -69,7 +69,7 @@ class Plane(Constraint):
         return 1
 
     def value(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
-        return np.array([self._normal @ placement.translation - self._offset])
+        return np.array([float(self._normal.dot(placement.translation)) - self._offset])
 
     def jacobian(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
         return self._G.copy()

@@ -81,7 +81,7 @@ class Stack(Constraint):
         terms = [c.evaluate(placement, t, twist) for c in self._parts]
         return ConstraintTerms(
             h=np.concatenate([k.h for k in terms]),
-            G=np.vstack([k.G for k in terms]),
+            G=np.concatenate([k.G for k in terms]),
             h_t=np.concatenate([k.h_t for k in terms]),
             drift=np.concatenate([k.drift for k in terms]),
         )
