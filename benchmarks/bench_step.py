@@ -20,8 +20,11 @@ built-in constraint kind (Plane, Sphere, Cylinder, Circle on the planar arm,
 AxisAlignment, FixedOrientation, FlatFaceOnPlane, Stack, Moving with each motion) on the
 UR5 and the Panda, with a :class:`~motionforce.references.ConstraintForce` and with a
 :class:`~motionforce.references.WrenchFunction`, each next to the floor timed just before
-it. The tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over
-``--calls`` calls (default 100k), compiled and Python.
+it. The bound table times :class:`InlineSphereLaw`, the Panda-on-a-sphere law written
+out as the fewest numpy calls (checked against ``compute()`` to round-off in the same run,
+column "agree"), next to the package's Python law: what any numpy Python law can reach. The
+tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over ``--calls`` calls
+(default 100k), compiled and Python.
 
 The machine is shared: every figure is the best of ``--repeat`` batches of ``--number``
 calls (the floor too, their batches interleaved) in the thread's CPU time, and the tail
@@ -64,6 +67,7 @@ from motionforce.constraints import (
 from motionforce.paths import circle_on_plane
 
 PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 @dataclass
@@ -190,6 +194,7 @@ def _kind_case(
     force: str,
     compiled: bool,
     friction: str | None = "measured",
+    partition: list[int] | None = None,
 ) -> Case:
     q0, v0 = mf.ConstraintManifold(robot, c).project(_start(robot), 0.0, np.full(robot.nv, 0.1))
     f = [10.0 if u else 0.0 for u in c.unilateral]
@@ -203,10 +208,174 @@ def _kind_case(
     ctrl = mf.MotionForceController(
         robot, c, mf.FixedJoint(q0, robot.nv), ref,
         mf.Gains.from_poles([-10, -10, -10], kf=0.5), compiled=compiled, friction=friction,
+        partition=partition,
     )  # fmt: skip
     w = np.zeros(k)
     w[2 if k == 6 else 1] = -10.0
     return Case(name, robot, ctrl, q0, v0, w)
+
+
+class InlineSphereLaw:
+    """The torque of ``compute()`` for :func:`_kind_case`'s Panda on a sphere, written out as
+    the fewest numpy calls this author found: the bound of a numpy Python law.
+
+    The case: ``Sphere`` (outside), ``ConstraintForce`` without a ramp, a scalar ``K_F``,
+    ``K_FI = 0``, the dependent joint fixed by hand (``partition=``), and the default
+    ``MeasuredFriction()`` (``"contact"``, contact point at the frame origin, 10 Hz) or
+    ``friction=None``. It keeps what the torque needs and the package's run-time checks
+    that are one test each (input finiteness, singular partition, a finite torque), and
+    leaves out everything else the package does per step: the read-only copies of the state,
+    per-object validation, the lazily built records (``last_output``) and the partition's
+    re-choice. :func:`check_inline_law` holds it to ``compute()``; the "Python-law bound"
+    table times it next to the floor and the package.
+    """
+
+    def __init__(self, case: Case, sphere: Sphere, force: float, friction: bool) -> None:
+        ctrl, robot = case.controller, case.robot
+        self.model, self.fid = robot.model, robot.ee_frame_id
+        self.data = self.model.createData()
+        self.oMf = self.data.oMf[self.fid]
+        self.zero = np.zeros(robot.nv)
+        self.center, self.radius = sphere.center, sphere.radius
+        self.force = force
+        self.qD = np.array(ctrl.motion.sample(0.0).q)
+        self.vD, self.aD = np.zeros(robot.nv), np.zeros(robot.nv)
+        dep = ctrl.manifold.partition.dependent
+        self.dep = int(dep[0])
+        mask = np.ones(robot.nv)
+        mask[self.dep] = 0.0
+        gains = ctrl.gains
+        self.K = np.hstack(
+            [np.diag(mask * g) for g in (1.0, gains.kp[0], gains.kd[0], gains.ki[0])]
+        )
+        self.mask, self.kf = mask, float(gains.kf[0])
+        self.rate = 2.0 * math.pi * 10.0 if friction else None  # MeasuredFriction's 10 Hz
+        self.reset()
+
+    def reset(self) -> None:
+        nv = self.model.nv
+        self.Z, self.W = np.zeros(nv), np.zeros(6)
+        self.last: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.y: float | None = None
+        self.t_y = 0.0
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+        model, data, fid = self.model, self.data, self.fid
+        if not (
+            type(q) is np.ndarray and q.shape == (7,) and v.shape == (7,) and w.shape == (6,)
+            and math.isfinite(sum(q.tolist()) + sum(v.tolist()) + sum(w.tolist()))
+        ):  # fmt: skip
+            raise ValueError("bad input")
+        Z, W = self.Z, self.W
+        if self.last is not None:
+            t0, rate, ferr = self.last
+            Z = Z + (t - t0) * rate
+            W = W + (t - t0) * ferr
+        D = pin.crba(model, data, q)
+        H = pin.nonLinearEffects(model, data, q, v)
+        pin.forwardKinematics(model, data, q, v, self.zero)
+        pin.computeJointJacobians(model, data)
+        pin.updateFramePlacement(model, data, fid)
+        J6 = pin.getFrameJacobian(model, data, fid, _LWA)
+        drift6 = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        vx, vy, vz = J6[:3].dot(v).tolist()  # the linear twist
+        err = pin.difference(model, q, self.qD)
+        err_dot = self.vD - v
+        # the sphere's terms: G = [u', 0], drift (|pdot|^2 - (u.pdot)^2) / |d|
+        dx, dy, dz = (self.oMf.translation - self.center).tolist()
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        u = np.array([dx / dist, dy / dist, dz / dist])
+        uv = (dx * vx + dy * vy + dz * vz) / dist
+        gamma = float(u.dot(drift6[:3])) + (vx * vx + vy * vy + vz * vz - uv * uv) / dist
+        a0 = u.dot(J6[:3])  # A = G J6
+        a = float(a0[self.dep])
+        if not math.sqrt(float(np.vdot(J6, J6))) / abs(a) <= 1e10:  # |G| |J6| |A2^-1|
+            raise ValueError("singular partition")
+        U = self.K.dot(np.concatenate((self.aD, err, err_dot, Z)))
+        E = self.mask * err
+        U[self.dep] = -(float(a0.dot(U)) + gamma) / a
+        E[self.dep] = -float(a0.dot(E)) / a
+        g = np.concatenate((u, self.zero[:3]))  # G_w, |g| = 1: Pi_f x = g (g.x)
+        w_des = -self.force * g
+        sw = float(g.dot(w))
+        ferr = w_des + (-sw) * g
+        y = (1.0 + self.kf) * w_des - (self.kf * sw) * g
+        tau = D.dot(U)
+        tau += H
+        if self.rate is not None:  # MeasuredFriction: omega_f = Pi_m [f_m; 0], lambda, y_k
+            pin.cholesky.decompose(model, data)
+            b = pin.cholesky.solve(model, data, a0)
+            x = w - sw * g
+            x[3:] = 0.0
+            Sw = x - float(g.dot(x)) * g
+            y += Sw
+            lam = float(J6.dot(b).dot(Sw)) / float(a0.dot(b))
+            alpha = 1.0
+            if self.y is not None:
+                alpha = 1.0 - math.exp(-self.rate * max(t - self.t_y, 0.0))
+                tau += ((1.0 - alpha) * (self.y - lam)) * a0
+            self.y = lam if self.y is None else self.y + alpha * (lam - self.y)
+            self.t_y = t
+        tau += J6.T.dot(y)
+        if not math.isfinite(sum(tau.tolist())):
+            raise ValueError("non-finite torque")
+        self.Z, self.W, self.last = Z, W, (t, E, ferr)
+        return tau
+
+
+def inline_pair(panda: mf.Robot, friction: bool) -> tuple[Case, InlineSphereLaw]:
+    """The Panda on a sphere with ``compiled=False`` and its :class:`InlineSphereLaw`."""
+    sphere = dict(_kinds(panda))["Sphere"]
+    assert isinstance(sphere, Sphere)
+    first = _kind_case("Sphere", panda, sphere, "ConstraintForce", False)
+    first.controller.compute(0.0, first.q, first.v, first.wrench)
+    man = first.controller.manifold
+    assert man is not None and man.partition is not None
+    dep = man.partition.dependent  # the partition QR chose at the start, fixed
+    case = _kind_case(
+        "Sphere", panda, sphere, "ConstraintForce", False,
+        "measured" if friction else None, partition=[int(i) for i in dep],
+    )  # fmt: skip
+    return case, InlineSphereLaw(case, sphere, 10.0, friction)
+
+
+def check_inline_law(case: Case, law: InlineSphereLaw, steps: int, seed: int = 0) -> float:
+    """The largest ``|tau_inline - tau| / |tau|`` over ``steps`` calls at 1 ms, on seeded
+    states near the case's start (both start from a reset)."""
+    rng = np.random.default_rng(seed)
+    case.controller.reset()
+    law.reset()
+    worst = 0.0
+    for i in range(steps):
+        t = 1e-3 * (i + 1)
+        q = case.q + rng.normal(scale=0.02, size=case.q.size)
+        v = case.v + rng.normal(scale=0.2, size=case.v.size)
+        w = case.wrench + rng.normal(scale=1.0, size=case.wrench.size)
+        tau = case.controller.compute(t, q, v, w)
+        worst = max(worst, float(np.linalg.norm(law(t, q, v, w) - tau) / np.linalg.norm(tau)))
+    return worst
+
+
+def _bound_table(panda: mf.Robot, repeat: int, number: int) -> None:
+    print(f"\n{'Python-law bound, Panda sphere':<34}{'floor [us]':>11}{'inline':>9}{'ratio':>7}"
+          f"{'package':>9}{'ratio':>7}{'agree':>10}")  # fmt: skip
+    for friction in (True, False):
+        case, law = inline_pair(panda, friction)
+        agree = check_inline_law(case, law, 200)
+        law.reset()
+        case.controller.reset()
+        clock = [0.0]
+
+        def inline(law: InlineSphereLaw = law, c: Case = case, clock: list[float] = clock) -> None:
+            clock[0] += 1e-3
+            law(clock[0], c.q, c.v, c.wrench)
+
+        floor, cost, pkg = _interleaved(
+            [_floor(case.robot, case.q, case.v), inline, _stepper(case)], repeat, number
+        )
+        label = "MeasuredFriction()" if friction else "friction=None"
+        print(f"{label:<34}{floor:>11.2f}{cost:>9.1f}{cost / floor:>7.1f}{pkg:>9.1f}"
+              f"{pkg / floor:>7.1f}{agree:>10.1e}")  # fmt: skip
 
 
 def _law_table(cases: list[tuple[str, Case, Case]], repeat: int, number: int) -> None:
@@ -319,6 +488,7 @@ def main(argv: list[str] | None = None) -> int:
                                               Circle(radius=1.0), force, c, friction)
                                    for c in (True, False))))  # fmt: skip
     _law_table(law_cases, args.repeat, args.number)
+    _bound_table(panda, args.repeat, args.number)
     sphere = dict(_kinds(panda))["Sphere"]
     tails = [
         ("Panda on plane, compiled", _plane_case("Panda on plane", panda)),

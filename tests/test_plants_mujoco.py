@@ -7,15 +7,14 @@ the acceleration phase of the circle.
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import sys
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from _bench import load_benchmark
 
 from motionforce import SimulationLog
 from motionforce.constraints import Plane
@@ -26,18 +25,9 @@ mujoco = pytest.importorskip("mujoco")
 from motionforce.plants import ContactSettings  # noqa: E402
 from motionforce.plants.mujoco import MujocoLog, MujocoPlant, run_on_mujoco  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 def _bench() -> Any:
-    spec = importlib.util.spec_from_file_location(
-        "bench_mujoco", ROOT / "benchmarks" / "bench_mujoco.py"
-    )
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["bench_mujoco"] = module  # dataclasses look their module up
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("bench_mujoco")
 
 
 BENCH = _bench()

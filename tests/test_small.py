@@ -16,24 +16,28 @@ def _well_conditioned(rng: np.random.Generator, n: int) -> np.ndarray:
     return (U * 10.0 ** rng.uniform(-1.0, 1.0, n)) @ V.T
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 4, 6])
-def test_inverse_matches_lapack(n: int) -> None:
-    rng = np.random.default_rng(20261224 + n)
+def _inverses(n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """500 seeded ``(M, inv_small(M))`` pairs of well-conditioned n x n matrices."""
+    rng = np.random.default_rng(seed)
+    pairs = []
     for _ in range(500):
         M = _well_conditioned(rng, n)
         inv = inv_small(M)
         assert inv is not None
+        pairs.append((M, inv))
+    return pairs
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 6])
+def test_inverse_matches_lapack(n: int) -> None:
+    for M, inv in _inverses(n, 20261224 + n):
         # cond <= 100: both inverses are within ~100 eps of the true one, relative
         np.testing.assert_allclose(inv, np.linalg.inv(M), rtol=0, atol=1e-12 * np.abs(inv).max())
 
 
 @pytest.mark.parametrize("n", [1, 2, 3])
 def test_inverse_is_a_right_inverse(n: int) -> None:
-    rng = np.random.default_rng(7 + n)
-    for _ in range(500):
-        M = _well_conditioned(rng, n)
-        inv = inv_small(M)
-        assert inv is not None
+    for M, inv in _inverses(n, 7 + n):
         np.testing.assert_allclose(M @ inv, np.eye(n), rtol=0, atol=1e-12)
 
 
