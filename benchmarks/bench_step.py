@@ -28,8 +28,9 @@ tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over ``--calls`
 
 The machine is shared: every figure is the best of ``--repeat`` batches of ``--number``
 calls (the floor too, their batches interleaved) in the thread's CPU time, and the tail
-table is the wall-clock distribution of single calls, which a busy machine stretches (read
-p99 / p50 with that in mind).
+table is the wall-clock distribution of single calls, which a busy machine stretches: its
+last column is the floor's own p99 / p50, timed call by call in the same loop, the
+machine's share of the tail.
 
 Run: ``python benchmarks/bench_step.py [--repeat N] [--number N] [--calls N] [--quick]``.
 """
@@ -402,8 +403,9 @@ def _stepper(c: Case) -> Callable[[], None]:
     return step
 
 
-def _tail(c: Case, calls: int) -> tuple[float, float, float, float]:
-    """p50, p99, p99.9 of single compute() calls (us) and the floor's p50."""
+def _tail(c: Case, calls: int) -> tuple[float, float, float, float, float]:
+    """p50, p99, p99.9 of single compute() calls (us), the floor's p50 (us) and its p99 /
+    p50 (the machine's own tail: the floor is the same Pinocchio calls every time)."""
     step = _stepper(c)
     floor = _floor(c.robot, c.q, c.v)
     clock = time.perf_counter_ns
@@ -419,7 +421,8 @@ def _tail(c: Case, calls: int) -> tuple[float, float, float, float]:
         t2 = clock()
         cost[i], base[i] = t1 - t0, t2 - t1
     p50, p99, p999 = np.percentile(cost, [50.0, 99.0, 99.9]) * 1e-3
-    return float(p50), float(p99), float(p999), float(np.median(base)) * 1e-3
+    f50, f99 = np.percentile(base, [50.0, 99.0]) * 1e-3
+    return float(p50), float(p99), float(p999), float(f50), float(f99 / f50)
 
 
 def _floor(robot: mf.Robot, q: np.ndarray, v: np.ndarray) -> Callable[[], None]:
@@ -497,11 +500,11 @@ def main(argv: list[str] | None = None) -> int:
         ("Panda on plane, Python", _plane_case("Panda on plane", panda, compiled=False)),
     ]
     print(f"\n{'single compute() calls':<30}{'calls':>8}{'p50 [us]':>10}{'p99':>9}{'p99.9':>9}"
-          f"{'p99/p50':>9}{'floor p50':>11}")  # fmt: skip
+          f"{'p99/p50':>9}{'floor p50':>11}{'floor p99/p50':>15}")  # fmt: skip
     for label, tail_case in tails:
-        p50, p99, p999, fl = _tail(tail_case, args.calls)
+        p50, p99, p999, fl, fl_tail = _tail(tail_case, args.calls)
         print(f"{label:<30}{args.calls:>8}{p50:>10.1f}{p99:>9.1f}{p999:>9.1f}{p99 / p50:>9.2f}"
-              f"{fl:>11.2f}")  # fmt: skip
+              f"{fl:>11.2f}{fl_tail:>15.2f}")  # fmt: skip
     if args.quick:
         return 0
     print()
