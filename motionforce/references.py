@@ -239,7 +239,7 @@ class ConstraintForce(ForceReference):
             raise err(f"ramp_time must be >= 0 s, got {ramp_time!r}; 0 means no ramp.")
         f.flags.writeable = False
         self._f = f
-        self._f0 = float(f[0])
+        self._first_magnitude = float(f[0])
         self._ramp = ramp
 
     @property
@@ -270,7 +270,7 @@ class ConstraintForce(ForceReference):
         scale = self.scale(t)
         if m == 1:
             g = G_w[0]
-            out: FloatArray = g * (-(self._f0 * scale) / math.sqrt(float(g.dot(g))))
+            out: FloatArray = g * (-(self._first_magnitude * scale) / math.sqrt(float(g.dot(g))))
             return out
         norms = np.sqrt(np.einsum("ij,ij->i", G_w, G_w))
         G_hat = G_w / norms[:, None]

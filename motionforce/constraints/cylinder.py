@@ -63,7 +63,7 @@ class Cylinder(RoundSurface):
             {"outside": "tool outside the rod", "inside": "tool inside the pipe"},
         )
         self._axis = a / norm
-        self._n = tuple(self._axis.tolist())
+        self._axis_tuple = tuple(self._axis.tolist())
         self._proj = np.eye(3) - np.outer(self._axis, self._axis)
         self._radius = r
         self._side = side
@@ -117,7 +117,7 @@ class Cylinder(RoundSurface):
         # with the unit axis n: e = P d = d - (n.d) n, P v = v - (n.v) n
         vx, vy, vz = as_vector(twist, 6, "twist").tolist()[:3]
         dx, dy, dz = (placement.translation - self._point).tolist()
-        nx, ny, nz = self._n
+        nx, ny, nz = self._axis_tuple
         nd = nx * dx + ny * dy + nz * dz
         ex, ey, ez = dx - nd * nx, dy - nd * ny, dz - nd * nz
         rho = math.sqrt(ex * ex + ey * ey + ez * ez)
