@@ -7,6 +7,7 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 from __future__ import annotations
 
 import math
+from typing import NoReturn
 
 import numpy as np
 import numpy.typing as npt
@@ -85,12 +86,15 @@ class Cylinder(RoundSurface):
 
     def _unit(self, e: FloatArray, rho: float) -> FloatArray:
         if rho <= 1e-12 * self._radius:
-            raise ConstraintError(
-                f"Cylinder gradient is undefined on the axis (through {self._point.tolist()} "
-                f"along {self._axis.tolist()}): the end-effector origin is {rho:.3g} m from "
-                f"it. Start the end-effector on the surface ({self._radius} m from the axis)."
-            )
+            self._raise_on_axis(rho)
         return e / rho
+
+    def _raise_on_axis(self, rho: float) -> NoReturn:
+        raise ConstraintError(
+            f"Cylinder gradient is undefined on the axis (through {self._point.tolist()} "
+            f"along {self._axis.tolist()}): the end-effector origin is {rho:.3g} m from "
+            f"it. Start the end-effector on the surface ({self._radius} m from the axis)."
+        )
 
     def _drift(self, u: FloatArray, rho: float, twist: FloatArray) -> float:
         v = as_vector(twist, 6, "twist")[:3]
@@ -122,7 +126,7 @@ class Cylinder(RoundSurface):
         ex, ey, ez = dx - nd * nx, dy - nd * ny, dz - nd * nz
         rho = math.sqrt(ex * ex + ey * ey + ez * ez)
         if rho <= 1e-12 * self._radius:
-            self._unit(np.zeros(3), rho)  # raises the ConstraintError
+            self._raise_on_axis(rho)
         sign = self._sign
         s = sign / rho
         uv = (ex * vx + ey * vy + ez * vz) / rho

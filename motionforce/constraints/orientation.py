@@ -9,7 +9,7 @@ derivative conventions (``G``, ``h_t``, drift) are those of
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import numpy.typing as npt
@@ -217,12 +217,16 @@ class FixedOrientation(Constraint):
         F = placement.rotation @ self._Rt.T
         denom = 1.0 + F[0, 0] + F[1, 1] + F[2, 2]  # = 4 cos^2(theta / 2)
         if denom < 1e-12:  # theta within 1e-6 rad of a half turn
-            raise ConstraintError(
-                "FixedOrientation is undefined when the end-effector is rotated by half a "
-                f"turn from the target (1 + tr(R Rt') = {denom:.3g}); start within 180 degrees "
-                "of the target rotation, preferably within 90."
-            )
+            self._raise_half_turn(denom)
         return np.array([F[2, 1] - F[1, 2], F[0, 2] - F[2, 0], F[1, 0] - F[0, 1]]) / denom
+
+    @staticmethod
+    def _raise_half_turn(denom: float) -> NoReturn:
+        raise ConstraintError(
+            "FixedOrientation is undefined when the end-effector is rotated by half a "
+            f"turn from the target (1 + tr(R Rt') = {denom:.3g}); start within 180 degrees "
+            "of the target rotation, preferably within 90."
+        )
 
     @staticmethod
     def _G_rot(g: FloatArray) -> FloatArray:
@@ -264,7 +268,7 @@ class FixedOrientation(Constraint):
         ).tolist()
         denom = 1.0 + f00 + f11 + f22
         if denom < 1e-12:
-            self._gibbs(placement)  # raises the ConstraintError
+            self._raise_half_turn(denom)
         g0, g1, g2 = (f21 - f12) / denom, (f02 - f20) / denom, (f10 - f01) / denom
         # G_rot = I + g g' - [g]x, row by row
         r0 = (1.0 + g0 * g0, g0 * g1 + g2, g0 * g2 - g1)

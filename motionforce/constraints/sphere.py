@@ -7,6 +7,7 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 from __future__ import annotations
 
 import math
+from typing import NoReturn
 
 import numpy as np
 import numpy.typing as npt
@@ -68,12 +69,15 @@ class Sphere(RoundSurface):
 
     def _unit(self, d: FloatArray, dist: float) -> FloatArray:
         if dist <= 1e-12 * self._radius:
-            raise ConstraintError(
-                f"Sphere gradient is undefined at the centre {self._center.tolist()}: the "
-                f"end-effector origin is {dist:.3g} m from it. Start the end-effector on the "
-                f"surface (distance {self._radius} m from the centre)."
-            )
+            self._raise_at_centre(dist)
         return d / dist
+
+    def _raise_at_centre(self, dist: float) -> NoReturn:
+        raise ConstraintError(
+            f"Sphere gradient is undefined at the centre {self._center.tolist()}: the "
+            f"end-effector origin is {dist:.3g} m from it. Start the end-effector on the "
+            f"surface (distance {self._radius} m from the centre)."
+        )
 
     def value(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
         _, dist = self._offset(placement)
@@ -98,7 +102,7 @@ class Sphere(RoundSurface):
         dx, dy, dz = (placement.translation - self._center).tolist()
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         if dist <= 1e-12 * self._radius:
-            self._unit(np.zeros(3), dist)  # raises the ConstraintError
+            self._raise_at_centre(dist)
         sign = self._sign
         uv = (dx * vx + dy * vy + dz * vz) / dist
         s = sign / dist
