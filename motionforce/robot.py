@@ -15,7 +15,7 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -629,15 +629,15 @@ class RobotState:
         # Pinocchio's bindings return fresh arrays (crba's D full and symmetric): they are
         # kept as they are, read-only, so a term read after the next update is still this
         # state's (no copy into shared buffers)
-        D: FloatArray = cast(FloatArray, pin.crba(model, data, qa))
-        H: FloatArray = cast(FloatArray, pin.nonLinearEffects(model, data, qa, va))
+        D: FloatArray = pin.crba(model, data, qa)
+        H: FloatArray = pin.nonLinearEffects(model, data, qa, va)
         pin.forwardKinematics(model, data, qa, va, self._zero_a)
         pin.computeJointJacobians(model, data)
         pin.updateFramePlacement(model, data, fid)
-        J6: FloatArray = cast(FloatArray, pin.getFrameJacobian(model, data, fid, _LWA))
+        J6: FloatArray = pin.getFrameJacobian(model, data, fid, _LWA)
         if self._nv1:  # for nv = 1 the binding returns the 6 x 1 Jacobian as a (6,) vector
             J6 = J6.reshape(6, 1)
-        drift6 = cast(FloatArray, pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector)
+        drift6: FloatArray = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
         twist6: FloatArray = J6.dot(va)
         for arr in (qa, va, D, H, J6, drift6, twist6):
             arr.setflags(write=False)
