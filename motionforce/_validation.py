@@ -46,6 +46,14 @@ def all_finite(arr: FloatArray) -> bool:
     return bool(np.isfinite(arr).all())
 
 
+def both_finite(a: FloatArray, b: FloatArray) -> bool:
+    """``all_finite(a) and all_finite(b)`` for two float vectors, with one sum of both in
+    the common case (the same overflow rule: a sum past 1e308 gets the entry-wise scan)."""
+    if math.isfinite(sum(a.tolist()) + sum(b.tolist())):
+        return True
+    return all_finite(a) and all_finite(b)
+
+
 def _short(value: Any) -> str:
     text = repr(value)
     return text if len(text) <= 120 else text[:117] + "..."

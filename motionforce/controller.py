@@ -58,7 +58,7 @@ from ._controller_checks import (
     warn_projection,
 )
 from ._python_law import LawStep, PythonLaw
-from ._validation import FloatArray, all_finite, as_real, as_vector
+from ._validation import FloatArray, all_finite, as_real, as_vector, both_finite
 from .constraints.base import Constraint
 from .control_output import ControlOutput
 from .errors import (
@@ -654,9 +654,7 @@ class MotionForceController(CompiledSteps):
                 W = W + dt * ferr_prev
                 if self._clamp_w:
                     W = np.clip(W, -self._w_lim, self._w_lim)
-            if not math.isfinite(sum(Z.tolist()) + sum(W.tolist())) and not (
-                all_finite(Z) and all_finite(W)  # (only a sum past 1e308 gets here finite)
-            ):
+            if not both_finite(Z, W):
                 raise InvalidReferenceError(
                     f"the integral state overflows at t = {t} (dt = {dt} s after t = {t_prev}): "
                     "the time step is too large for the error; pass the real sample times."
@@ -699,8 +697,7 @@ class MotionForceController(CompiledSteps):
         if self._estimator is not None and ms is not None:
             update_estimator(self._estimator, self._state, ms, self._surface_rows, self._lin, w)
         if self._measured is not None and step is not None and step.fs is not None:
-            ms_step = step.ms
-            self._measured.commit(t, step.fs, w, lambda: ms_step.Pi_f)
+            self._measured.commit(t, step.fs, w, step.ms)
         return tau
 
     def _sample(self, t: float) -> Any:

@@ -36,7 +36,7 @@ surface (:mod:`motionforce.conventions`).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -536,17 +536,15 @@ class MeasuredCompensation:
         out: FloatArray = gain - (1.0 - fs.alpha) * (A.T @ L)
         return out
 
-    def commit(
-        self, t: float, fs: FrictionStep, wrench: FloatArray, Pi_f: Callable[[], FloatArray]
-    ) -> None:
+    def commit(self, t: float, fs: FrictionStep, wrench: FloatArray, ms: ManifoldState) -> None:
         """Advance ``y`` after a successful step: with the step's ``lambda`` (``fs.lam``),
-        else with that of the measured wrench ``wrench`` (``Pi_f()`` returns the step's
-        projector, read only then)."""
+        else with that of the measured wrench ``wrench`` (``ms``: the step's manifold
+        terms, whose ``Pi_f`` is read only then)."""
         if fs.AbT is None:
             return
         lam = fs.lam
         if lam is None:
-            P = Pi_f()
+            P = ms.Pi_f
             lam = fs.constraint_force(self.motion_wrench(wrench, P.dot(wrench), P.dot, fs.Rr))
         y = self._y
         if y is None:

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import numpy.typing as npt
@@ -452,7 +452,7 @@ class ConstraintManifold:
 
     def _raise_singular(
         self, singular: float, part: Partition, state: RobotState, t: float
-    ) -> None:
+    ) -> NoReturn:
         raise SingularPartitionError(
             f"A2 = dh/dq2 is singular at t = {t}, q = {np.round(state.q, 6).tolist()} "
             f"(|G| |J_E| |A2^-1| = {singular:.3g} > singular_threshold "

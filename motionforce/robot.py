@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from ._validation import FloatArray, as_vector
+from ._validation import FloatArray, as_vector, both_finite
 from .conventions import AXES
 from .errors import (
     FloatingBaseError,
@@ -620,7 +620,7 @@ class RobotState:
             and v.dtype is _F64
             and q.shape == self._shape_q
             and v.shape == self._shape_v
-            and math.isfinite(sum(q.tolist()) + sum(v.tolist()))
+            and both_finite(q, v)
         ):
             qa, va = q.copy(), v.copy()
         else:  # anything else (or a sum that overflows): the full checks and their messages
