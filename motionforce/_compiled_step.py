@@ -95,6 +95,13 @@ class CompiledKernel:
             "finite differences" if fd_spec is not None
             else "callback" if python_constraint else "compiled"
         )  # fmt: skip
+        #: the kernel's step, ``(t, q, v, w, q_D, qd_D, qdd_D, mode) -> code`` (mode 0:
+        #: compute, 1: evaluate; code < 0: it declined, 1: it chose another partition)
+        self.run = kernel.step
+        #: the step's torque (nv,): a view on the buffer, valid until the next step
+        self.tau = self.views["tau"]
+        #: 1.0 when the last step's desired wrench had a motion-subspace part (:meth:`leak`)
+        self.leaked = self.views["leak"]
         self.owns_state = False  # True while the state section is the controller's state
         self.partition: Partition | None = None  # the partition the kernel last used
         self._dep_raw: list[float] = []  # its dependent joints as the buffer holds them
@@ -231,15 +238,10 @@ class CompiledKernel:
             and wrench.shape == (k,)
         )
 
-    def step(self, t: float, q: Any, v: Any, w: Any, ref: Any, mode: int) -> int:
-        """The kernel's step (mode 0: compute, 1: evaluate); < 0: it declined."""
-        code: int = self._kernel.step(t, q, v, w, ref.q, ref.v, ref.a, mode)
-        return code
-
     def leak(self) -> bool:
         """The desired wrench of the last step had a motion-subspace part (the kernel's
         copy of :func:`~motionforce._controller_checks.warn_projection`'s test)."""
-        return bool(self.views["leak"][0])
+        return bool(self.leaked[0])
 
     def record(self, t: float, velocity_scale: float = 1.0) -> ControlOutput:
         """The :class:`ControlOutput` of the last step, from a copy of the buffer."""
@@ -285,6 +287,7 @@ class CompiledSteps:
     _warned_projection: bool
     _trusted_motion: bool
     _motion: Any
+    _held: Any
 
     if TYPE_CHECKING:  # the controller's, used here
 
@@ -327,31 +330,41 @@ class CompiledSteps:
 
     def _compute_compiled(self, t: Any, q: Any, v: Any, wrench: Any) -> FloatArray | None:
         """The compiled kernel's step (all state updates included); None when it declines:
-        :meth:`compute` then runs the Python law, which reports errors."""
-        filt = self._filter
+        :meth:`compute` then runs the Python law, which reports errors.
+
+        The common step (the kernel owns the state, the partition is the one it last used,
+        no wrench filter, no projected wrench to warn of) makes no Python call besides the
+        reference's sample and the kernel's step."""
         if not (type(t) is float and math.isfinite(t)):
             return None  # (the kernel checks q, v and the wrench itself)
+        filt = self._filter
         if filt is not None and not CompiledKernel.accepts(
             t, q, v, wrench, self._nq, self._nv, self._k
         ):
             return None
-        ref = self._motion.sample(t) if self._trusted_motion else self._sample(t)
-        fast = self._prepare_kernel()
+        ref = self._held
+        if ref is None:
+            ref = self._motion.sample(t) if self._trusted_motion else self._sample(t)
+        fast: CompiledKernel = self._fast  # type: ignore[assignment]
+        if not fast.owns_state or self._manifold.partition is not fast.partition:
+            self._prepare_kernel()
         if filt is not None:
             saved = filt.state
             w = filt.update(wrench)
         else:
             w = wrench
-        code = fast.step(t, q, v, w, ref, 0)
-        if code < 0:
-            if filt is not None:
-                filt.state = saved
-            return None
-        self._kernel_done(fast, code, t)
+        code: int = fast.run(t, q, v, w, ref.q, ref.v, ref.a, 0)
+        if code != 0 or (fast.check_projection and not self._warned_projection and fast.leaked[0]):
+            if code < 0:
+                if filt is not None:
+                    filt.state = saved
+                return None
+            self._kernel_done(fast, code, t)
+        # (code 0: the kernel kept the partition it was given, the manifold's)
+        self._state_stale = True
         self._kernel_steps += 1
         self._last_output, self._kernel_record = None, t
-        tau: FloatArray = fast.views["tau"].copy()
-        return tau
+        return fast.tau.copy()
 
     def _evaluate_compiled(
         self, t: float, q: Any, v: Any, Z: FloatArray, W: FloatArray
@@ -363,7 +376,7 @@ class CompiledSteps:
         fast = self._prepare_kernel()
         fast.views["Z_in"][:] = Z
         fast.views["W_in"][:] = W
-        code = fast.step(t, q, v, self._zero_k, ref, 1)
+        code = fast.run(t, q, v, self._zero_k, ref.q, ref.v, ref.a, 1)
         if code < 0:
             return None
         self._kernel_done(fast, code, t)

@@ -83,6 +83,7 @@ from .references import (
     FixedJoint,
     ForceReference,
     JointFunction,
+    JointSample,
     MotionReference,
     WrenchFunction,
     ZeroForce,
@@ -249,6 +250,13 @@ class MotionForceController(CompiledSteps):
         # the package's references validate their own outputs; others are checked each step
         self._trusted_motion = type(motion) in (JointFunction, FixedJoint, TaskReference)
         self._trusted_force = type(self._force) in (WrenchFunction, ConstraintForce, ZeroForce)
+        # a FixedJoint's sample is the same (read-only) record at every t: the compiled step
+        # takes it once (when its sizes are the robot's; others are reported by compute())
+        self._held: JointSample | None = None
+        if type(motion) is FixedJoint:
+            held = motion.sample(0.0)
+            if held.q.shape == (robot.nq,) and held.v.shape == held.a.shape == (robot.nv,):
+                self._held = held
         self._hint_q = f"The robot {robot.name!r} has nq={robot.nq}."
         self._hint_v = f"The robot {robot.name!r} has nv={robot.nv}."
         self._fast = make_compiled_step(
@@ -701,6 +709,8 @@ class MotionForceController(CompiledSteps):
         return tau
 
     def _sample(self, t: float) -> Any:
+        if self._held is not None:  # a FixedJoint of the robot's sizes (t is checked)
+            return self._held
         ref = self._motion.sample(t)
         if not (
             self._trusted_motion

@@ -32,6 +32,7 @@ Before ``t0`` and after ``t0 + duration`` the reference holds its end configurat
 
 from __future__ import annotations
 
+import bisect
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -520,6 +521,18 @@ class TaskReference(MotionReference):
         self._coeffs = _hermite_coefficients(
             self._H, self._P0, self._V0, self._A0, self._P1, self._V1, self._A1
         )
+        # the sample's one product: powers (1, u, .., u^5) (6,) times [c, c' / h, c'' / h^2]
+        # (6, 3 nv) of the interval, c' and c'' the coefficients of dq/du and d2q/du2
+        deg = np.arange(6.0)
+        shift1 = np.diag(deg[1:], 1)  # (c')_j = (j + 1) c_{j+1}
+        shift2 = np.diag(deg[2:] * deg[1:-1], 2)  # (c'')_j = (j + 2)(j + 1) c_{j+2}
+        self._rows = [
+            np.hstack([c, (shift1 @ c) / h, (shift2 @ c) / (h * h)])
+            for c, h in zip(self._coeffs, self._H.tolist(), strict=True)
+        ]
+        self._starts_list: list[float] = self._starts.tolist()
+        self._H_list: list[float] = self._H.tolist()
+        self._span = (float(self._t[0]), float(self._t[-1]))
         self._qd = qd_nodes
         # node accelerations (right-sided at breakpoints) for inspection
         self._qdd = np.vstack([self._A0, self._A1[-1:]])
@@ -569,36 +582,29 @@ class TaskReference(MotionReference):
                 surface (the reference is only defined while the path is followed).
         """
         t = as_real(t, "t", error=InvalidReferenceError)
-        ts = self._t
-        if t <= ts[0] or t >= ts[-1]:
-            if isinstance(self._c, Moving) and not (ts[0] - 1e-12 <= t <= ts[-1] + 1e-12):
+        first, last = self._span
+        if t <= first or t >= last:
+            if isinstance(self._c, Moving) and not (first - 1e-12 <= t <= last + 1e-12):
                 raise InvalidReferenceError(
-                    f"t = {t} s is outside the reference's window [{ts[0]}, {ts[-1]}] s: on a "
+                    f"t = {t} s is outside the reference's window [{first}, {last}] s: on a "
                     "moving surface the end-effector must keep moving with it; give a longer "
                     "duration (or a later t0)."
                 )
             # a stationary surface: the reference rests at its ends
             zero = np.zeros(self._model.nv)
-            if t < ts[0] or t > ts[-1]:
-                q_end = self._q_nodes[0] if t < ts[0] else self._q_nodes[-1]
+            if t < first or t > last:
+                q_end = self._q_nodes[0] if t < first else self._q_nodes[-1]
                 return JointSample(q_end.copy(), zero, zero.copy())
-            if t == ts[0]:
+            if t == first:
                 return JointSample(self._q_nodes[0].copy(), self._V0[0].copy(), self._A0[0].copy())
             return JointSample(self._q_nodes[-1].copy(), self._V1[-1].copy(), self._A1[-1].copy())
-        i = int(np.searchsorted(self._starts, t, side="right")) - 1
-        h = float(self._H[i])
-        u = (t - float(self._starts[i])) / h
+        starts = self._starts_list
+        i = bisect.bisect_right(starts, t) - 1
+        u = (t - starts[i]) / self._H_list[i]
         u2 = u * u
         u3 = u2 * u
         # q(u) = sum_k c_k u^k on this interval (quintic Hermite, precomputed coefficients)
-        basis = np.array(
-            [
-                [1.0, u, u2, u3, u3 * u, u3 * u2],
-                [0.0, 1.0 / h, 2.0 * u / h, 3.0 * u2 / h, 4.0 * u3 / h, 5.0 * u3 * u / h],
-                [0.0, 0.0, 2.0, 6.0 * u, 12.0 * u2, 20.0 * u3],
-            ]
-        )
-        basis[2] /= h * h
-        x, v, a = basis @ self._coeffs[i]
-        q = pin.integrate(self._model, self._q_nodes[0], x)
-        return JointSample(np.asarray(q, dtype=float), v, a)
+        xva = np.array((1.0, u, u2, u3, u3 * u, u3 * u2)).dot(self._rows[i])
+        nv = self._model.nv
+        q = pin.integrate(self._model, self._q_nodes[0], xva[:nv])
+        return JointSample(q, xva[nv : 2 * nv], xva[2 * nv :])

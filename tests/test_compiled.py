@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -130,6 +131,55 @@ def test_a_declined_step_falls_back_to_the_python_law(panda: mf.Robot) -> None:
         atol=1e-10,
     )
     assert fast.manifold.partition.dependent != (weakest,)  # type: ignore[attr-defined]
+
+
+def test_a_partition_set_between_compiled_steps_is_the_next_steps(panda: mf.Robot) -> None:
+    """The compiled step's fast path (the kernel keeps the partition it last used) must
+    still take a partition the user sets on the manifold between two steps."""
+    fast, slow, q0 = _controllers(panda)
+    v, w = np.full(panda.nv, 0.1), np.zeros(6)
+    for c in (fast, slow):
+        c.compute(0.0, q0, v, w)  # type: ignore[attr-defined]
+    chosen = fast.manifold.partition.dependent  # type: ignore[attr-defined]
+    A = np.abs(panda.state_at(q0).J6[:3].T @ (np.array([0.1, -0.2, 1.0]) / np.sqrt(1.05)))
+    other = int(np.argsort(A)[-2])  # the second-best dependent joint: healthy, not chosen
+    assert (other,) != chosen
+    for c in (fast, slow):
+        c.manifold.set_partition([other])  # type: ignore[attr-defined]
+    np.testing.assert_allclose(
+        fast.compute(1e-3, q0, v, w),  # type: ignore[attr-defined]
+        slow.compute(1e-3, q0, v, w),  # type: ignore[attr-defined]
+        rtol=0,
+        atol=1e-10,
+    )
+    assert fast.manifold.partition.dependent == (other,)  # type: ignore[attr-defined]
+    assert fast.compiled_steps == 2  # type: ignore[attr-defined]
+
+
+def test_a_wrench_that_leaks_later_still_warns_on_the_compiled_step(panda: mf.Robot) -> None:
+    """The projection warning is tested on every compiled step until it has fired: a
+    desired wrench along the plane's normal for 5 steps, then tilted, warns at the 6th."""
+    p = panda.state_at(panda.q_ref).position.copy()
+    normal = np.array([0.1, -0.2, 1.0]) / np.sqrt(1.05)
+    plane = Plane(p, normal)
+    q0, _ = mf.ConstraintManifold(panda, plane).project(panda.q_ref, 0.0)
+
+    def wrench(M: pin.SE3, t: float) -> np.ndarray:
+        f = -10.0 * normal if t < 5.5e-3 else np.array([1.0, 0.0, -10.0])
+        return np.concatenate([f, np.zeros(3)])
+
+    ctrl = mf.MotionForceController(
+        panda, plane, mf.FixedJoint(q0, panda.nv), mf.WrenchFunction(wrench),
+        mf.Gains(100.0, 20.0), compiled=True,
+    )  # fmt: skip
+    v, w = np.zeros(panda.nv), np.zeros(6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", mf.errors.ForceReferenceWarning)
+        for i in range(5):
+            ctrl.compute(1e-3 * (i + 1), q0, v, w)
+    with pytest.warns(mf.errors.ForceReferenceWarning, match="at t = 0.006 "):
+        ctrl.compute(6e-3, q0, v, w)
+    assert ctrl.compiled_steps == 6
 
 
 def test_non_finite_input_is_reported_by_name(panda: mf.Robot) -> None:
