@@ -21,8 +21,9 @@ AxisAlignment, FixedOrientation, FlatFaceOnPlane, Stack, Moving with each motion
 UR5 and the Panda, with a :class:`~motionforce.references.ConstraintForce` and with a
 :class:`~motionforce.references.WrenchFunction`, each next to the floor timed just before
 it. The bound table times :class:`InlineSphereLaw`, the Panda-on-a-sphere law written
-out as the fewest numpy calls (checked against ``compute()`` to round-off in the same run,
-column "agree"), next to the package's Python law: what any numpy Python law can reach. The
+out as the fewest numpy calls, and :class:`ScalarSphereLaw`, the same law with its small
+vectors in Python floats (both checked against ``compute()`` to round-off in the same run,
+column "agree"), next to the package's Python law: what a case-specific Python law reaches. The
 tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over ``--calls`` calls
 (default 100k), compiled and Python.
 
@@ -216,6 +217,20 @@ def _kind_case(
     return Case(name, robot, ctrl, q0, v0, w)
 
 
+def _floor_terms(
+    model: pin.Model, data: pin.Data, fid: int, q: np.ndarray, v: np.ndarray, zero: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, pin.Motion]:
+    """The floor's Pinocchio calls for the inline laws: ``D``, ``H``, ``J6`` and the frame's
+    classical acceleration (``LOCAL_WORLD_ALIGNED``)."""
+    D = pin.crba(model, data, q)
+    H = pin.nonLinearEffects(model, data, q, v)
+    pin.forwardKinematics(model, data, q, v, zero)
+    pin.computeJointJacobians(model, data)
+    pin.updateFramePlacement(model, data, fid)
+    J6 = pin.getFrameJacobian(model, data, fid, _LWA)
+    return D, H, J6, pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
+
+
 class InlineSphereLaw:
     """The torque of ``compute()`` for :func:`_kind_case`'s Panda on a sphere, written out as
     the fewest numpy calls this author found: the bound of a numpy Python law.
@@ -272,13 +287,8 @@ class InlineSphereLaw:
             t0, rate, ferr = self.last
             Z = Z + (t - t0) * rate
             W = W + (t - t0) * ferr
-        D = pin.crba(model, data, q)
-        H = pin.nonLinearEffects(model, data, q, v)
-        pin.forwardKinematics(model, data, q, v, self.zero)
-        pin.computeJointJacobians(model, data)
-        pin.updateFramePlacement(model, data, fid)
-        J6 = pin.getFrameJacobian(model, data, fid, _LWA)
-        drift6 = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        D, H, J6, acc = _floor_terms(model, data, fid, q, v, self.zero)
+        drift6 = acc.vector
         vx, vy, vz = J6[:3].dot(v).tolist()  # the linear twist
         err = pin.difference(model, q, self.qD)
         err_dot = self.vD - v
@@ -324,8 +334,99 @@ class InlineSphereLaw:
         return tau
 
 
-def inline_pair(panda: mf.Robot, friction: bool) -> tuple[Case, InlineSphereLaw]:
-    """The Panda on a sphere with ``compiled=False`` and its :class:`InlineSphereLaw`."""
+class ScalarSphereLaw(InlineSphereLaw):
+    """:class:`InlineSphereLaw` with every 3-, 6- and 7-vector operation in Python floats:
+    numpy only for the products with ``D`` and ``J6`` and Pinocchio's Cholesky solve.
+
+    On this machine a numpy call on a small array costs 1-2 us and a float operation about
+    40 ns, so the motion law (7 entries), the sphere's terms, the force loop and the
+    friction compensation (3 nonzero entries each) cost less as floats. Same case, same
+    checks, same integral and filter states (the joint integral is a list of floats);
+    :func:`check_inline_law` holds it to ``compute()``.
+    """
+
+    def __init__(self, case: Case, sphere: Sphere, force: float, friction: bool) -> None:
+        super().__init__(case, sphere, force, friction)
+        gains = case.controller.gains
+        self.kp, self.kd, self.ki = float(gains.kp[0]), float(gains.kd[0]), float(gains.ki[0])
+        self.cx, self.cy, self.cz = self.center.tolist()
+        if np.any(self.vD) or np.any(self.aD):
+            raise ValueError("ScalarSphereLaw holds a fixed joint reference")
+
+    def reset(self) -> None:
+        super().reset()
+        self.Zs: list[float] = [0.0] * self.model.nv
+        self.rate_s: tuple[float, list[float]] | None = None
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+        model, data, fid = self.model, self.data, self.fid
+        if not (type(q) is np.ndarray and q.shape == (7,) and v.shape == (7,) and w.shape == (6,)):
+            raise ValueError("bad input")
+        vl, wl = v.tolist(), w.tolist()
+        if not math.isfinite(sum(q.tolist()) + sum(vl) + sum(wl)):
+            raise ValueError("bad input")
+        Z = self.Zs
+        if self.rate_s is not None:
+            t0, rate = self.rate_s
+            dt = t - t0
+            Z = [z + dt * r for z, r in zip(Z, rate, strict=True)]
+        D, H, J6, acc = _floor_terms(model, data, fid, q, v, self.zero)
+        ax, ay, az = acc.linear.tolist()
+        J3 = J6[:3]
+        vx, vy, vz = J3.dot(v).tolist()  # the linear twist
+        err = pin.difference(model, q, self.qD).tolist()
+        px, py, pz = self.oMf.translation.tolist()
+        dx, dy, dz = px - self.cx, py - self.cy, pz - self.cz
+        dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+        ux, uy, uz = dx / dist, dy / dist, dz / dist
+        uv = ux * vx + uy * vy + uz * vz
+        gamma = ux * ax + uy * ay + uz * az + (vx * vx + vy * vy + vz * vz - uv * uv) / dist
+        a0 = np.array((ux, uy, uz)).dot(J3)  # A = G J6 = u' J3
+        al = a0.tolist()
+        dep = self.dep
+        a = al[dep]
+        if not math.sqrt(float(np.vdot(J6, J6))) / abs(a) <= 1e10:
+            raise ValueError("singular partition")
+        kp, kd, ki = self.kp, self.kd, self.ki
+        U = [kp * e - kd * x + ki * z for e, x, z in zip(err, vl, Z, strict=True)]
+        E = list(err)
+        U[dep] = E[dep] = 0.0
+        U[dep] = -(sum([p * x for p, x in zip(al, U, strict=True)]) + gamma) / a
+        E[dep] = -sum([p * x for p, x in zip(al, E, strict=True)]) / a
+        kf = self.kf
+        sw = ux * wl[0] + uy * wl[1] + uz * wl[2]  # g' w, g = [u; 0]
+        c = -(1.0 + kf) * self.force - kf * sw  # the force loop's wrench: c g
+        tau = D.dot(np.array(U))
+        tau += H
+        if self.rate is not None:  # MeasuredFriction: omega_f = Pi_m [f_m; 0], lambda, y_k
+            pin.cholesky.decompose(model, data)
+            b = pin.cholesky.solve(model, data, a0)
+            fx, fy, fz = wl[0] - sw * ux, wl[1] - sw * uy, wl[2] - sw * uz
+            gx = ux * fx + uy * fy + uz * fz
+            fx, fy, fz = fx - gx * ux, fy - gx * uy, fz - gx * uz  # omega_f, linear part
+            jx, jy, jz = J3.dot(b).tolist()
+            lam = (jx * fx + jy * fy + jz * fz) / float(a0.dot(b))
+            if self.y is None:
+                self.y = lam
+            else:  # (1 - alpha)(y - lambda) a0, with a0 = J3' u
+                alpha = 1.0 - math.exp(-self.rate * max(t - self.t_y, 0.0))
+                c += (1.0 - alpha) * (self.y - lam)
+                self.y += alpha * (lam - self.y)
+            self.t_y = t
+            tau += J3.T.dot(np.array((c * ux + fx, c * uy + fy, c * uz + fz)))
+        else:
+            tau += J3.T.dot(np.array((c * ux, c * uy, c * uz)))
+        if not math.isfinite(sum(tau.tolist())):
+            raise ValueError("non-finite torque")
+        self.Zs, self.rate_s = Z, (t, E)
+        return tau
+
+
+def inline_pair(
+    panda: mf.Robot, friction: bool, scalar: bool = False
+) -> tuple[Case, InlineSphereLaw]:
+    """The Panda on a sphere with ``compiled=False`` and its :class:`InlineSphereLaw` (its
+    :class:`ScalarSphereLaw` with ``scalar``)."""
     sphere = dict(_kinds(panda))["Sphere"]
     assert isinstance(sphere, Sphere)
     first = _kind_case("Sphere", panda, sphere, "ConstraintForce", False)
@@ -337,7 +438,8 @@ def inline_pair(panda: mf.Robot, friction: bool) -> tuple[Case, InlineSphereLaw]
         "Sphere", panda, sphere, "ConstraintForce", False,
         "measured" if friction else None, partition=[int(i) for i in dep],
     )  # fmt: skip
-    return case, InlineSphereLaw(case, sphere, 10.0, friction)
+    law = (ScalarSphereLaw if scalar else InlineSphereLaw)(case, sphere, 10.0, friction)
+    return case, law
 
 
 def check_inline_law(case: Case, law: InlineSphereLaw, steps: int, seed: int = 0) -> float:
@@ -358,25 +460,32 @@ def check_inline_law(case: Case, law: InlineSphereLaw, steps: int, seed: int = 0
 
 
 def _bound_table(panda: mf.Robot, repeat: int, number: int) -> None:
-    print(f"\n{'Python-law bound, Panda sphere':<34}{'floor [us]':>11}{'inline':>9}{'ratio':>7}"
-          f"{'package':>9}{'ratio':>7}{'agree':>10}")  # fmt: skip
+    print(f"\n{'Python-law bound, Panda sphere':<24}{'floor [us]':>11}{'numpy':>8}{'ratio':>7}"
+          f"{'scalar':>8}{'ratio':>7}{'package':>9}{'ratio':>7}{'agree':>10}")  # fmt: skip
     for friction in (True, False):
         case, law = inline_pair(panda, friction)
-        agree = check_inline_law(case, law, 200)
-        law.reset()
+        scalar = inline_pair(panda, friction, scalar=True)[1]
+        agree = max(check_inline_law(case, x, 200) for x in (law, scalar))
+        for x in (law, scalar):
+            x.reset()
         case.controller.reset()
-        clock = [0.0]
-
-        def inline(law: InlineSphereLaw = law, c: Case = case, clock: list[float] = clock) -> None:
-            clock[0] += 1e-3
-            law(clock[0], c.q, c.v, c.wrench)
-
-        floor, cost, pkg = _interleaved(
-            [_floor(case.robot, case.q, case.v), inline, _stepper(case)], repeat, number
-        )
+        floor, cost, cost_s, pkg = _interleaved(
+            [_floor(case.robot, case.q, case.v), _law_stepper(case, law),
+             _law_stepper(case, scalar), _stepper(case)], repeat, number,
+        )  # fmt: skip
         label = "MeasuredFriction()" if friction else "friction=None"
-        print(f"{label:<34}{floor:>11.2f}{cost:>9.1f}{cost / floor:>7.1f}{pkg:>9.1f}"
-              f"{pkg / floor:>7.1f}{agree:>10.1e}")  # fmt: skip
+        print(f"{label:<24}{floor:>11.2f}{cost:>8.1f}{cost / floor:>7.1f}{cost_s:>8.1f}"
+              f"{cost_s / floor:>7.1f}{pkg:>9.1f}{pkg / floor:>7.1f}{agree:>10.1e}")  # fmt: skip
+
+
+def _law_stepper(c: Case, law: InlineSphereLaw) -> Callable[[], None]:
+    clock = [0.0]
+
+    def step() -> None:
+        clock[0] += 1e-3
+        law(clock[0], c.q, c.v, c.wrench)
+
+    return step
 
 
 def _law_table(cases: list[tuple[str, Case, Case]], repeat: int, number: int) -> None:

@@ -1,8 +1,9 @@
-"""``benchmarks/bench_step.py``'s inline law is the package's law.
+"""``benchmarks/bench_step.py``'s inline laws are the package's law.
 
 The bound table times :class:`InlineSphereLaw`, the Panda-on-a-sphere law of
-``MotionForceController.compute`` written out as the fewest numpy calls; its figure means
-something only if it computes the same torque. Here it is held to ``compute()`` (the lean
+``MotionForceController.compute`` written out as the fewest numpy calls, and
+:class:`ScalarSphereLaw`, the same with its small vectors in Python floats; their figures
+mean something only if they compute the same torque. Here it is held to ``compute()`` (the lean
 Python law) over 300 seeded 1 ms steps, with the default ``MeasuredFriction()`` (its filter
 state carried from step to step) and with ``friction=None``.
 """
@@ -27,8 +28,11 @@ def panda(bench: Any) -> mf.Robot:
     return mf.Robot.from_example("panda", "panda_hand", locked_joints=bench.PANDA_LOCK)
 
 
+@pytest.mark.parametrize("scalar", [False, True], ids=["numpy", "scalar"])
 @pytest.mark.parametrize("friction", [True, False], ids=["measured", "none"])
-def test_inline_law_reproduces_compute(bench: Any, panda: mf.Robot, friction: bool) -> None:
-    case, law = bench.inline_pair(panda, friction)
+def test_inline_law_reproduces_compute(
+    bench: Any, panda: mf.Robot, friction: bool, scalar: bool
+) -> None:
+    case, law = bench.inline_pair(panda, friction, scalar)
     # same law, different order of the same products: round-off, a few ulps of |tau|
     assert bench.check_inline_law(case, law, 300, seed=11) < 1e-13
