@@ -302,6 +302,7 @@ def test_a_rejected_call_raises_a_package_error_and_leaves_the_state_of_a_twin(
 SCALES = st.sampled_from([1.0, 1e3, 1e50, 1e150, 1e300])
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # a package error, not numpy's overflow
 @pytest.mark.parametrize("name", SETUP_NAMES)
 @SETTINGS
 @given(

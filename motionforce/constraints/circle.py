@@ -120,7 +120,8 @@ class Circle(RoundSurface):
     def _drift(self, twist: FloatArray) -> FloatArray:
         nu = as_vector(twist, 6, "twist")
         i, j = self._axes
-        return np.array([-2.0 * self._sign * (nu[i] * nu[i] + nu[j] * nu[j])])
+        vx, vy = float(nu[i]), float(nu[j])  # floats: an overflow is inf (reported by the law)
+        return np.array([-2.0 * self._sign * (vx * vx + vy * vy)])
 
     def value(self, placement: pin.SE3, t: float = 0.0) -> FloatArray:
         return self._h(*self._offset(placement))
