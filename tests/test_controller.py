@@ -17,6 +17,8 @@ Sign conventions: :mod:`motionforce.conventions` (wrench ON the surface) and
 
 from __future__ import annotations
 
+import functools
+import pickle
 import warnings
 from typing import Any
 
@@ -39,6 +41,7 @@ from motionforce import (
     WrenchFunction,
     planar_arm_urdf,
 )
+from motionforce._compiled import compiled_step_module
 from motionforce.constraints import Circle, Moving, Oscillation, Plane
 from motionforce.errors import (
     GainError,
@@ -785,3 +788,74 @@ def test_a_saturating_step_recovers_without_force_overshoot(ur5: Robot) -> None:
     assert log.saturation_count > 20  # the step does saturate
     assert np.max(force) <= 15.0  # <= 50% overshoot of 10 N
     assert np.max(np.abs(log.e[-1])) < 1e-3  # recovered
+
+
+# ---------------------------------------------------------------------- pickling
+def _wave(model: pin.Model, q0: np.ndarray, t: float) -> tuple[np.ndarray, ...]:
+    """A joint reference around ``q0`` (module level, so that it pickles)."""
+    s = np.sin(t) * np.linspace(0.02, 0.08, model.nv)
+    c = np.cos(t) * np.linspace(0.02, 0.08, model.nv)
+    return pin.integrate(model, q0, s), c, -s
+
+
+def _pickled_case(panda: Robot, compiled: bool) -> tuple[MotionForceController, list[Any]]:
+    """A Panda pressing on a tilted plane with every piece of controller state in use: the
+    joint and force integrals (K_I, K_FI), the measured friction filter, a wrench filter;
+    and 60 seeded inputs ``(t, q, v, w)`` at 1 ms."""
+    p = panda.state_at(panda.q_ref).position.copy()
+    plane = Plane(p, (0.1, -0.2, 1.0))
+    q0, _ = ConstraintManifold(panda, plane).project(panda.q_ref, 0.0)
+    ctrl = MotionForceController(
+        panda, plane, JointFunction(functools.partial(_wave, panda.model, q0), panda.nq),
+        ConstraintForce(10.0, ramp_time=0.02),
+        Gains(100.0, 20.0, 5.0, kf=0.5, kfi=20.0, kfi_limit=30.0),
+        wrench_filter=LowPassWrenchFilter(0.5), compiled=compiled,
+    )  # fmt: skip
+    rng = np.random.default_rng(21)
+    push = np.array([0, 0, -10.0, 0, 0, 0])
+    inputs = [
+        (1e-3 * (i + 1), pin.integrate(panda.model, q0, 0.05 * rng.standard_normal(panda.nv)),
+         rng.standard_normal(panda.nv), rng.standard_normal(6) + push)
+        for i in range(60)
+    ]  # fmt: skip
+    return ctrl, inputs
+
+
+@pytest.mark.parametrize("compiled", [False, True], ids=["python", "compiled"])
+def test_a_pickled_controller_continues_as_the_original(panda: Robot, compiled: bool) -> None:
+    """Pickled after 30 steps, the copy's next 30 torques, integrals and records are those
+    of the original run uninterrupted."""
+    if compiled and compiled_step_module() is None:
+        pytest.skip("motionforce._cstep is not built here")
+    ctrl, inputs = _pickled_case(panda, compiled)
+    for step in inputs[:30]:
+        ctrl.compute(*step)
+    copy = pickle.loads(pickle.dumps(ctrl))
+    assert copy.uses_compiled_step == compiled
+    np.testing.assert_array_equal(copy.last_output.tau_free, ctrl.last_output.tau_free)
+    np.testing.assert_array_equal(copy.state.q, ctrl.state.q)
+    for step in inputs[30:]:
+        np.testing.assert_allclose(copy.compute(*step), ctrl.compute(*step), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(copy.integral_state, ctrl.integral_state, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(
+        copy.force_integral_state, ctrl.force_integral_state, rtol=0, atol=1e-13
+    )
+    assert copy.manifold.partition == ctrl.manifold.partition
+
+
+def test_a_pickled_controller_keeps_the_partition_the_user_set(panda: Robot) -> None:
+    ctrl, inputs = _pickled_case(panda, False)
+    ctrl.compute(*inputs[0])
+    first = ctrl.manifold.partition.dependent
+    other = next(i for i in range(panda.nv) if (i,) != first)
+    ctrl.manifold.set_partition([other])
+    copy = pickle.loads(pickle.dumps(ctrl))
+    assert copy.manifold.partition.dependent == (other,)
+
+
+def test_a_controller_never_stepped_pickles_and_has_no_record(panda: Robot) -> None:
+    ctrl, inputs = _pickled_case(panda, False)
+    copy = pickle.loads(pickle.dumps(ctrl))
+    with pytest.raises(InvalidReferenceError, match="only set by compute"):
+        copy.last_output  # noqa: B018
+    np.testing.assert_array_equal(copy.compute(*inputs[0]), ctrl.compute(*inputs[0]))
