@@ -9,6 +9,7 @@ built-in surface (tested).
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 
@@ -133,11 +134,7 @@ def circle_on_plane(
         u /= np.linalg.norm(u)
         v = np.cross(n, u)
     th0, k = float(start_angle), 2.0 * math.pi * float(turns)
-
-    def fn(s: float) -> FloatArray:
-        th = th0 + k * s
-        return c + r * (math.cos(th) * u + math.sin(th) * v)
-
+    fn = functools.partial(_circle_point, c, r, u, v, th0, k)
     return Path(fn, name=f"circle r={r} m on plane")
 
 
@@ -173,23 +170,7 @@ def raster_on_plane(
     seg = [L if i % 2 == 0 else turn for i in range(2 * lines - 1)]
     total = float(sum(seg))
     edges = np.concatenate([[0.0], np.cumsum(seg)])
-
-    def fn(s: float) -> FloatArray:
-        x = min(max(s, 0.0), 1.0) * total
-        i = min(int(np.searchsorted(edges, x, side="right")) - 1, len(seg) - 1)
-        xi = x - edges[i]
-        k = i // 2  # stroke index before this piece
-        start = o + k * a * w + (L * d if k % 2 == 0 else np.zeros(3))
-        if i % 2 == 0:  # stroke k, forward for even k
-            sign = 1.0 if k % 2 == 0 else -1.0
-            base = o + k * a * w + (np.zeros(3) if k % 2 == 0 else L * d)
-            return base + sign * xi * d
-        # U-turn after stroke k: centre half a spacing over, turning by pi
-        phi = xi / (a / 2.0)
-        out = d if k % 2 == 0 else -d
-        centre = start + 0.5 * a * w
-        return centre - 0.5 * a * math.cos(phi) * w + 0.5 * a * math.sin(phi) * out
-
+    fn = functools.partial(_raster_point, o, d, w, L, a, total, edges, len(seg))
     bps = [float(e / total) for e in edges[1:-1]]
     return Path(fn, breakpoints=bps, name=f"raster {lines} x {L} m")
 
@@ -211,11 +192,7 @@ def latitude_circle(
     u, v, n = _frame(ax)
     th = as_scalar(polar_angle, "polar_angle")
     ph0, k = float(start_angle), 2.0 * math.pi * float(turns)
-
-    def fn(s: float) -> FloatArray:
-        ph = ph0 + k * s
-        return c + R * (math.sin(th) * (math.cos(ph) * u + math.sin(ph) * v) + math.cos(th) * n)
-
+    fn = functools.partial(_sphere_point, c, R, u, v, n, th, 0.0, ph0, k)
     return Path(fn, name=f"latitude {th:.3g} rad on sphere r={R} m")
 
 
@@ -236,12 +213,7 @@ def spiral_on_sphere(
     u, v, n = _frame(_unit(axis, "axis"))
     a0, a1 = as_scalar(polar_start, "polar_start"), as_scalar(polar_end, "polar_end")
     ph0, k = float(start_angle), 2.0 * math.pi * float(turns)
-
-    def fn(s: float) -> FloatArray:
-        th = a0 + (a1 - a0) * s
-        ph = ph0 + k * s
-        return c + R * (math.sin(th) * (math.cos(ph) * u + math.sin(ph) * v) + math.cos(th) * n)
-
+    fn = functools.partial(_sphere_point, c, R, u, v, n, a0, a1 - a0, ph0, k)
     return Path(fn, name="spiral on sphere")
 
 
@@ -261,8 +233,66 @@ def line_on_cylinder(
     ang = as_scalar(angle, "angle")
     a, b = as_scalar(start, "start"), as_scalar(end, "end")
     radial = R * (math.cos(ang) * u + math.sin(ang) * v)
-
-    def fn(s: float) -> FloatArray:
-        return p0 + radial + (a + (b - a) * s) * n
-
+    fn = functools.partial(_line_point, p0 + radial, n, a, b)
     return Path(fn, name=f"line on cylinder r={R} m")
+
+
+# the paths' point functions (module level, so that a Path pickles)
+def _circle_point(
+    c: FloatArray, r: float, u: FloatArray, v: FloatArray, th0: float, k: float, s: float
+) -> FloatArray:
+    th = th0 + k * s
+    return c + r * (math.cos(th) * u + math.sin(th) * v)
+
+
+def _raster_point(
+    o: FloatArray,
+    d: FloatArray,
+    w: FloatArray,
+    L: float,
+    a: float,
+    total: float,
+    edges: FloatArray,
+    pieces: int,
+    s: float,
+) -> FloatArray:
+    x = min(max(s, 0.0), 1.0) * total
+    i = min(int(np.searchsorted(edges, x, side="right")) - 1, pieces - 1)
+    xi = x - edges[i]
+    k = i // 2  # stroke index before this piece
+    start = o + k * a * w + (L * d if k % 2 == 0 else np.zeros(3))
+    if i % 2 == 0:  # stroke k, forward for even k
+        sign = 1.0 if k % 2 == 0 else -1.0
+        base = o + k * a * w + (np.zeros(3) if k % 2 == 0 else L * d)
+        out: FloatArray = base + sign * xi * d
+        return out
+    # U-turn after stroke k: centre half a spacing over, turning by pi
+    phi = xi / (a / 2.0)
+    ahead = d if k % 2 == 0 else -d
+    centre = start + 0.5 * a * w
+    out = centre - 0.5 * a * math.cos(phi) * w + 0.5 * a * math.sin(phi) * ahead
+    return out
+
+
+def _sphere_point(
+    c: FloatArray,
+    R: float,
+    u: FloatArray,
+    v: FloatArray,
+    n: FloatArray,
+    th0: float,
+    dth: float,
+    ph0: float,
+    k: float,
+    s: float,
+) -> FloatArray:
+    """The point at polar angle ``th0 + dth s`` (rad; ``th0`` itself for ``dth = 0``) and
+    azimuth ``ph0 + k s`` on the sphere (``c``, ``R``) with axes ``u, v, n``."""
+    th = th0 + dth * s if dth else th0
+    ph = ph0 + k * s
+    return c + R * (math.sin(th) * (math.cos(ph) * u + math.sin(ph) * v) + math.cos(th) * n)
+
+
+def _line_point(base: FloatArray, n: FloatArray, a: float, b: float, s: float) -> FloatArray:
+    out: FloatArray = base + (a + (b - a) * s) * n
+    return out

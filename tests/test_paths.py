@@ -13,6 +13,7 @@ Finite differences: central, step ``H = 1e-6`` in ``s``. For a path with ``|p'''
 from __future__ import annotations
 
 import math
+import pickle
 from collections.abc import Callable
 
 import numpy as np
@@ -202,3 +203,22 @@ BAD: list[tuple[str, Callable[[], object]]] = [
 def test_bad_inputs_raise_invalid_reference_error(word: str, make: Callable[[], object]) -> None:
     with pytest.raises(InvalidReferenceError, match=word):
         make()
+
+
+# ---------------------------------------------------------------------- pickling
+BUILT: dict[str, Callable[[], Path]] = {
+    "circle": lambda: circle_on_plane((0.1, 0.2, 0.3), (0.1, 0.2, 1.0), 0.2, turns=1.5),
+    "raster": lambda: raster_on_plane((0, 0, 0), (0, 0, 1), (1, 0.2, 0), 0.3, 0.05, 4),
+    "latitude": lambda: latitude_circle((0.1, 0.0, 0.2), 0.3, 0.7, start_angle=0.2),
+    "spiral": lambda: spiral_on_sphere((0, 0, 0), 0.4, 0.2, 1.1, 3.0),
+    "line": lambda: line_on_cylinder((0, 0, 0), (0, 1, 1), 0.2, 0.4, -0.1, 0.3),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(BUILT))
+def test_a_built_path_pickles_to_the_same_points(kind: str) -> None:
+    """A path goes to process-pool workers with its task (the standard pickle, no closures)."""
+    path = BUILT[kind]()
+    copy = pickle.loads(pickle.dumps(path))
+    assert copy.breakpoints == path.breakpoints and repr(copy) == repr(path)
+    np.testing.assert_array_equal([copy(float(s)) for s in S], [path(float(s)) for s in S])

@@ -23,6 +23,7 @@ rad/s^3 and ``|q''''| <= 500`` rad/s^4 (asserted in the test), so ``v`` is match
 from __future__ import annotations
 
 import math
+import pickle
 import re
 
 import numpy as np
@@ -308,3 +309,15 @@ def test_planar_workspace_reference_follows_the_path() -> None:
             data.oMf[fid].translation, ref.desired_position(float(t)), rtol=0, atol=1e-9
         )
         np.testing.assert_allclose(data.oMf[fid].rotation, R0, rtol=0, atol=1e-9)
+
+
+# ---------------------------------------------------------------------- pickling
+def test_a_task_reference_pickles_to_the_same_samples(circle_ref: TaskReference) -> None:
+    """A reference (and a controller built on it) goes to process-pool workers: the copy
+    samples the same ``q_D``, ``qd_D``, ``qdd_D`` at every time, inside and past the path."""
+    copy = pickle.loads(pickle.dumps(circle_ref))
+    t0, T = circle_ref.t0, circle_ref.duration
+    for t in np.linspace(t0 - 0.1, t0 + T + 0.1, 97):
+        a, b = circle_ref.sample(float(t)), copy.sample(float(t))
+        np.testing.assert_array_equal(np.concatenate([b.q, b.v, b.a]),
+                                      np.concatenate([a.q, a.v, a.a]))  # fmt: skip
