@@ -54,6 +54,7 @@ pressing.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from collections.abc import Callable
@@ -160,36 +161,63 @@ class _Segment:
 
 
 def _hold(q: FloatArray, nv: int) -> _Nominal:
-    q = np.array(q, dtype=float)
     z = np.zeros(nv)
-    return lambda tau: (q, z, z)
+    return functools.partial(_held_sample, (np.array(q, dtype=float), z, z))
+
+
+def _held_sample(
+    sample: tuple[FloatArray, FloatArray, FloatArray], tau: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The nominal of a held configuration: the same ``(q, 0, 0)`` at every ``tau``."""
+    return sample
+
+
+def _constant_rotation(R: FloatArray, t: float, p: FloatArray) -> FloatArray:
+    """An orientation rule of :class:`TaskReference`: ``R`` at every time and point."""
+    return R
 
 
 def _shifted(ref: TaskReference) -> _Nominal:
-    t0 = ref.t0
+    return functools.partial(_shifted_sample, ref)
 
-    def fn(tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        s = ref.sample(t0 + max(tau, 0.0))
-        return s.q, s.v, s.a
 
-    return fn
+def _shifted_sample(ref: TaskReference, tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``ref`` played from its start: its sample at ``t0 + max(tau, 0)``."""
+    s = ref.sample(ref.t0 + max(tau, 0.0))
+    return s.q, s.v, s.a
 
 
 def _joint_quintic(model: pin.Model, qa: FloatArray, qb: FloatArray, T: float) -> _Nominal:
-    scaling = QuinticScaling(T)
     dq = pin.difference(model, qa, qb)
-    qa = np.array(qa, dtype=float)
+    return _quintic(model, np.array(qa, dtype=float), dq, T)
 
-    def fn(tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        s, sd, sdd = scaling(min(max(tau, 0.0), T))
-        return pin.integrate(model, qa, s * dq), sd * dq, sdd * dq
 
-    return fn
+def _quintic(model: pin.Model, qa: FloatArray, dq: FloatArray, T: float) -> _Nominal:
+    """``q = qa (+) s(tau) dq`` with the quintic ``s`` of duration ``T`` (s), held after."""
+    return functools.partial(_quintic_sample, model, qa, dq, T, QuinticScaling(T))
+
+
+def _quintic_sample(
+    model: pin.Model,
+    qa: FloatArray,
+    dq: FloatArray,
+    T: float,
+    scaling: QuinticScaling,
+    tau: float,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    s, sd, sdd = scaling(min(max(tau, 0.0), T))
+    return pin.integrate(model, qa, s * dq), sd * dq, sdd * dq
 
 
 def _line(p0: FloatArray, p1: FloatArray, name: str) -> Path:
     a, b = np.array(p0, dtype=float), np.array(p1, dtype=float)
-    return Path(lambda s: a + s * (b - a), name=name)
+    return Path(functools.partial(_segment_point, a, b), name=name)
+
+
+def _segment_point(a: FloatArray, b: FloatArray, s: float) -> FloatArray:
+    """``a + s (b - a)``."""
+    out: FloatArray = a + s * (b - a)
+    return out
 
 
 def _tangent(n: FloatArray) -> FloatArray:
@@ -316,7 +344,7 @@ class ContactTask:
             Plane(p0, _tangent(n0)),
             _line(p_above, p_below, "guarded approach line"),
             TrapezoidalScaling(T_g, g.accel_time / T_g),
-            orientation=lambda t, p: R0,
+            orientation=functools.partial(_constant_rotation, R0),
             q_start=s0.q,
             posture=s0.q,
             grid_step=0.01,
@@ -328,7 +356,7 @@ class ContactTask:
             Plane(p1, _tangent(n1)),
             _line(p1, p1 + r.height * n1, "retract line"),
             r.duration,
-            orientation=lambda t, p: R1,
+            orientation=functools.partial(_constant_rotation, R1),
             q_start=s1.q,
             posture=s1.q,
             grid_step=0.01,
@@ -653,13 +681,7 @@ class ContactTask:
         twist[:3] = s.retract_distance * n
         J = state.J_E
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(J.shape[0]), twist[self._wrows])
-        scaling = QuinticScaling(s.retract_time)
-        model, q0 = self._model, q.copy()
-
-        def line(tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-            x, xd, xdd = scaling(min(max(tau, 0.0), s.retract_time))
-            return pin.integrate(model, q0, x * dq), xd * dq, xdd * dq
-
+        line = _quintic(self._model, q.copy(), dq, s.retract_time)
         self._switch(t, Phase.SAFE_RETRACT, det.cause, line, q, None, self._blend,
                      self._free, det)  # fmt: skip
 

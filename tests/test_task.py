@@ -10,6 +10,7 @@ from __future__ import annotations
 import functools
 import itertools
 import math
+import pickle
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,10 @@ HEIGHT = 0.004  # m: a short guarded approach (0.3 s at 2 cm/s)
 T = 1e-3
 
 
+def _segment(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
+    return np.asarray(a + s * (b - a))
+
+
 @functools.cache
 def _case() -> tuple[mf.Robot, Plane, mf.TaskReference]:
     robot = mf.Robot.from_example(
@@ -47,7 +52,7 @@ def _case() -> tuple[mf.Robot, Plane, mf.TaskReference]:
     p0 = robot.state_at(robot.q_ref).position.copy()
     table = Plane(point=p0, normal=(0.0, 0.0, 1.0))
     a, b = p0.copy(), p0 + np.array([0.02, 0.0, 0.0])
-    line = Path(lambda s: a + s * (b - a), name="2 cm line")
+    line = Path(functools.partial(_segment, a, b), name="2 cm line")  # (pickles)
     ref = mf.TaskReference(robot, table, line, 0.2, orientation="normal")
     return robot, table, ref
 
@@ -243,3 +248,26 @@ def test_the_reference_after_the_touch_is_c2_and_joins_the_path_start() -> None:
     end = ref.sample(0.031 + 0.2)  # ramp + settle: the blend is over
     np.testing.assert_allclose(end.q, task.touch_configuration, rtol=0, atol=1e-12)
     assert np.max(np.abs(end.v)) < 1e-12
+
+
+@pytest.mark.parametrize("at", [Phase.GUARDED, Phase.PATH], ids=["guarded", "path"])
+def test_a_pickled_task_continues_as_the_original(
+    full_run: tuple[ContactTask, TaskLog], at: Phase
+) -> None:
+    """Pickled in the middle of a phase, the copy's torques, phases and events for the rest
+    of the run's inputs (replayed from the MuJoCo run) are the original's, bit for bit."""
+    _, log = full_run
+    inputs = list(zip(log.t, log.q, log.v, log.wrench_measured, strict=True))
+    rows = np.flatnonzero(log.phase == at.code)
+    k = int(rows[rows.size // 2])
+    task = small_task()
+    for t, q, v, w in inputs[:k]:
+        task.compute(float(t), q, v, w)
+    copy = pickle.loads(pickle.dumps(task))
+    assert copy.phase is task.phase is at
+    for t, q, v, w in inputs[k:]:
+        np.testing.assert_array_equal(
+            copy.compute(float(t), q, v, w), task.compute(float(t), q, v, w)
+        )
+    assert copy.phase is task.phase is Phase.DONE
+    assert copy.events == task.events
