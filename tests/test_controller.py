@@ -824,18 +824,23 @@ def _pickled_case(panda: Robot, compiled: bool) -> tuple[MotionForceController, 
 @pytest.mark.parametrize("compiled", [False, True], ids=["python", "compiled"])
 def test_a_pickled_controller_continues_as_the_original(panda: Robot, compiled: bool) -> None:
     """Pickled after 30 steps, the copy's next 30 torques, integrals and records are those
-    of the original run uninterrupted."""
+    of a twin never pickled; so are the original's (pickling hands the compiled kernel's
+    state back to the controller)."""
     if compiled and compiled_step_module() is None:
         pytest.skip("motionforce._cstep is not built here")
     ctrl, inputs = _pickled_case(panda, compiled)
+    twin, _ = _pickled_case(panda, compiled)
     for step in inputs[:30]:
         ctrl.compute(*step)
+        twin.compute(*step)
     copy = pickle.loads(pickle.dumps(ctrl))
     assert copy.uses_compiled_step == compiled
-    np.testing.assert_array_equal(copy.last_output.tau_free, ctrl.last_output.tau_free)
-    np.testing.assert_array_equal(copy.state.q, ctrl.state.q)
+    np.testing.assert_array_equal(copy.last_output.tau_free, twin.last_output.tau_free)
+    np.testing.assert_array_equal(copy.state.q, twin.state.q)
     for step in inputs[30:]:
-        np.testing.assert_allclose(copy.compute(*step), ctrl.compute(*step), rtol=0, atol=1e-12)
+        expected = twin.compute(*step)
+        np.testing.assert_allclose(copy.compute(*step), expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ctrl.compute(*step), expected, rtol=0, atol=1e-12)
     np.testing.assert_allclose(copy.integral_state, ctrl.integral_state, rtol=0, atol=1e-14)
     np.testing.assert_allclose(
         copy.force_integral_state, ctrl.force_integral_state, rtol=0, atol=1e-13
