@@ -39,7 +39,6 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -58,6 +57,7 @@ from ._controller_checks import (
     raise_non_finite,
     warn_projection,
 )
+from ._controller_pickle import InitCall, PickleSupport
 from ._python_law import LawStep, PythonLaw
 from ._validation import FloatArray, all_finite, as_real, as_vector, both_finite
 from .constraints.base import Constraint
@@ -66,7 +66,6 @@ from .errors import (
     FrictionModelError,
     GainError,
     InvalidReferenceError,
-    ShapeError,
 )
 from .filters import LowPassWrenchFilter
 from .force_loop import SampledForceLoop, least_stable_row, sampled_force_loop, warn_unstable
@@ -80,7 +79,6 @@ from .friction import (
 )
 from .gains import Gains
 from .manifold import ConstraintManifold, ManifoldState
-from .partition import Partition
 from .references import (
     ConstraintForce,
     FixedJoint,
@@ -101,7 +99,7 @@ _WRENCH_HINT = "(workspace components [force; torque])"
 _T_HINT = "Pass the time in s as a float, e.g. 0.001 (not a string or a bool)."
 
 
-class MotionForceController(CompiledSteps):
+class MotionForceController(CompiledSteps, PickleSupport):
     """Hybrid motion/force controller of eqn 4.24 (with 16' for moving surfaces).
 
     Args:
@@ -174,7 +172,7 @@ class MotionForceController(CompiledSteps):
         velocity_limits: str | npt.ArrayLike | None = None,
         compiled: bool | None = None,
     ) -> None:
-        init_call = _InitCall(
+        init_call = InitCall(
             (robot, constraint, motion, force, gains),
             {
                 "partition": partition, "surface_motion_terms": surface_motion_terms,
@@ -308,60 +306,6 @@ class MotionForceController(CompiledSteps):
         if self._period is not None:
             self.check_sampled_stability(self._period)
         self._init_call = init_call
-
-    def __reduce__(self) -> tuple[Any, ...]:
-        """Pickle support (process pools, Dask): the copy is rebuilt from the construction
-        arguments (their objects as they are now: a ``wrench_filter`` or a
-        ``FrictionEstimator`` with its state) and takes the controller's state: the
-        integrals, the previous call, the partition, the friction filter, the robot state,
-        :attr:`last_output` and the warning flag. It continues exactly as the original
-        would. The arguments must pickle: a ``JointFunction`` or ``WrenchFunction`` of a
-        lambda needs ``cloudpickle`` (which Dask uses). The compiled kernel is built anew
-        where the copy is loaded (or the Python law runs there, with the reason said once)."""
-        self._take_state()  # the compiled kernel's state is the controller's again
-        out: ControlOutput | None
-        try:
-            out = self.last_output
-        except InvalidReferenceError:
-            out = None
-        if out is not None:
-            out.wrench_gain  # noqa: B018  (built now: the record pickles as arrays)
-        try:
-            state = self.state
-            qv: tuple[FloatArray, FloatArray] | None = (state.q.copy(), state.v.copy())
-        except ShapeError:  # never updated
-            qv = None
-        snapshot = _Snapshot(
-            integral=self._integral.copy(),
-            force_integral=self._force_integral.copy(),
-            last=self._last,
-            partition=None if self._manifold is None else self._manifold.partition,
-            friction=None if self._measured is None else self._measured.state,
-            warned=self._warned_projection,
-            kernel_steps=self._kernel_steps,
-            last_output=out,
-            qv=qv,
-        )
-        return (MotionForceController._unpickle, (type(self), self._init_call, snapshot))
-
-    @staticmethod
-    def _unpickle(
-        cls: type[MotionForceController], init_call: _InitCall, snap: _Snapshot
-    ) -> MotionForceController:
-        """The controller of :meth:`__reduce__`: rebuilt, then given its state back."""
-        ctrl = cls(*init_call.args, **init_call.kwargs)
-        ctrl._integral, ctrl._force_integral = snap.integral, snap.force_integral
-        ctrl._last = snap.last
-        if ctrl._manifold is not None and snap.partition is not None:
-            ctrl._manifold.set_partition(snap.partition)
-        if ctrl._measured is not None and snap.friction is not None:
-            ctrl._measured.state = snap.friction
-        ctrl._warned_projection = snap.warned
-        ctrl._kernel_steps = snap.kernel_steps
-        ctrl._last_output = snap.last_output
-        if snap.qv is not None:
-            ctrl._state.update(*snap.qv)
-        return ctrl
 
     @classmethod
     def for_task(
@@ -788,30 +732,3 @@ class MotionForceController(CompiledSteps):
         ):
             ref = checked_sample(self._motion, self._robot, ref, t)
         return ref
-
-
-@dataclass(frozen=True)
-class _InitCall:
-    """The arguments a :class:`MotionForceController` was built with (for pickling)."""
-
-    args: tuple[Any, ...]
-    kwargs: dict[str, Any]
-
-
-@dataclass(frozen=True)
-class _Snapshot:
-    """A :class:`MotionForceController`'s state, as :meth:`~MotionForceController.__reduce__`
-    pickles it: the joint and force integrals (nv,), (k,), the previous call
-    ``(t, rate, force error, saturated)``, the partition, the friction filter's ``(t, y)``,
-    the projection warning's flag, the kernel's step count, the last record and the robot
-    state's ``(q, v)`` (None: not yet set)."""
-
-    integral: FloatArray
-    force_integral: FloatArray
-    last: tuple[float, FloatArray, FloatArray, bool] | None
-    partition: Partition | None
-    friction: Any
-    warned: bool
-    kernel_steps: int
-    last_output: ControlOutput | None
-    qv: tuple[FloatArray, FloatArray] | None

@@ -57,12 +57,22 @@ from __future__ import annotations
 import functools
 import math
 import warnings
-from collections.abc import Callable
 
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
+from ._task_segments import (
+    Nominal,
+    Segment,
+    constant_rotation,
+    hold,
+    joint_quintic,
+    line,
+    quintic,
+    shifted,
+    tangent,
+)
 from ._validation import FloatArray, as_real, as_vector
 from .constraints.base import Constraint
 from .constraints.moving import Moving
@@ -71,7 +81,6 @@ from .controller import MotionForceController
 from .errors import TaskOptionError
 from .filters import LowPassWrenchFilter
 from .gains import Gains
-from .paths import Path
 from .references import ConstraintForce, JointFunction
 from .robot import Robot
 from .supervision import ContactSupervisor, Detection, DetectionKind, Supervision
@@ -106,125 +115,6 @@ __all__ = [
 
 
 _ERR = TaskOptionError
-
-_Nominal = Callable[[float], tuple[FloatArray, FloatArray, FloatArray]]
-
-
-def _gamma(s: float, T: float) -> tuple[float, float, float]:
-    """The velocity blend of :class:`_Segment`: ``T (s - 6 s^3 + 8 s^4 - 3 s^5)`` at ``s =
-    tau / T`` (quintic Hermite: value 0, slope 1 at 0; value, slope and curvature 0 at 1)
-    and its first two time derivatives. The position blend is ``1 - QuinticScaling``."""
-    s2, s3 = s * s, s * s * s
-    g = T * (s - 6.0 * s3 + 8.0 * s2 * s2 - 3.0 * s3 * s2)
-    gd = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s2 * s2
-    gdd = (-36.0 * s + 96.0 * s2 - 60.0 * s3) / T
-    return g, gd, gdd
-
-
-class _Segment:
-    """A phase's motion reference: a nominal trajectory of ``tau = t - t_start`` that
-    starts from the measured ``(q, v)`` (see the module docstring)."""
-
-    def __init__(
-        self,
-        model: pin.Model,
-        t_start: float,
-        nominal: _Nominal,
-        q: FloatArray,
-        v: FloatArray | None,
-        blend: float,
-    ) -> None:
-        self._model = model
-        self.t_start = t_start
-        self._nominal = nominal
-        q0, v0, _ = nominal(0.0)
-        self._dq = pin.difference(model, q0, q)
-        self._dv = np.zeros_like(v0) if v is None else v - v0
-        self._T = blend
-        self._fade = QuinticScaling(blend)
-
-    def __call__(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-        tau = t - self.t_start
-        q, v, a = self._nominal(tau)
-        T = self._T
-        if tau >= T:
-            return q, v, a
-        x, xd, xdd = self._fade(max(tau, 0.0))
-        b, bd, bdd = 1.0 - x, -xd, -xdd
-        g, gd, gdd = _gamma(max(tau, 0.0) / T, T)
-        dq, dv = self._dq, self._dv
-        return (
-            pin.integrate(self._model, q, b * dq + g * dv),
-            v + bd * dq + gd * dv,
-            a + bdd * dq + gdd * dv,
-        )
-
-
-def _hold(q: FloatArray, nv: int) -> _Nominal:
-    z = np.zeros(nv)
-    return functools.partial(_held_sample, (np.array(q, dtype=float), z, z))
-
-
-def _held_sample(
-    sample: tuple[FloatArray, FloatArray, FloatArray], tau: float
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The nominal of a held configuration: the same ``(q, 0, 0)`` at every ``tau``."""
-    return sample
-
-
-def _constant_rotation(R: FloatArray, t: float, p: FloatArray) -> FloatArray:
-    """An orientation rule of :class:`TaskReference`: ``R`` at every time and point."""
-    return R
-
-
-def _shifted(ref: TaskReference) -> _Nominal:
-    return functools.partial(_shifted_sample, ref)
-
-
-def _shifted_sample(ref: TaskReference, tau: float) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``ref`` played from its start: its sample at ``t0 + max(tau, 0)``."""
-    s = ref.sample(ref.t0 + max(tau, 0.0))
-    return s.q, s.v, s.a
-
-
-def _joint_quintic(model: pin.Model, qa: FloatArray, qb: FloatArray, T: float) -> _Nominal:
-    dq = pin.difference(model, qa, qb)
-    return _quintic(model, np.array(qa, dtype=float), dq, T)
-
-
-def _quintic(model: pin.Model, qa: FloatArray, dq: FloatArray, T: float) -> _Nominal:
-    """``q = qa (+) s(tau) dq`` with the quintic ``s`` of duration ``T`` (s), held after."""
-    return functools.partial(_quintic_sample, model, qa, dq, T, QuinticScaling(T))
-
-
-def _quintic_sample(
-    model: pin.Model,
-    qa: FloatArray,
-    dq: FloatArray,
-    T: float,
-    scaling: QuinticScaling,
-    tau: float,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    s, sd, sdd = scaling(min(max(tau, 0.0), T))
-    return pin.integrate(model, qa, s * dq), sd * dq, sdd * dq
-
-
-def _line(p0: FloatArray, p1: FloatArray, name: str) -> Path:
-    a, b = np.array(p0, dtype=float), np.array(p1, dtype=float)
-    return Path(functools.partial(_segment_point, a, b), name=name)
-
-
-def _segment_point(a: FloatArray, b: FloatArray, s: float) -> FloatArray:
-    """``a + s (b - a)``."""
-    out: FloatArray = a + s * (b - a)
-    return out
-
-
-def _tangent(n: FloatArray) -> FloatArray:
-    """A unit vector normal to ``n``."""
-    e = np.eye(3)[int(np.argmin(np.abs(n)))]
-    t = np.cross(n, e)
-    return np.asarray(t / np.linalg.norm(t), dtype=float)
 
 
 # ---------------------------------------------------------------------------- the task
@@ -341,10 +231,10 @@ class ContactTask:
         R0, R1 = np.array(self._M0.rotation), np.array(self._M1.rotation)
         self._guarded_ref = TaskReference(
             robot,
-            Plane(p0, _tangent(n0)),
-            _line(p_above, p_below, "guarded approach line"),
+            Plane(p0, tangent(n0)),
+            line(p_above, p_below, "guarded approach line"),
             TrapezoidalScaling(T_g, g.accel_time / T_g),
-            orientation=functools.partial(_constant_rotation, R0),
+            orientation=functools.partial(constant_rotation, R0),
             q_start=s0.q,
             posture=s0.q,
             grid_step=0.01,
@@ -353,10 +243,10 @@ class ContactTask:
         r = self._retract
         self._retract_ref = TaskReference(
             robot,
-            Plane(p1, _tangent(n1)),
-            _line(p1, p1 + r.height * n1, "retract line"),
+            Plane(p1, tangent(n1)),
+            line(p1, p1 + r.height * n1, "retract line"),
             r.duration,
-            orientation=functools.partial(_constant_rotation, R1),
+            orientation=functools.partial(constant_rotation, R1),
             q_start=s1.q,
             posture=s1.q,
             grid_step=0.01,
@@ -375,7 +265,7 @@ class ContactTask:
             robot, surface, ref, self._force_ref, gains, wrench_filter=wrench_filter,
             control_period=control_period, compiled=False,
         )  # fmt: skip
-        self._segment: _Segment | None = None
+        self._segment: Segment | None = None
         self.reset()
 
     # ------------------------------------------------------------------ properties
@@ -560,8 +450,8 @@ class ContactTask:
         self._filter_before = None if self._filter is None else self._filter.state
         if self._segment is None:
             self._t_phase = t
-            self._segment = _Segment(
-                self._model, t, _joint_quintic(self._model, q, self._q_above,
+            self._segment = Segment(
+                self._model, t, joint_quintic(self._model, q, self._q_above,
                                                self._approach.duration),
                 q, v, self._approach.duration,
             )  # fmt: skip
@@ -617,7 +507,7 @@ class ContactTask:
         t: float,
         to: Phase,
         cause: str,
-        nominal: _Nominal,
+        nominal: Nominal,
         q: FloatArray,
         v: FloatArray | None,
         blend: float,
@@ -635,7 +525,7 @@ class ContactTask:
         elif self._filter is not None:
             self._filter.state = self._filter_before
         self._phase, self._t_phase = to, t
-        self._segment = _Segment(self._model, t, nominal, q, v, blend)
+        self._segment = Segment(self._model, t, nominal, q, v, blend)
         self._supervisor.reset()
         if law is self._contact:
             self._touch_count = 0
@@ -672,7 +562,7 @@ class ContactTask:
             stacklevel=3,
         )
         if s.reaction == "hold":
-            self._switch(t, Phase.HOLD, det.cause, _hold(q, self._nv), q, None, self._blend,
+            self._switch(t, Phase.HOLD, det.cause, hold(q, self._nv), q, None, self._blend,
                          self._free, det)  # fmt: skip
             return
         state = self._robot.state_at(q)
@@ -681,8 +571,8 @@ class ContactTask:
         twist[:3] = s.retract_distance * n
         J = state.J_E
         dq = J.T @ np.linalg.solve(J @ J.T + 1e-9 * np.eye(J.shape[0]), twist[self._wrows])
-        line = _quintic(self._model, q.copy(), dq, s.retract_time)
-        self._switch(t, Phase.SAFE_RETRACT, det.cause, line, q, None, self._blend,
+        back = quintic(self._model, q.copy(), dq, s.retract_time)
+        self._switch(t, Phase.SAFE_RETRACT, det.cause, back, q, None, self._blend,
                      self._free, det)  # fmt: skip
 
     def _step(self, t: float, q: FloatArray, v: FloatArray, fn: float, h: float) -> bool:
@@ -699,7 +589,7 @@ class ContactTask:
                     t,
                     Phase.GUARDED,
                     "reached the point above the path's start",
-                    _shifted(self._guarded_ref),
+                    shifted(self._guarded_ref),
                     q,
                     v,
                     self._blend,
@@ -723,7 +613,7 @@ class ContactTask:
                 self._switch(
                     t, Phase.PRESS,
                     f"contact detected by {how}: f_n = {fn:.3g} N, h = {h * 1e3:.3g} mm",
-                    _hold(self._q_path0, self._nv), qs, vs,
+                    hold(self._q_path0, self._nv), qs, vs,
                     self._press.ramp_time + self._press.settle_time, self._contact,
                 )  # fmt: skip
                 return True
@@ -750,7 +640,7 @@ class ContactTask:
                     t,
                     Phase.PATH,
                     f"force settled: f_n = {fn:.4g} N",
-                    _shifted(self._path),
+                    shifted(self._path),
                     q,
                     v,
                     self._blend,
@@ -760,7 +650,7 @@ class ContactTask:
             if ph is Phase.PATH and tau >= self._path.duration:
                 self._force_ref.set(t, desired, 0.0, self._lift.ramp_time)
                 self._switch(t, Phase.LIFT_OFF, "path done",
-                             _hold(self._q_path1, self._nv), q, v, self._lift.ramp_time,
+                             hold(self._q_path1, self._nv), q, v, self._lift.ramp_time,
                              self._contact)  # fmt: skip
                 return True
             if ph is Phase.LIFT_OFF and tau >= self._lift.ramp_time:
@@ -768,7 +658,7 @@ class ContactTask:
                     t,
                     Phase.RETRACT,
                     f"force ramped down: f_n = {fn:.3g} N",
-                    _shifted(self._retract_ref),
+                    shifted(self._retract_ref),
                     q,
                     v,
                     self._blend,
@@ -777,11 +667,11 @@ class ContactTask:
                 return True
             return False
         if ph is Phase.RETRACT and tau >= self._retract.duration:
-            self._switch(t, Phase.DONE, "retracted", _hold(self._q_top, self._nv), q, v,
+            self._switch(t, Phase.DONE, "retracted", hold(self._q_top, self._nv), q, v,
                          self._blend, self._free)  # fmt: skip
             return True
         if ph is Phase.SAFE_RETRACT and tau >= self.supervision.retract_time:
-            self._switch(t, Phase.HOLD, "safe retract done", _hold(q, self._nv), q, v,
+            self._switch(t, Phase.HOLD, "safe retract done", hold(q, self._nv), q, v,
                          self._blend, self._free)  # fmt: skip
             return True
         return False
