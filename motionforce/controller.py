@@ -102,6 +102,9 @@ _T_HINT = "Pass the time in s as a float, e.g. 0.001 (not a string or a bool)."
 class MotionForceController(CompiledSteps, PickleSupport):
     """Hybrid motion/force controller of eqn 4.24 (with 16' for moving surfaces).
 
+    A controller pickles (process pools, Dask workers): the copy is rebuilt from the
+    construction arguments, takes the controller's state and continues as it would have.
+
     Args:
         robot: the arm (its model is the controller's model; the plant may differ).
         constraint: the contact ``h(chi, t) = 0``; ``None`` for free motion.
