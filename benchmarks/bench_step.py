@@ -23,7 +23,9 @@ UR5 and the Panda, with a :class:`~motionforce.references.ConstraintForce` and w
 it. The bound table times :class:`InlineSphereLaw`, the Panda-on-a-sphere law written
 out as the fewest numpy calls, and :class:`ScalarSphereLaw`, the same law with its small
 vectors in Python floats (both checked against ``compute()`` to round-off in the same run,
-column "agree"), next to the package's Python law: what a case-specific Python law reaches. The
+column "agree"), next to the package's Python law: what a case-specific Python law reaches;
+the parts table times the package law's public parts alone (robot state, constraint terms,
+manifold) next to the whole call. The
 tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over ``--calls`` calls
 (default 100k), compiled and Python.
 
@@ -478,6 +480,31 @@ def _bound_table(panda: mf.Robot, repeat: int, number: int) -> None:
               f"{cost_s / floor:>7.1f}{pkg:>9.1f}{pkg / floor:>7.1f}{agree:>10.1e}")  # fmt: skip
 
 
+def parts_table(panda: mf.Robot, repeat: int, number: int) -> None:
+    """The package's Python law for the Panda on a sphere, and its public parts timed alone
+    at the same state: the robot state's update, the constraint's terms and the manifold's
+    evaluation (which includes them). The rest of ``compute()`` is the law (the motion law,
+    the force loop, the friction compensation) and its bookkeeping. Parts timed alone run
+    with warm caches, so they add up to less than the whole call."""
+    case, _ = inline_pair(panda, True)
+    ctrl = case.controller
+    ctrl.compute(1e-3, case.q, case.v, case.wrench)
+    state, man = ctrl.state, ctrl.manifold
+    assert man is not None
+    surface = man.constraint
+    parts: dict[str, Callable[[], object]] = {
+        "floor": _floor(panda, case.q, case.v),
+        "compute(), compiled=False": _stepper(case),
+        "RobotState.update": lambda: state.update(case.q, case.v),
+        "Sphere.evaluate": lambda: surface.evaluate(state.placement, 0.0, state.twist6),
+        "ConstraintManifold.evaluate": lambda: man.evaluate(state, 0.0, commit=False),
+    }
+    times = _interleaved(list(parts.values()), repeat, number)
+    print(f"\n{'Python law, Panda sphere, parts':<34}{'[us]':>8}{'ratio':>7}")
+    for label, us in zip(parts, times, strict=True):
+        print(f"{label:<34}{us:>8.1f}{us / times[0]:>7.1f}")
+
+
 def _law_stepper(c: Case, law: InlineSphereLaw) -> Callable[[], None]:
     clock = [0.0]
 
@@ -601,6 +628,7 @@ def main(argv: list[str] | None = None) -> int:
                                    for c in (True, False))))  # fmt: skip
     _law_table(law_cases, args.repeat, args.number)
     _bound_table(panda, args.repeat, args.number)
+    parts_table(panda, args.repeat, args.number)
     sphere = dict(_kinds(panda))["Sphere"]
     tails = [
         ("Panda on plane, compiled", _plane_case("Panda on plane", panda)),

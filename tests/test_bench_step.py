@@ -36,3 +36,16 @@ def test_inline_law_reproduces_compute(
     case, law = bench.inline_pair(panda, friction, scalar)
     # same law, different order of the same products: round-off, a few ulps of |tau|
     assert bench.check_inline_law(case, law, 300, seed=11) < 1e-13
+
+
+def test_the_parts_table_prints_every_part(
+    bench: Any, panda: mf.Robot, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bench.parts_table(panda, 1, 3)
+    lines = capsys.readouterr().out.splitlines()
+    labels = [ln[:34].strip() for ln in lines[2:]]
+    assert labels == [
+        "floor", "compute(), compiled=False", "RobotState.update", "Sphere.evaluate",
+        "ConstraintManifold.evaluate",
+    ]  # fmt: skip
+    assert all(float(ln.split()[-1]) > 0.0 for ln in lines[3:])
