@@ -286,9 +286,9 @@ def _sphere_point(
     k: float,
     s: float,
 ) -> FloatArray:
-    """The point at polar angle ``th0 + dth s`` (rad; ``th0`` itself for ``dth = 0``) and
-    azimuth ``ph0 + k s`` on the sphere (``c``, ``R``) with axes ``u, v, n``."""
-    th = th0 + dth * s if dth else th0
+    """The point at polar angle ``th0 + dth s`` (rad) and azimuth ``ph0 + k s`` on the
+    sphere (``c``, ``R``) with axes ``u, v, n``."""
+    th = th0 + dth * s
     ph = ph0 + k * s
     return c + R * (math.sin(th) * (math.cos(ph) * u + math.sin(ph) * v) + math.cos(th) * n)
 

@@ -507,8 +507,7 @@ class TaskReference(MotionReference):
                 P1.append(x[idx[j + 1]])
                 V1.append(d1[j + 1])
                 A1.append(d2[j + 1])
-        self._starts = np.array(starts)
-        self._H = np.array(H)
+        H_arr = np.array(H)
         self._P0, self._V0, self._A0 = np.array(P0), np.array(V0), np.array(A0)
         self._P1, self._V1, self._A1 = np.array(P1), np.array(V1), np.array(A1)
         # at a breakpoint the two one-sided velocity estimates agree to the FD error; use
@@ -518,8 +517,8 @@ class TaskReference(MotionReference):
                 mean = 0.5 * (self._V1[i - 1] + self._V0[i])
                 self._V1[i - 1] = mean
                 self._V0[i] = mean
-        self._coeffs = _hermite_coefficients(
-            self._H, self._P0, self._V0, self._A0, self._P1, self._V1, self._A1
+        coeffs = _hermite_coefficients(
+            H_arr, self._P0, self._V0, self._A0, self._P1, self._V1, self._A1
         )
         # the sample's one product: powers (1, u, .., u^5) (6,) times [c, c' / h, c'' / h^2]
         # (6, 3 nv) of the interval, c' and c'' the coefficients of dq/du and d2q/du2
@@ -528,10 +527,10 @@ class TaskReference(MotionReference):
         shift2 = np.diag(deg[2:] * deg[1:-1], 2)  # (c'')_j = (j + 2)(j + 1) c_{j+2}
         self._rows = [
             np.hstack([c, (shift1 @ c) / h, (shift2 @ c) / (h * h)])
-            for c, h in zip(self._coeffs, self._H.tolist(), strict=True)
+            for c, h in zip(coeffs, H, strict=True)
         ]
-        self._starts_list: list[float] = self._starts.tolist()
-        self._H_list: list[float] = self._H.tolist()
+        self._starts_list: list[float] = [float(x) for x in starts]
+        self._H_list: list[float] = H
         self._span = (float(self._t[0]), float(self._t[-1]))
         self._qd = qd_nodes
         # node accelerations (right-sided at breakpoints) for inspection
