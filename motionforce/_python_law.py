@@ -1,7 +1,10 @@
 """The Python law of eqn 4.24 on a constraint manifold: the reference implementation.
 
 :class:`PythonLaw` is the step of :class:`~motionforce.MotionForceController` with
-``compiled=False`` (and every step the compiled kernel declines). Its structural facts (the
+``compiled=False`` (and every step the compiled kernel declines); for a one-equation
+constraint, ``compute()`` runs its float form :class:`~motionforce._row_law.RowLaw` (the
+same law, held to this one in ``tests/test_row_law.py``), and ``evaluate()``, torque
+limits, a friction model and the velocity governor run this one. Its structural facts (the
 gains, the force reference's kind, the friction compensation, the partition's index arrays
 and the gains scattered to them) are fixed at construction or when the partition changes;
 a step does the arithmetic only. With the joint-space vectors
@@ -34,7 +37,7 @@ from .partition import Partition
 from .references import ForceReference
 from .robot import RobotState
 
-__all__ = ["LawStep", "PythonLaw"]
+__all__ = ["LawBase", "LawOptions", "LawStep", "PythonLaw"]
 
 
 class LawStep:
@@ -59,7 +62,9 @@ class LawStep:
     def __init__(
         self,
         t: float,
-        state: RobotState,
+        D: FloatArray,
+        H: FloatArray,
+        J_E: FloatArray,
         ms: ManifoldState,
         err: FloatArray,
         err_dot: FloatArray,
@@ -73,7 +78,7 @@ class LawStep:
         proj: Callable[[FloatArray], FloatArray],
     ) -> None:
         self.t = t
-        self.D, self.H, self.J_E = state.D, state.H, state.J_E
+        self.D, self.H, self.J_E = D, H, J_E
         self.ms = ms
         self.err, self.err_dot, self.Z = err, err_dot, Z
         self.qdd, self.rate = qdd, rate
@@ -81,29 +86,36 @@ class LawStep:
         self.fs = fs
         self.proj = proj
 
+    @property
+    def partition(self) -> Partition:
+        """The step's partition (``ms.partition``)."""
+        return self.ms.partition
 
-class PythonLaw:
-    """The constrained law of one controller (see the module docstring).
 
-    Args:
-        manifold: the controller's manifold; model: its ``pinocchio.Model``.
-        force: the force reference; trusted_force: it validates its own outputs.
-        gains: kp, kd, ki (size 1 or l); kf (k,), kfi (k,), kf_scalar (the scalar ``K_F``
-            or None), kfi_limit.
+class LawOptions:
+    """The structural facts of a controller's law, fixed at its construction (a plain
+    record, read-only; shared by :class:`PythonLaw` and the ``m = 1`` float form
+    :class:`~motionforce._row_law.RowLaw`).
+
+    Attributes:
+        trusted_force: the force reference validates its own outputs.
+        gains: kp, kd, ki (size 1 or l). kf (k,), kfi (k,), kf_scalar (the scalar ``K_F``
+            or None), kfi_limit: the force loop's gains and the anti-windup clamp.
         measured: the measured friction compensation, or None.
         surface_terms: keep the moving-surface terms of the drift (eqn 16').
         in_range: the reference's wrench lies in the force subspace by construction (no
             projection).
         warn: called with ``(w_raw, w_des, t)`` while a projected wrench may warn (returns
             True once it has warned).
-
     """
+
+    __slots__ = (
+        "gains", "in_range", "kf", "kf_scalar", "kfi", "kfi_limit", "measured", "surface_terms",
+        "trusted_force", "warn",
+    )  # fmt: skip
 
     def __init__(
         self,
-        manifold: ConstraintManifold,
-        model: pin.Model,
-        force: ForceReference,
         *,
         trusted_force: bool,
         gains: tuple[FloatArray, FloatArray, FloatArray],
@@ -116,28 +128,66 @@ class PythonLaw:
         in_range: bool,
         warn: Callable[[FloatArray, FloatArray, float], bool],
     ) -> None:
+        self.trusted_force, self.gains = trusted_force, gains
+        self.kf, self.kfi, self.kf_scalar, self.kfi_limit = kf, kfi, kf_scalar, kfi_limit
+        self.measured, self.surface_terms = measured, surface_terms
+        self.in_range, self.warn = in_range, warn
+
+
+class LawBase:
+    """What :class:`PythonLaw` and :class:`~motionforce._row_law.RowLaw` share: the
+    options read into attributes and the gains scattered to a partition.
+
+    Args:
+        manifold: the controller's manifold; model: its ``pinocchio.Model``.
+        force: the force reference; options: the :class:`LawOptions`.
+    """
+
+    def __init__(
+        self,
+        manifold: ConstraintManifold,
+        model: pin.Model,
+        force: ForceReference,
+        options: LawOptions,
+    ) -> None:
+        o = options
         self._man = manifold
         self._model = model
         self._force = force
-        self._trusted_force = trusted_force
-        self._k = kf.size
+        self._trusted_force = o.trusted_force
+        self._k = o.kf.size
         self._m = manifold.m
         self._nv = model.nv
-        self._gains = gains
-        self._has_ki = bool(np.any(gains[2]))
-        self._kf, self._kfi, self._kf_scalar = kf, kfi, kf_scalar
-        self._has_kfi = bool(np.any(kfi))
-        self._kfi_limit = kfi_limit
-        self._clamp = self._has_kfi and bool(np.isfinite(kfi_limit))
-        self._measured = measured
-        self._surface_terms = surface_terms
-        self._in_range = in_range
-        self._warn = warn
-        self._warned = in_range
+        self._gains = o.gains
+        self._has_ki = bool(np.any(o.gains[2]))
+        self._kf, self._kfi, self._kf_scalar = o.kf, o.kfi, o.kf_scalar
+        self._has_kfi = bool(np.any(o.kfi))
+        self._kfi_limit = o.kfi_limit
+        self._clamp = self._has_kfi and bool(np.isfinite(o.kfi_limit))
+        self._measured = o.measured
+        self._surface_terms = o.surface_terms
+        self._in_range = o.in_range
+        self._warn = o.warn
+        self._warned = o.in_range
         self._part: Partition | None = None
         self._mask = self._K = np.zeros(0)
         self._dep = np.zeros(0, dtype=np.intp)
         self._d0 = 0
+
+    def _wrench(self, st: RobotState, t: float, G_w: FloatArray) -> FloatArray:
+        """The force reference's ``omega_cD`` (k,) at the state's placement, checked unless
+        the reference checks its own outputs."""
+        w_raw = self._force.wrench(st.placement, t, G_w)
+        if not self._trusted_force:
+            w_raw = as_vector(
+                w_raw,
+                self._k,
+                f"the force reference's wrench at t = {t}",
+                error=InvalidReferenceError,
+                hint=f"Fix {type(self._force).__name__}.wrench (one value per workspace "
+                "coordinate, [force; torque]).",
+            )
+        return w_raw
 
     def _set_partition(self, part: Partition) -> None:
         """The gains scattered to the ``q1`` entries of ``part`` (zero at ``q2``), stacked
@@ -155,6 +205,11 @@ class PythonLaw:
         self._K = K
         self._dep, self._d0 = lay.dep, int(lay.dep[0])
         self._part = part
+
+
+class PythonLaw(LawBase):
+    """The constrained law of one controller (see the module docstring; the arguments are
+    those of :class:`LawBase`)."""
 
     def step(
         self,
@@ -191,16 +246,7 @@ class PythonLaw:
             U[self._dep] = -inv2.dot(A.dot(U) + gamma)
             E[self._dep] = -inv2.dot(A.dot(E))
         G_w = ms.G_w
-        w_raw = self._force.wrench(st.placement, t, G_w)
-        if not self._trusted_force:
-            w_raw = as_vector(
-                w_raw,
-                self._k,
-                f"the force reference's wrench at t = {t}",
-                error=InvalidReferenceError,
-                hint=f"Fix {type(self._force).__name__}.wrench (one value per workspace "
-                "coordinate, [force; torque]).",
-            )
+        w_raw = self._wrench(st, t, G_w)
         proj: Callable[[FloatArray], FloatArray]
         if self._m == 1:  # Pi_f x = g (g'x) / (g'g)
             g = G_w[0]
@@ -234,7 +280,9 @@ class PythonLaw:
                 f0 = f0 + self._integral_term(proj(W))
         comp = self._measured
         fs = None if comp is None else comp.step(st, A, t)
-        return LawStep(t, st, ms, err, err_dot, Z, U, E, w_raw, w_des, f0, fs, proj)
+        return LawStep(
+            t, st.D, st.H, st.J_E, ms, err, err_dot, Z, U, E, w_raw, w_des, f0, fs, proj
+        )  # fmt: skip
 
     def torque(self, s: LawStep, w: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(tau, force_error)`` of the step ``s`` for the measured wrench ``w = omega_c``
@@ -261,6 +309,20 @@ class PythonLaw:
                         tau += A.T.dot((1.0 - fs.alpha) * (fs.y - lam))
         tau += s.J_E.T.dot(y)
         return tau, force_error
+
+    def run(
+        self, st: RobotState, ref: Any, t: float, Z: FloatArray, W: FloatArray, w: FloatArray
+    ) -> tuple[FloatArray, FloatArray, LawStep]:
+        """:meth:`step` then :meth:`torque`: ``(tau, force_error, step)``."""
+        s = self.step(st, ref, t, Z, W)
+        tau, force_error = self.torque(s, w)
+        return tau, force_error, s
+
+    def commit(self, t: float, s: LawStep, w: FloatArray) -> None:
+        """Advance the friction filter after the successful step ``s`` with the measured
+        wrench ``w`` (k,)."""
+        if self._measured is not None and s.fs is not None:
+            self._measured.commit(t, s.fs, w, s.ms)
 
     def _integral_term(self, W: FloatArray) -> FloatArray:
         """``K_FI W`` clipped to ``[-kfi_limit, kfi_limit]`` (the anti-windup clamp)."""

@@ -58,7 +58,8 @@ from ._controller_checks import (
     warn_projection,
 )
 from ._controller_pickle import InitCall, PickleSupport
-from ._python_law import LawStep, PythonLaw
+from ._python_law import LawOptions, LawStep, PythonLaw
+from ._row_law import RowLaw, RowStep
 from ._validation import FloatArray, all_finite, as_real, as_vector, both_finite
 from .constraints.base import Constraint
 from .control_output import ControlOutput
@@ -78,7 +79,7 @@ from .friction import (
     update_estimator,
 )
 from .gains import Gains
-from .manifold import ConstraintManifold, ManifoldState
+from .manifold import ConstraintManifold, ManifoldState, Partition
 from .references import (
     ConstraintForce,
     FixedJoint,
@@ -281,27 +282,31 @@ class MotionForceController(CompiledSteps, PickleSupport):
             surface_terms=self._surface_terms, measured=self._measured,
             trusted_force=self._trusted_force,
         )  # fmt: skip
-        # the Python law of the constrained controller (motionforce._python_law)
+        # the Python law of the constrained controller (motionforce._python_law), and for a
+        # one-equation constraint its float form (motionforce._row_law) for the lean step
+        options = LawOptions(
+            trusted_force=self._trusted_force, gains=(gains.kp, gains.kd, gains.ki),
+            kf=self._kf, kfi=self._kfi, kf_scalar=self._kf_scalar, kfi_limit=gains.kfi_limit,
+            measured=self._measured, surface_terms=self._surface_terms,
+            in_range=type(self._force) in (ConstraintForce, ZeroForce),
+            warn=functools.partial(self._warn_projection, stacklevel=5),
+        )  # fmt: skip
         self._law = (
             None
             if self._manifold is None
-            else PythonLaw(
-                self._manifold, self._model, self._force, trusted_force=self._trusted_force,
-                gains=(gains.kp, gains.kd, gains.ki), kf=self._kf, kfi=self._kfi,
-                kf_scalar=self._kf_scalar, kfi_limit=gains.kfi_limit, measured=self._measured,
-                surface_terms=self._surface_terms,
-                in_range=type(self._force) in (ConstraintForce, ZeroForce),
-                warn=functools.partial(self._warn_projection, stacklevel=5),
-            )
-        )  # fmt: skip
+            else PythonLaw(self._manifold, self._model, self._force, options)
+        )
         # compute() forms the torque in the law's step (no record built unless it is read)
         # without torque limits, a friction model or the velocity governor
-        self._lean = (
-            self._law
-            if self._limits is None and self._model_friction is None and govern is None
-            else None
-        )
-        self._pending: LawStep | None = None  # the lean step whose record is not built yet
+        self._lean: PythonLaw | RowLaw | None = None
+        lean = self._limits is None and self._model_friction is None and govern is None
+        if self._law is not None and self._manifold is not None and lean:
+            self._lean = self._law
+            if self._manifold.m == 1:
+                self._lean = RowLaw(
+                    self._law, self._manifold, self._model, self._force, options, self._held
+                )
+        self._pending: LawStep | RowStep | None = None  # the lean step not recorded yet
         self._evaluated: LawStep | None = None  # the law's step of the last _evaluate
         self._has_ki = bool(np.any(gains.ki))
         if govern is not None:  # the velocity governor wraps the law (motionforce.saturation)
@@ -409,7 +414,7 @@ class MotionForceController(CompiledSteps, PickleSupport):
             self._last_output = self._fast.record(self._kernel_record)  # type: ignore[union-attr]
             self._kernel_record = self._pending = None
         if self._last_output is None and self._pending is not None and self._lean is not None:
-            self._last_output = self._lean.record(self._pending, self._limits)
+            self._last_output = self._lean.record(self._pending, self._limits)  # type: ignore[arg-type]
             self._pending = None
         if self._last_output is None:
             raise InvalidReferenceError("last_output is only set by compute(); call it first.")
@@ -684,22 +689,23 @@ class MotionForceController(CompiledSteps, PickleSupport):
                 )
         saved = None if self._filter is None else self._filter.state
         lean = self._lean
-        step: LawStep | None = None
+        step: LawStep | RowStep | None = None
         out: ControlOutput | None = None
+        part: Partition | None
         ms: ManifoldState | None
         self._evaluated = None
         try:
             if self._filter is not None:
                 w = self._filter.update(w)
             if lean is not None:  # the law forms the torque; the record is built if it is read
-                step = lean.step(self._state.update(q, v), self._sample(t), t, Z, W)
-                tau, ferr = lean.torque(step, w)
-                rate, saturated, ms = step.rate, False, step.ms
+                tau, ferr, step = lean.run(self._state.update(q, v), self._sample(t), t, Z, W, w)
+                rate, saturated, part = step.rate, False, step.partition
                 if not all_finite(tau):  # inputs were finite: report loudly
-                    raise_non_finite(self._state, tau, t, lean.record(step, None), w)
+                    raise_non_finite(self._state, tau, t, lean.record(step, None), w)  # type: ignore[arg-type]
             else:
                 out = self._evaluate(t, q, v, Z, W)
                 step, ms = self._evaluated, out.manifold
+                part = None if ms is None else ms.partition
                 if ms is None and self._limits is None:
                     tau, ferr = out.tau_free.copy(), out.wrench_desired
                 else:
@@ -711,16 +717,17 @@ class MotionForceController(CompiledSteps, PickleSupport):
             if self._filter is not None:
                 self._filter.state = saved
             raise
-        if ms is not None and ms.partition is not self._manifold.partition:  # type: ignore[union-attr]
-            self._manifold.set_partition(ms.partition)  # type: ignore[union-attr]
+        if part is not None and part is not self._manifold.partition:  # type: ignore[union-attr]
+            self._manifold.set_partition(part)  # type: ignore[union-attr]
         self._integral, self._force_integral = Z, W
         self._last = (t, rate, ferr, saturated)
         self._last_output, self._kernel_record = out, None
         self._pending = step if out is None else None
-        if self._estimator is not None and ms is not None:
-            update_estimator(self._estimator, self._state, ms, self._surface_rows, self._lin, w)
-        if self._measured is not None and step is not None and step.fs is not None:
-            self._measured.commit(t, step.fs, w, step.ms)
+        if self._estimator is not None and part is not None:
+            ms = out.manifold if out is not None else step.ms  # type: ignore[union-attr]
+            update_estimator(self._estimator, self._state, ms, self._surface_rows, self._lin, w)  # type: ignore[arg-type]
+        if self._measured is not None and step is not None:
+            (lean if out is None else self._law).commit(t, step, w)  # type: ignore[union-attr, arg-type]
         return tau
 
     def _sample(self, t: float) -> Any:

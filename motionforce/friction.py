@@ -502,6 +502,43 @@ class MeasuredCompensation:
         out: FloatArray = x - Pi_f(x)
         return out
 
+    # the m = 1 step of the Python law in floats (motionforce._row_law): the same terms
+    def row_arm(self, state: RobotState) -> FloatArray | None:
+        """``R r``, the contact point in world axes (3,), m, or None (not used)."""
+        return state.rotation @ self._r if self._moment else None
+
+    def row_filter(self, t: float) -> tuple[float, float | None]:
+        """``(alpha, y_{k-1})`` of a step at ``t`` for ``m = 1`` (y None: no sample yet)."""
+        y = self._y
+        return self.alpha(t), None if y is None else float(y[0])
+
+    def row_motion_wrench(
+        self, x: FloatArray, g: FloatArray, cg: float, Rr: FloatArray | None
+    ) -> FloatArray:
+        """:meth:`motion_wrench` for ``m = 1``: ``x = Pi_m omega_c`` (k,; changed in place),
+        ``Pi_f y = g (g . y) cg`` with ``cg = 1 / (g . g)``."""
+        if not self._contact:
+            return x
+        if self._moment:
+            f3 = np.zeros(3)
+            f3[self._axes_lin] = x[self._lin]
+            x[self._ang_rows] = np.cross(Rr, f3)[self._axes_ang]  # type: ignore[arg-type]
+        elif self._ang.size:
+            x[self._ang_rows] = 0.0
+        x -= g * (float(g.dot(x)) * cg)
+        return x
+
+    def row_commit(self, t: float, alpha: float, lam: float) -> None:
+        """Advance ``y`` after a successful ``m = 1`` step with its ``lambda`` (filtered
+        compensation only; as :meth:`commit`)."""
+        y = self._y
+        if y is None:
+            self._y = np.array([lam])
+        else:
+            y0 = float(y[0])
+            self._y = np.array([y0 + alpha * (lam - y0)])
+        self._t = t
+
     def shape(self, Pi_m: FloatArray, Rr: FloatArray | None) -> FloatArray:
         """``S`` (k, k): ``omega_f = S omega_c`` (``Pi_m``, or ``Pi_m [f_m; r x f_m]``)."""
         P = Pi_m

@@ -41,7 +41,7 @@ from ._validation import (
     check_finite,
     require_instance,
 )
-from .constraints.base import Constraint
+from .constraints.base import Constraint, ConstraintTerms
 from .errors import (
     ConstraintError,
     ConstraintOutputError,
@@ -51,6 +51,7 @@ from .errors import (
     SingularPartitionError,
 )
 from .partition import (
+    ManifoldRow,
     ManifoldState,
     Partition,
     StateLayout,
@@ -63,6 +64,7 @@ _T_HINT = "Pass the time in s as a float, e.g. 0.0."
 
 __all__ = [
     "ConstraintManifold",
+    "ManifoldRow",
     "ManifoldState",
     "Partition",
     "StateLayout",
@@ -88,6 +90,7 @@ def _shape_safe() -> tuple[type, ...]:
 
 
 _SHAPE_SAFE = _shape_safe()
+_ROW_TERMS = tuple(c for c in _SHAPE_SAFE if c.__name__ in ("Cylinder", "Plane", "Sphere"))
 
 
 class ConstraintManifold:
@@ -193,6 +196,8 @@ class ConstraintManifold:
         # the built-in surfaces return terms of the right shapes by construction (a
         # structural fact): only other constraints get the shape test at each step
         self._trusted_shapes = type(constraint) in _SHAPE_SAFE
+        # evaluate_row: the built-in one-equation surfaces give their terms as floats
+        self._row_terms = constraint.row_terms if type(constraint) in _ROW_TERMS else None  # type: ignore[attr-defined]
 
     # ------------------------------------------------------------------ properties
     @property
@@ -448,6 +453,80 @@ class ConstraintManifold:
         return ManifoldState(
             t, h, G, G_w, h_t, A, gamma, part, None, None, None, None, state.J_E, None, cond,
             repartitioned, A2inv, self.layout(part),
+        )  # fmt: skip
+
+    def evaluate_row(self, state: RobotState, t: float) -> ManifoldRow:
+        """:meth:`evaluate` for a one-equation constraint (``m = 1``), in Python floats: the
+        same terms, checks and partition rule, and the partition is not kept (the caller
+        keeps it, like ``evaluate(..., commit=False)``). The built-in
+        :class:`~motionforce.constraints.Plane`, :class:`~motionforce.constraints.Sphere`
+        and :class:`~motionforce.constraints.Cylinder` give their terms as floats
+        (``row_terms``); other constraints' ``evaluate`` arrays are read as floats.
+
+        Raises:
+            ConstraintError: ``m != 1``; and the errors of :meth:`evaluate`.
+        """
+        if self._m != 1:
+            raise ConstraintError(
+                f"evaluate_row is for one-equation constraints; this one has m = {self._m}. "
+                "Use evaluate()."
+            )
+        placement = state.placement
+        twist6 = state.twist6
+        terms: Any = None
+        if self._row_terms is not None:
+            h, G, h_t, c = self._row_terms(placement, t, twist6.tolist())
+        else:
+            terms = self._constraint.evaluate(placement, t, twist6)
+            try:
+                shapes_ok = self._trusted_shapes or (
+                    terms.G.shape == (1, 6) and terms.h.shape == (1,)
+                    and terms.h_t.shape == (1,) and terms.drift.shape == (1,)
+                )  # fmt: skip
+            except AttributeError:
+                shapes_ok = False
+            if not shapes_ok:
+                self._diagnose(terms, placement, t, twist6)
+            G = tuple(terms.G[0].tolist())
+            h, h_t, c = float(terms.h[0]), float(terms.h_t[0]), float(terms.drift[0])
+        d0, d1, d2, d3, d4, d5 = state.drift6.tolist()
+        g0, g1, g2, g3, g4, g5 = G
+        gamma = g0 * d0 + g1 * d1 + g2 * d2 + g3 * d3 + g4 * d4 + g5 * d5 + c
+        if not math.isfinite(h + h_t + gamma) or not self._workspace_checked:
+            if terms is None:
+                terms = ConstraintTerms(
+                    np.array([h]), np.array([G]), np.array([h_t]), np.array([c])
+                )
+            self._check_terms(
+                terms, placement, t, twist6, terms.G, np.array([gamma]), state
+            )  # fmt: skip
+        J6 = state.J6
+        G_arr = np.array(G)
+        A = G_arr.dot(J6)
+        gg = g0 * g0 + g1 * g1 + g2 * g2 + g3 * g3 + g4 * g4 + g5 * g5
+        scale = math.sqrt(gg * float(np.vdot(J6, J6)))
+        norm_a = math.sqrt(float(A.dot(A)))
+        repartitioned = False
+        part = self._partition
+        if part is None:
+            part = self._choose(A[None, :], scale, state, t)
+        ad = abs(float(A[part.dependent[0]]))
+        cond = norm_a / ad if ad else math.inf
+        if cond > self._rep_thr and self._auto:
+            best = self._choose(A[None, :], scale, state, t)
+            if best != part:
+                ad_b = abs(float(A[best.dependent[0]]))
+                cond_b = norm_a / ad_b if ad_b else math.inf
+                if cond_b < 0.5 * cond:
+                    part, ad, cond = best, ad_b, cond_b
+                    repartitioned = True
+        singular = math.inf if cond == math.inf else scale / ad
+        if not singular <= self._sing_thr:
+            self._raise_singular(singular, part, state, t)
+        cols = self._G_cols
+        return ManifoldRow(
+            t, h, G_arr, G_arr if cols is None else G_arr[cols], h_t, A, gamma, gg, part,
+            cond, repartitioned, self.layout(part), state.J_E,
         )  # fmt: skip
 
     def _raise_singular(

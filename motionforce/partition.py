@@ -17,6 +17,7 @@ from ._validation import FloatArray
 from .errors import SingularPartitionError
 
 __all__ = [
+    "ManifoldRow",
     "ManifoldState",
     "Partition",
     "StateLayout",
@@ -322,6 +323,63 @@ class ManifoldState:
     def q1(self, v_or_q_tangent: FloatArray) -> FloatArray:
         """The ``q1`` components of a velocity-sized vector."""
         return np.asarray(v_or_q_tangent)[list(self.partition.independent)]
+
+
+class ManifoldRow:
+    """The manifold terms of a one-equation constraint (``m = 1``) at one ``(q, v, t)``,
+    its scalars as Python floats: what
+    :meth:`~motionforce.manifold.ConstraintManifold.evaluate_row` returns and the Python
+    law's ``m = 1`` step reads. A plain record: treat it as read-only.
+
+    Attributes:
+        t: time, s. h: constraint value. h_t: ``dh/dt``. gamma: ``hddot - A qdd``.
+        G: ``dh/dchi`` (6,), ``LOCAL_WORLD_ALIGNED`` twist. G_w: its workspace entries
+            (k,); gg: ``G . G``.
+        A: ``dh/dq = G J_E`` (nv,). partition: the ``q1``/``q2`` split; dep: its dependent
+            index. conditioning, repartitioned: as in :class:`ManifoldState`.
+        layout: the partition's :class:`StateLayout`; J_E: the workspace Jacobian (k, nv)
+            the terms were computed with.
+    """
+
+    __slots__ = (
+        "A", "G", "G_w", "J_E", "_ms", "conditioning", "dep", "gamma", "gg", "h", "h_t",
+        "layout", "partition", "repartitioned", "t",
+    )  # fmt: skip
+
+    def __init__(
+        self,
+        t: float,
+        h: float,
+        G: FloatArray,
+        G_w: FloatArray,
+        h_t: float,
+        A: FloatArray,
+        gamma: float,
+        gg: float,
+        partition: Partition,
+        conditioning: float,
+        repartitioned: bool,
+        layout: StateLayout,
+        J_E: FloatArray,
+    ) -> None:
+        self.t, self.h, self.G, self.G_w, self.h_t = t, h, G, G_w, h_t
+        self.A, self.gamma, self.gg = A, gamma, gg
+        self.partition, self.dep = partition, partition.dependent[0]
+        self.conditioning, self.repartitioned = conditioning, repartitioned
+        self.layout, self.J_E = layout, J_E
+        self._ms: ManifoldState | None = None
+
+    def manifold_state(self) -> ManifoldState:
+        """The same terms as a :class:`ManifoldState` (built on the first call)."""
+        ms = self._ms
+        if ms is None:
+            ms = self._ms = ManifoldState(
+                self.t, np.array([self.h]), self.G[None, :], self.G_w[None, :],
+                np.array([self.h_t]), self.A[None, :], np.array([self.gamma]), self.partition,
+                None, None, None, None, self.J_E, None, self.conditioning, self.repartitioned,
+                None, self.layout,
+            )  # fmt: skip
+        return ms
 
 
 class StateLayout:

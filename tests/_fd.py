@@ -115,3 +115,26 @@ def assert_evaluate_matches_methods(
         base = drift_scale if i == 3 else 1.0
         atol = 1e-14 * (base + float(np.abs(ref).max(initial=0.0)))
         np.testing.assert_allclose(got, ref, rtol=0, atol=atol)
+
+
+def assert_row_terms_match_methods(constraint, rng: np.random.Generator, n: int = 300) -> None:
+    """``row_terms`` (the terms as Python floats, the Python law's ``m = 1`` step) returns
+    what ``value`` / ``jacobian`` / ``time_derivative`` / ``drift`` return, to round-off
+    (the same bound as :func:`assert_evaluate_matches_methods`), at ``n`` random
+    placements and twists; and floats, not arrays."""
+    for _ in range(n):
+        M, nu = random_placement(rng), random_twist(rng)
+        row = constraint.row_terms(M, 0.0, nu.tolist())
+        assert all(type(x) is float for x in (row.h, *row.G, row.h_t, row.drift))
+        assert len(row.G) == 6
+        h, G = constraint.value(M, 0.0), constraint.jacobian(M, 0.0)
+        h_t, c = constraint.time_derivative(M, 0.0), constraint.drift(M, 0.0, nu)
+        scale = float(nu[:3] @ nu[:3]) / max(float(np.linalg.norm(M.translation)), 1e-3)
+        for got, ref, base in (
+            ([row.h], h, 1.0),
+            ([row.G], G, 1.0),
+            ([row.h_t], h_t, 1.0),
+            ([row.drift], c, scale),
+        ):
+            atol = 1e-14 * (base + float(np.abs(ref).max(initial=0.0)))
+            np.testing.assert_allclose(got, ref, rtol=0, atol=atol)

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 import pytest
+from _agree import close, same_output
 
 import motionforce as mf
 from motionforce._compiled import compiled_step_module
@@ -55,14 +56,6 @@ RTOL = 1e-10
 #: |(pdot, omega, 1)| >= ~3e-4`` here): ``eps / (3e-4)^2 ~ 3e-9`` (measured: 2e-10). A
 #: wrong stencil or step would differ by the truncation error, ``>= (1e-3 / 0.3)^2 ~ 1e-5``.
 RTOL_FD = 1e-8
-FIELDS = (
-    "tau_free", "wrench_gain", "e", "e_dot", "integral", "integral_rate", "u", "qdd_command",
-    "wrench_desired", "wrench_desired_raw", "tau_motion", "saturation", "saturated", "clipped",
-)  # fmt: skip
-MANIFOLD = (
-    "h", "G", "G_w", "h_t", "A", "gamma", "grad_g", "J_g", "gbar", "accel_drift", "Pi_f",
-    "conditioning", "repartitioned", "J", "Pi_m",
-)  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -79,24 +72,11 @@ def _planar(continuous: bool) -> mf.Robot:
 
 
 def _close(a: Any, b: Any, what: str, rtol: float = RTOL) -> None:
-    if b is None or isinstance(b, (bool, np.bool_)):
-        assert a == b, what
-        return
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    assert a.shape == b.shape, what
-    scale = max(1.0, float(np.max(np.abs(b)))) if b.size else 1.0
-    err = float(np.max(np.abs(a - b))) if b.size else 0.0
-    assert err <= rtol * scale, f"{what}: {err:.3g} > {rtol} x {scale:.3g}"
+    close(a, b, what, rtol)
 
 
 def _same_output(a: mf.ControlOutput, b: mf.ControlOutput, rtol: float = RTOL) -> None:
-    for name in FIELDS:
-        _close(getattr(a, name), getattr(b, name), name, rtol)
-    ma, mb = a.manifold, b.manifold
-    assert ma is not None and mb is not None
-    assert ma.partition == mb.partition
-    for name in MANIFOLD:
-        _close(getattr(ma, name), getattr(mb, name), "manifold." + name, rtol)
+    same_output(a, b, rtol)
 
 
 def _pair(

@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 from _fd import (
     assert_evaluate_matches_methods,
+    assert_row_terms_match_methods,
     assert_terms_match_fd,
     random_placement,
     random_twist,
@@ -79,3 +80,9 @@ def test_wrong_size_twist_is_rejected() -> None:
     plane = Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
     with pytest.raises(ShapeError, match=r"twist must have shape \(6,\)"):
         plane.drift(pin.SE3.Identity(), 0.0, np.zeros(3))
+
+
+def test_row_terms_match_the_separate_methods() -> None:
+    assert_row_terms_match_methods(
+        Plane((0.1, 0.2, 0.3), (0.3, -0.5, 0.8)), np.random.default_rng(5)
+    )

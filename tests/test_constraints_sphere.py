@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 from _fd import (
     assert_evaluate_matches_methods,
+    assert_row_terms_match_methods,
     assert_terms_match_fd,
     random_placement,
     random_twist,
@@ -88,3 +89,10 @@ def test_bad_side_is_rejected() -> None:
         ConstraintError, match=r"side must be 'outside' .* or 'inside' .*got 'above'"
     ):
         Sphere((0.0, 0.0, 0.0), 1.0, side="above")
+
+
+@pytest.mark.parametrize("side", ["inside", "outside"])
+def test_row_terms_match_the_separate_methods(side: str) -> None:
+    assert_row_terms_match_methods(
+        Sphere((0.1, 0.2, 0.3), 0.4, side=side), np.random.default_rng(5)
+    )

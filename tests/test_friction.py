@@ -16,7 +16,13 @@ import pytest
 from motionforce import ConstraintForce, FixedJoint, Gains, MotionForceController, Robot
 from motionforce.constraints import Plane
 from motionforce.errors import FrictionModelError
-from motionforce.friction import CoulombViscous, FrictionEstimator, MeasuredFriction
+from motionforce.friction import (
+    CoulombViscous,
+    FrictionEstimator,
+    FrictionStep,
+    MeasuredCompensation,
+    MeasuredFriction,
+)
 
 LWA = pin.LOCAL_WORLD_ALIGNED
 
@@ -280,3 +286,53 @@ def test_on_mujoco_the_default_adds_no_normal_force_noise() -> None:
     floor = normal_force_rms(None)
     assert 0.01 < floor < 0.06  # K_F sigma / sqrt(1 - K_F^2) = 30 mN, and MuJoCo's contact
     assert normal_force_rms("measured") < 1.2 * floor
+
+
+@pytest.mark.parametrize(
+    ("options", "rows"),
+    [
+        (MeasuredFriction("all"), [0, 1, 2, 3, 4, 5]),
+        (MeasuredFriction(), [0, 1, 2, 3, 4, 5]),
+        (MeasuredFriction(contact_point=(0.01, -0.02, 0.05)), [0, 1, 2, 3, 4, 5]),
+        (MeasuredFriction(contact_point=(0.01, -0.02, 0.05)), [0, 1, 5]),  # planar xy
+        (MeasuredFriction(), [0, 1, 5]),
+    ],
+    ids=["all", "contact", "contact point", "contact point, planar", "contact, planar"],
+)
+def test_the_one_row_motion_wrench_is_the_projected_one(
+    options: MeasuredFriction, rows: list[int]
+) -> None:
+    # m = 1: Pi_f = g g' / (g'g); the float-form step's wrench equals the matrix form
+    comp = MeasuredCompensation(options, rows)
+    rng = np.random.default_rng(14)
+    for _ in range(200):
+        g, w = rng.standard_normal(len(rows)), rng.standard_normal(len(rows))
+        Rr = rng.standard_normal(3)
+        P = np.outer(g, g) / (g @ g)
+        ref = comp.motion_wrench(w, P @ w, P.dot, Rr)
+        got = comp.row_motion_wrench(w - g * (g @ w) / (g @ g), g, 1.0 / (g @ g), Rr)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-14 * (1.0 + np.abs(ref).max()))
+
+
+def test_the_one_row_filter_advances_as_the_array_filter() -> None:
+    # y_k = y_{k-1} + alpha (lambda_k - y_{k-1}), alpha = 1 - exp(-2 pi fc dt): both forms
+    rows = [0, 1, 2, 3, 4, 5]
+    arrays, floats = (MeasuredCompensation(MeasuredFriction(force_cutoff=5.0), rows) for _ in "ab")
+    rng = np.random.default_rng(15)
+    t, y = 0.0, None
+    for _ in range(50):
+        t_prev, t = t, t + float(rng.uniform(1e-4, 3e-3))
+        lam = float(rng.standard_normal())
+        alpha, y_prev = floats.row_filter(t)
+        assert alpha == arrays.alpha(t) and y_prev == y
+        if y is not None:
+            assert alpha == pytest.approx(1.0 - math.exp(-2.0 * math.pi * 5.0 * (t - t_prev)))
+        fs = FrictionStep(alpha, None, None, np.ones((1, 1)), np.ones((1, 6)))
+        fs.lam = np.array([lam])
+        arrays.commit(t, fs, np.zeros(6), None)  # type: ignore[arg-type]
+        floats.row_commit(t, alpha, lam)
+        expected = lam if y is None else y + alpha * (lam - y)
+        y = float(floats.state[1][0])  # type: ignore[index]
+        assert y == pytest.approx(expected, rel=1e-15, abs=1e-15)
+        assert floats.state[0] == arrays.state[0] == t
+        assert y == float(arrays.state[1][0])  # type: ignore[index]

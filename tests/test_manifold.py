@@ -951,3 +951,93 @@ def test_conflicting_rows_are_reported_as_such() -> None:
     man = ConstraintManifold(robot, parallel)
     with pytest.raises(ConvergenceError, match="constraint rows conflict"):
         man.project(q, 0.0)
+
+
+# ---------------------------------------------------------------------- evaluate_row (m = 1)
+ROW_SCENARIOS = [s for s in SCENARIOS if s != "panda_flat"]  # the one-equation ones
+ROW_FIELDS = ("h", "G", "G_w", "h_t", "A", "gamma", "J_g", "gbar", "accel_drift", "Pi_f")
+
+
+@pytest.mark.parametrize("name", ROW_SCENARIOS)
+def test_evaluate_row_equals_evaluate(scenarios: dict[str, Scenario], name: str) -> None:
+    # the float form of the m = 1 terms (the Python law's step) against the array form,
+    # itself held to finite differences above: 300 random states off the manifold
+    sc = scenarios[name]
+    rows, arrays = sc.manifold(), sc.manifold()
+    rng = np.random.default_rng(21)
+    for _ in range(300):
+        q = pin.integrate(sc.robot.model, sc.q0, 0.1 * rng.standard_normal(sc.robot.nv))
+        state = sc.robot.state_at(q, rng.standard_normal(sc.robot.nv))
+        t = sc.t0 + float(rng.uniform(0.0, 1.0))
+        row, ms = rows.evaluate_row(state, t), arrays.evaluate(state, t, commit=False)
+        assert row.partition == ms.partition and row.repartitioned == ms.repartitioned
+        assert row.dep == ms.partition.dependent[0]
+        assert math.isclose(row.conditioning, ms.conditioning, rel_tol=1e-12)
+        scalars = {"h": row.h, "h_t": row.h_t, "gamma": row.gamma}
+        for key, value in scalars.items():
+            assert type(value) is float
+            ref = float(getattr(ms, key)[0])
+            assert abs(value - ref) <= 1e-13 * (1.0 + abs(ref)), key
+        np.testing.assert_allclose(row.G, ms.G[0], rtol=0, atol=1e-15)
+        np.testing.assert_allclose(row.G_w, ms.G_w[0], rtol=0, atol=1e-15)
+        assert math.isclose(row.gg, float(ms.G[0] @ ms.G[0]), rel_tol=1e-14)
+        np.testing.assert_allclose(row.A, ms.A[0], rtol=0, atol=1e-13 * la(ms.A))
+        full = row.manifold_state()
+        for key in ROW_FIELDS:
+            ref = getattr(ms, key)
+            np.testing.assert_allclose(
+                getattr(full, key), ref, rtol=0, atol=1e-12 * (1.0 + la(ref)), err_msg=key
+            )
+
+
+def test_evaluate_row_repartitions_as_evaluate(robots: dict[str, Robot]) -> None:
+    # the planar arm along the line y = Y_LINE: the same single switch, at the same state
+    robot = robots["planar"]
+    man = ConstraintManifold(robot, Plane((0.0, Y_LINE, 0.0), (0.0, 1.0, 0.0)))
+    flags, parts = [], []
+    for phi in PHI:
+        q, v, _ = line_path(phi)
+        row = man.evaluate_row(robot.state_at(q, v), 0.0)
+        man.set_partition(row.partition)  # evaluate_row does not keep it: the caller does
+        flags.append(row.repartitioned)
+        parts.append(row.partition.dependent)
+    assert sum(flags) == 1
+    k = flags.index(True)
+    assert (parts[k - 1], parts[k]) == ((1,), (0,))
+
+
+def test_evaluate_row_leaves_the_partition_to_the_caller(scenarios: dict[str, Scenario]) -> None:
+    sc = scenarios["panda_sphere"]
+    man = sc.manifold()
+    row = man.evaluate_row(sc.robot.state_at(sc.q0), sc.t0)
+    assert man.partition is None and row.partition.m == 1
+
+
+def test_evaluate_row_rejects_more_than_one_equation(scenarios: dict[str, Scenario]) -> None:
+    sc = scenarios["panda_flat"]
+    _raises(
+        ConstraintError,
+        "one-equation constraints; this one has m = 3",
+        lambda: sc.manifold().evaluate_row(sc.robot.state_at(sc.q0), 0.0),
+    )
+
+
+def test_evaluate_row_reports_a_singular_partition(planar: Robot) -> None:
+    man = ConstraintManifold(
+        planar, Plane((0.0, Y_LINE, 0.0), (0.0, 1.0, 0.0)), partition=["joint2"],
+        auto_repartition=False,
+    )  # fmt: skip
+    q, v, _ = line_path(math.pi / 2)
+    _raises(
+        SingularPartitionError,
+        "A2 = dh/dq2 is singular",
+        lambda: man.evaluate_row(planar.state_at(q, v), 0.0),
+    )
+
+
+@pytest.mark.parametrize(("mode", "match"), [("nan", "non-finite h"), ("shape", "h has shape")])
+def test_evaluate_row_reports_bad_constraint_output(planar: Robot, mode: str, match: str) -> None:
+    man = ConstraintManifold(planar, _RawConstraint(mode))
+    _raises(
+        ConstraintOutputError, match, lambda: man.evaluate_row(planar.state_at([0.3, 0.2]), 0.0)
+    )

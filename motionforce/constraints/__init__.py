@@ -5,7 +5,7 @@ See :mod:`motionforce.constraints.base` for the interface and the definitions of
 """
 
 from ..errors import DerivativeCheckError
-from .base import Constraint, ConstraintTerms
+from .base import Constraint, ConstraintRow, ConstraintTerms
 from .check import DerivativeCheck, check_derivatives
 from .circle import Circle
 from .cylinder import Cylinder
@@ -23,6 +23,7 @@ __all__ = [
     "Circle",
     "CompiledTerms",
     "Constraint",
+    "ConstraintRow",
     "ConstraintTerms",
     "Cylinder",
     "DerivativeCheck",

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -33,7 +34,7 @@ import pinocchio as pin
 
 FloatArray = npt.NDArray[np.float64]
 
-__all__ = ["Constraint", "ConstraintTerms"]
+__all__ = ["Constraint", "ConstraintRow", "ConstraintTerms"]
 
 
 @dataclass(slots=True)
@@ -54,6 +55,24 @@ class ConstraintTerms:
     G: FloatArray
     h_t: FloatArray
     drift: FloatArray
+
+
+class ConstraintRow(NamedTuple):
+    """The terms of a one-equation constraint (``m = 1``) as Python floats: what
+    :class:`ConstraintTerms` holds, without arrays (the ``row_terms`` method of the
+    built-in :class:`~motionforce.constraints.Plane`,
+    :class:`~motionforce.constraints.Sphere` and :class:`~motionforce.constraints.Cylinder`,
+    which the Python law's ``m = 1`` step reads).
+
+    The fields are ``h``, the value (m); ``G``, ``dh/dchi`` along the
+    ``LOCAL_WORLD_ALIGNED`` twist, 6 floats ``[linear; angular]``; ``h_t = dh/dt`` (m/s);
+    and ``drift = hddot - G nudot`` (m/s^2).
+    """
+
+    h: float
+    G: tuple[float, float, float, float, float, float]
+    h_t: float
+    drift: float
 
 
 class Constraint(ABC):

@@ -7,6 +7,7 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NoReturn
 
 import numpy as np
@@ -16,7 +17,7 @@ import pinocchio as pin
 from .._validation import as_vector
 from ..errors import ConstraintError
 from ._round import RoundSurface, check_radius_side
-from .base import ConstraintTerms, FloatArray
+from .base import ConstraintRow, ConstraintTerms, FloatArray
 
 __all__ = ["Cylinder"]
 
@@ -50,6 +51,7 @@ class Cylinder(RoundSurface):
         self, point: npt.ArrayLike, axis: npt.ArrayLike, radius: float, side: str = "outside"
     ) -> None:
         self._point = as_vector(point, 3, "Cylinder point")
+        self._point_tuple = tuple(self._point.tolist())
         a = as_vector(axis, 3, "Cylinder axis")
         norm = float(np.sqrt(a @ a))
         if norm < 1e-12:
@@ -117,10 +119,23 @@ class Cylinder(RoundSurface):
         return np.array([self._drift(self._unit(e, rho), rho, twist)])
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
-        # the terms of value / jacobian / drift in scalar arithmetic (one step's cost):
-        # with the unit axis n: e = P d = d - (n.d) n, P v = v - (n.v) n
-        vx, vy, vz = as_vector(twist, 6, "twist").tolist()[:3]
-        dx, dy, dz = (placement.translation - self._point).tolist()
+        h, G, _, drift = self.row_terms(placement, t, as_vector(twist, 6, "twist").tolist())
+        return ConstraintTerms(
+            h=np.array([h]), G=np.array([G]), h_t=_ZERO1, drift=np.array([drift])
+        )
+
+    def row_terms(self, placement: pin.SE3, t: float, twist: Sequence[float]) -> ConstraintRow:
+        """The terms of :meth:`evaluate` as Python floats (one step's cost; ``twist``: 6
+        floats, ``[linear; angular]``, m/s and rad/s, not checked here). With the unit
+        axis ``n``: ``e = P d = d - (n.d) n``, ``P v = v - (n.v) n``.
+
+        Raises:
+            ConstraintError: the end-effector origin is on the axis.
+        """
+        vx, vy, vz = twist[0], twist[1], twist[2]
+        px, py, pz = placement.translation.tolist()
+        ox, oy, oz = self._point_tuple
+        dx, dy, dz = px - ox, py - oy, pz - oz
         nx, ny, nz = self._axis_tuple
         nd = nx * dx + ny * dy + nz * dz
         ex, ey, ez = dx - nd * nx, dy - nd * ny, dz - nd * nz
@@ -131,12 +146,12 @@ class Cylinder(RoundSurface):
         s = sign / rho
         uv = (ex * vx + ey * vy + ez * vz) / rho
         nv = nx * vx + ny * vy + nz * vz
-        px, py, pz = vx - nv * nx, vy - nv * ny, vz - nv * nz  # P v
-        return ConstraintTerms(
-            h=np.array([sign * (rho - self._radius)]),
-            G=np.array([[s * ex, s * ey, s * ez, 0.0, 0.0, 0.0]]),
-            h_t=_ZERO1,
-            drift=np.array([sign * (px * px + py * py + pz * pz - uv * uv) / rho]),
+        qx, qy, qz = vx - nv * nx, vy - nv * ny, vz - nv * nz  # P v
+        return ConstraintRow(
+            sign * (rho - self._radius),
+            (s * ex, s * ey, s * ez, 0.0, 0.0, 0.0),
+            0.0,
+            sign * (qx * qx + qy * qy + qz * qz - uv * uv) / rho,
         )
 
     def __repr__(self) -> str:

@@ -6,13 +6,15 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
 from .._validation import as_vector
 from ..errors import ConstraintError
-from .base import Constraint, ConstraintTerms, FloatArray
+from .base import Constraint, ConstraintRow, ConstraintTerms, FloatArray
 
 __all__ = ["Plane"]
 
@@ -53,6 +55,9 @@ class Plane(Constraint):
         self._G[0, :3] = self._normal
         self._G_ro = self._G.view()
         self._G_ro.flags.writeable = False
+        nx, ny, nz = self._normal.tolist()
+        self._n_tuple = (nx, ny, nz)
+        self._g6 = (nx, ny, nz, 0.0, 0.0, 0.0)
 
     @property
     def point(self) -> FloatArray:
@@ -82,6 +87,13 @@ class Plane(Constraint):
         as_vector(twist, 6, "twist")
         # G, h_t and the drift are constant: shared read-only arrays, no allocation per step
         return ConstraintTerms(h=self.value(placement, t), G=self._G_ro, h_t=_ZERO1, drift=_ZERO1)
+
+    def row_terms(self, placement: pin.SE3, t: float, twist: Sequence[float]) -> ConstraintRow:
+        """The terms of :meth:`evaluate` as Python floats (``twist`` is not read: a plane's
+        ``G`` is constant and its drift zero)."""
+        px, py, pz = placement.translation.tolist()
+        nx, ny, nz = self._n_tuple
+        return ConstraintRow(nx * px + ny * py + nz * pz - self._offset, self._g6, 0.0, 0.0)
 
     def __repr__(self) -> str:
         return f"Plane(point={self._point.tolist()}, normal={self._normal.tolist()})"

@@ -7,6 +7,7 @@ Frames and units follow :mod:`motionforce.conventions`; the derivative conventio
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NoReturn
 
 import numpy as np
@@ -16,7 +17,7 @@ import pinocchio as pin
 from .._validation import as_vector
 from ..errors import ConstraintError
 from ._round import RoundSurface, check_radius_side
-from .base import ConstraintTerms, FloatArray
+from .base import ConstraintRow, ConstraintTerms, FloatArray
 
 __all__ = ["Sphere"]
 
@@ -48,6 +49,7 @@ class Sphere(RoundSurface):
 
     def __init__(self, center: npt.ArrayLike, radius: float, side: str = "outside") -> None:
         self._center = as_vector(center, 3, "Sphere center")
+        self._center_tuple = tuple(self._center.tolist())
         r, side = check_radius_side(
             "Sphere",
             radius,
@@ -97,20 +99,33 @@ class Sphere(RoundSurface):
         return np.array([self._sign * (v @ v - uv * uv) / dist])
 
     def evaluate(self, placement: pin.SE3, t: float, twist: FloatArray) -> ConstraintTerms:
-        # the same terms as value / jacobian / drift, in scalar arithmetic (one step's cost)
-        vx, vy, vz = as_vector(twist, 6, "twist").tolist()[:3]
-        dx, dy, dz = (placement.translation - self._center).tolist()
+        h, G, _, drift = self.row_terms(placement, t, as_vector(twist, 6, "twist").tolist())
+        return ConstraintTerms(
+            h=np.array([h]), G=np.array([G]), h_t=_ZERO1, drift=np.array([drift])
+        )
+
+    def row_terms(self, placement: pin.SE3, t: float, twist: Sequence[float]) -> ConstraintRow:
+        """The terms of :meth:`evaluate` as Python floats (one step's cost; ``twist``: 6
+        floats, ``[linear; angular]``, m/s and rad/s, not checked here).
+
+        Raises:
+            ConstraintError: the end-effector origin is at the centre.
+        """
+        vx, vy, vz = twist[0], twist[1], twist[2]
+        px, py, pz = placement.translation.tolist()
+        cx, cy, cz = self._center_tuple
+        dx, dy, dz = px - cx, py - cy, pz - cz
         dist = math.sqrt(dx * dx + dy * dy + dz * dz)
         if dist <= 1e-12 * self._radius:
             self._raise_at_centre(dist)
         sign = self._sign
         uv = (dx * vx + dy * vy + dz * vz) / dist
         s = sign / dist
-        return ConstraintTerms(
-            h=np.array([sign * (dist - self._radius)]),
-            G=np.array([[s * dx, s * dy, s * dz, 0.0, 0.0, 0.0]]),
-            h_t=_ZERO1,
-            drift=np.array([sign * (vx * vx + vy * vy + vz * vz - uv * uv) / dist]),
+        return ConstraintRow(
+            sign * (dist - self._radius),
+            (s * dx, s * dy, s * dz, 0.0, 0.0, 0.0),
+            0.0,
+            sign * (vx * vx + vy * vy + vz * vz - uv * uv) / dist,
         )
 
     def __repr__(self) -> str:
