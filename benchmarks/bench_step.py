@@ -24,8 +24,9 @@ it. The bound table times :class:`InlineSphereLaw`, the Panda-on-a-sphere law wr
 out as the fewest numpy calls, and :class:`ScalarSphereLaw`, the same law with its small
 vectors in Python floats (both checked against ``compute()`` to round-off in the same run,
 column "agree"), next to the package's Python law: what a case-specific Python law reaches;
-the parts table times the package law's public parts alone (robot state, constraint terms,
-manifold) next to the whole call. The
+the parts table times the package law's public parts alone (robot state, the sphere's terms
+as floats, the manifold's one-equation evaluation, and its array evaluation) next to the
+whole call. The
 tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over ``--calls`` calls
 (default 100k), compiled and Python.
 
@@ -482,21 +483,25 @@ def _bound_table(panda: mf.Robot, repeat: int, number: int) -> None:
 
 def parts_table(panda: mf.Robot, repeat: int, number: int) -> None:
     """The package's Python law for the Panda on a sphere, and its public parts timed alone
-    at the same state: the robot state's update, the constraint's terms and the manifold's
-    evaluation (which includes them). The rest of ``compute()`` is the law (the motion law,
-    the force loop, the friction compensation) and its bookkeeping. Parts timed alone run
-    with warm caches, so they add up to less than the whole call."""
+    at the same state: the robot state's update, the sphere's terms as floats and the
+    manifold's one-equation evaluation (which includes them; what the law's float form
+    reads), and the array evaluation for comparison. The rest of ``compute()`` is the law
+    (the motion law, the force loop, the friction compensation) and its bookkeeping. Parts
+    timed alone run with warm caches, so they add up to less than the whole call."""
     case, _ = inline_pair(panda, True)
     ctrl = case.controller
     ctrl.compute(1e-3, case.q, case.v, case.wrench)
     state, man = ctrl.state, ctrl.manifold
     assert man is not None
     surface = man.constraint
+    assert isinstance(surface, Sphere)
+    twist = state.twist6.tolist()
     parts: dict[str, Callable[[], object]] = {
         "floor": _floor(panda, case.q, case.v),
         "compute(), compiled=False": _stepper(case),
         "RobotState.update": lambda: state.update(case.q, case.v),
-        "Sphere.evaluate": lambda: surface.evaluate(state.placement, 0.0, state.twist6),
+        "Sphere.row_terms": lambda: surface.row_terms(state.placement, 0.0, twist),
+        "ConstraintManifold.evaluate_row": lambda: man.evaluate_row(state, 0.0),
         "ConstraintManifold.evaluate": lambda: man.evaluate(state, 0.0, commit=False),
     }
     times = _interleaved(list(parts.values()), repeat, number)

@@ -45,7 +45,7 @@ def test_the_parts_table_prints_every_part(
     lines = capsys.readouterr().out.splitlines()
     labels = [ln[:34].strip() for ln in lines[2:]]
     assert labels == [
-        "floor", "compute(), compiled=False", "RobotState.update", "Sphere.evaluate",
-        "ConstraintManifold.evaluate",
+        "floor", "compute(), compiled=False", "RobotState.update", "Sphere.row_terms",
+        "ConstraintManifold.evaluate_row", "ConstraintManifold.evaluate",
     ]  # fmt: skip
     assert all(float(ln.split()[-1]) > 0.0 for ln in lines[3:])
