@@ -27,7 +27,7 @@ from motionforce.constraints import (
     Rotation,
     Sphere,
 )
-from motionforce.errors import ConstraintError
+from motionforce.errors import ConstraintError, NonFiniteError
 
 INNER = {
     "plane": lambda: Plane((0.1, -0.2, 0.3), (1.0, 2.0, 2.0)),
@@ -179,3 +179,11 @@ def test_moving_errors_name_the_value_and_the_fix() -> None:
         Moving("plane", Oscillation((0, 0, 1), 0.01, 3.0))  # type: ignore[arg-type]
     with pytest.raises(ConstraintError, match=r"must be a RigidMotion.*got float.*Oscillation\("):
         Moving(plane, 0.5)  # type: ignore[arg-type]
+
+
+def test_a_non_finite_placement_is_named_as_such() -> None:
+    # the relative twist is NaN then too; the message names the placement, not the twist
+    moving = Moving(Plane((0.0, 0.0, 0.0), (0.0, 0.0, 1.0)), Oscillation((0, 0, 1), 0.01, 2.0))
+    bad = pin.SE3(np.eye(3), np.array([0.1, np.nan, 0.2]))
+    with pytest.raises(NonFiniteError, match="placement contains a non-finite value"):
+        moving.evaluate(bad, 0.0, np.zeros(6))

@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._validation import as_vector
-from ..errors import ConstraintError
+from ..errors import ConstraintError, NonFiniteError
 from .base import Constraint, ConstraintTerms, FloatArray
 from .motion import RigidMotion
 
@@ -178,7 +178,16 @@ class Moving(Constraint):
         Ms, vel, acc = self._motion.state(t)
         X = Ms.actInv(placement)
         flat = self._relative_velocities(placement, Ms, vel, acc, nu)
-        inner = self._c.evaluate(X, t, flat[6:12])
+        try:
+            inner = self._c.evaluate(X, t, flat[6:12])
+        except NonFiniteError:  # the relative twist is finite unless the placement is not
+            if not np.all(np.isfinite(placement.homogeneous)):
+                raise NonFiniteError(
+                    f"placement contains a non-finite value: translation "
+                    f"{placement.translation.tolist()}, rotation "
+                    f"{placement.rotation.tolist()}; pass a finite pose (a pinocchio.SE3)."
+                ) from None
+            raise
         G_c = inner.G
         return ConstraintTerms(
             h=inner.h,
