@@ -1,22 +1,25 @@
-"""The Python law of eqn 4.24 for a one-equation constraint (``m = 1``), in Python floats.
+"""The Python law of eqn 4.24 for a one-equation constraint (``m = 1``), its scalars in
+Python floats.
 
 :class:`RowLaw` is the lean step of :class:`~motionforce.MotionForceController` with
 ``compiled=False`` (and every step the compiled kernel declines) when the constraint has
-one equation (a plane, a sphere, a cylinder, any one-row user surface): the same law as
-:class:`~motionforce._python_law.PythonLaw`, term for term, with the small vectors held as
-Python floats. On the control loop's 6- and 7-vectors a numpy call costs 1-2 us and a
-float operation about 40 ns, so the step costs about half the array form. numpy is left
-for the products with the mass matrix and the Jacobians and Pinocchio's Cholesky solve.
+one equation (a plane, a sphere, a cylinder, a circle, a moving one, any one-row user
+surface): the same law as :class:`~motionforce._python_law.PythonLaw`, term for term, with
+fewer calls. On the control loop's small arrays a numpy call costs about 1 us and a float
+operation about 40 ns; with ``m = 1`` the law's matrices are vectors and its small
+matrices scalars, so:
 
-With ``m = 1`` every term of the law is a scalar or a vector:
-
-* the manifold gives ``A = dh/dq`` (nv,), ``gamma`` and the dependent index ``d``
-  (:meth:`~motionforce.manifold.ConstraintManifold.evaluate_row`);
-* the motion law: ``U = [u; 0]`` on the ``q1`` entries (eqn 4.17), then
-  ``U_d = -(A . U + gamma) / A_d`` (eqns 3.5, 3.7''), and the integral rate ``E`` likewise;
+* the manifold gives ``A = dh/dq`` (nv,), ``gamma``, the dependent index ``d`` and the
+  conditioning as floats (:meth:`~motionforce.manifold.ConstraintManifold.evaluate_row`;
+  the built-in plane, sphere and cylinder give their terms as floats, ``row_terms``);
+* the motion law: ``U = [u; 0]`` on the ``q1`` entries (eqn 4.17), one product of the gains
+  stacked per partition, then ``U_d = -(A . U + gamma) / A_d`` (eqns 3.5, 3.7''), and the
+  integral rate ``E`` likewise;
 * the force subspace is the span of the workspace gradient ``g`` (k,):
-  ``Pi_f x = g (g . x) / (g . g)`` (eqn 3.9), and the force loop, the force integral and
-  the friction compensation are formed in it.
+  ``Pi_f x = g (g . x) / (g . g)`` (eqn 3.9), so the desired wrench, the force loop's
+  wrench and the force integral's term are multiples of ``g``, formed as their
+  coefficients; only the friction compensation's wrench ``omega_f`` is a general vector,
+  and its constraint force ``lambda = (J_E D^-1 A') . omega_f / (A D^-1 A')`` a float.
 
 ``tests/test_row_law.py`` holds it to :class:`~motionforce._python_law.PythonLaw` on
 random states for every option; the controller's ``last_output`` is built by the array
@@ -116,7 +119,6 @@ class RowLaw(LawBase):
             :meth:`~motionforce._python_law.PythonLaw.record` builds the step's
             :class:`~motionforce.control_output.ControlOutput`.
         manifold, model, force, options: as for :class:`~motionforce._python_law.LawBase`.
-        held: the controller's fixed joint sample, or None.
 
     Raises:
         ValueError: the manifold's constraint does not have one equation.
@@ -129,7 +131,6 @@ class RowLaw(LawBase):
         model: pin.Model,
         force: ForceReference,
         options: LawOptions,
-        held: Any = None,
     ) -> None:
         if manifold.m != 1:
             raise ValueError(
@@ -144,7 +145,6 @@ class RowLaw(LawBase):
                 self._cf = force
         self._cf_f = 0.0 if self._cf is None else float(self._cf.magnitudes[0])
         self._filtered = self._measured is not None and self._measured.filtered
-        self._held = held
 
     def run(
         self, st: RobotState, ref: Any, t: float, Z: FloatArray, W: FloatArray, w: FloatArray

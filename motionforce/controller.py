@@ -303,9 +303,7 @@ class MotionForceController(CompiledSteps, PickleSupport):
         if self._law is not None and self._manifold is not None and lean:
             self._lean = self._law
             if self._manifold.m == 1:
-                self._lean = RowLaw(
-                    self._law, self._manifold, self._model, self._force, options, self._held
-                )
+                self._lean = RowLaw(self._law, self._manifold, self._model, self._force, options)
         self._pending: LawStep | RowStep | None = None  # the lean step not recorded yet
         self._evaluated: LawStep | None = None  # the law's step of the last _evaluate
         self._has_ki = bool(np.any(gains.ki))
