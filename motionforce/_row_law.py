@@ -29,6 +29,7 @@ law's :meth:`~motionforce._python_law.PythonLaw.record` from this step's terms.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -42,7 +43,18 @@ from .manifold import ConstraintManifold, ManifoldRow, ManifoldState
 from .references import ConstraintForce, ForceReference
 from .robot import RobotState
 
-__all__ = ["RowLaw", "RowStep"]
+__all__ = ["RowLaw", "RowStep", "projector"]
+
+
+def projector(g: FloatArray, cg: float) -> Callable[[FloatArray], FloatArray]:
+    """``x -> Pi_f x = g (g . x) cg`` (k,) -> (k,), the force-subspace projector of one
+    equation with the workspace gradient ``g`` (k,) and ``cg = 1 / (g . g)`` (eqn 3.9)."""
+
+    def proj(x: FloatArray) -> FloatArray:
+        out: FloatArray = g * (float(g.dot(x)) * cg)
+        return out
+
+    return proj
 
 
 class RowStep:
@@ -52,11 +64,12 @@ class RowStep:
     multiple of the workspace gradient ``g``: the step keeps their coefficients.
 
     Attributes:
-        t: time, s. D, H, J_E: the robot state's terms of the step. row: the manifold's
-            :class:`~motionforce.partition.ManifoldRow`. partition: its partition.
+        t: time, s. D, H: the robot state's terms of the step. row: the manifold's
+            :class:`~motionforce.partition.ManifoldRow` (with the workspace gradient
+            ``g = row.G_w`` and ``J_E``). partition: its partition.
         err, err_dot: ``q_D (-) q`` and ``qd_D - qd`` (nv,). Z: the joint-space integral
             state used (nv,). U: ``J_g u + accel_drift`` (nv,). rate: ``J_g e`` (nv,).
-        g: the workspace gradient (k,); cg: ``1 / (g . g)``.
+        cg: ``1 / (g . g)``.
         w_raw: ``omega_cD`` (k,). c_des: ``Pi_f omega_cD = c_des g``. f0: the force loop's
             wrench for a zero measurement (k,).
         Rr: the contact point in world axes (3,) or None; alpha, y_prev, AbT, jb: the
@@ -65,8 +78,8 @@ class RowStep:
     """
 
     __slots__ = (
-        "AbT", "D", "H", "J_E", "Rr", "U", "Z", "alpha", "c_des", "cg", "err", "err_dot",
-        "f0", "g", "jb", "lam", "partition", "rate", "row", "t", "w_raw", "y_prev",
+        "AbT", "D", "H", "Rr", "U", "Z", "alpha", "c_des", "cg", "err", "err_dot", "f0", "jb",
+        "lam", "partition", "rate", "row", "t", "w_raw", "y_prev",
     )  # fmt: skip
 
     def __init__(
@@ -91,8 +104,8 @@ class RowStep:
         lam: float | None,
     ) -> None:
         self.t = t
-        self.D, self.H, self.J_E = st.D, st.H, row.J_E
-        self.row, self.partition, self.g, self.cg = row, row.partition, row.G_w, cg
+        self.D, self.H = st.D, st.H
+        self.row, self.partition, self.cg = row, row.partition, cg
         self.err, self.err_dot, self.Z, self.U, self.rate = err, err_dot, Z, U, rate
         self.w_raw, self.c_des, self.f0 = w_raw, c_des, f0
         self.Rr, self.alpha, self.y_prev, self.AbT, self.jb, self.lam = (
@@ -107,7 +120,7 @@ class RowStep:
     @property
     def w_des(self) -> FloatArray:
         """``omega_cD`` projected on the force subspace, ``Pi_f omega_cD`` (k,)."""
-        out: FloatArray = self.g * self.c_des
+        out: FloatArray = self.row.G_w * self.c_des
         return out
 
 
@@ -139,10 +152,8 @@ class RowLaw(LawBase):
         super().__init__(manifold, model, force, options)
         self._law = law
         # a ConstraintForce of one magnitude: w_raw = -(f s(t)) g / |g|, formed here
-        self._cf: ConstraintForce | None = None
-        if isinstance(force, ConstraintForce) and type(force) is ConstraintForce:
-            if force.magnitudes.size == 1:  # (the controller rejects more at construction)
-                self._cf = force
+        # (one magnitude: the controller rejects more for m = 1 at construction)
+        self._cf = force if type(force) is ConstraintForce else None
         self._cf_f = 0.0 if self._cf is None else float(self._cf.magnitudes[0])
         self._filtered = self._measured is not None and self._measured.filtered
 
@@ -206,8 +217,8 @@ class RowLaw(LawBase):
         alpha = 1.0
         comp = self._measured
         if comp is not None:  # J_E' omega_f - A' (1 - alpha) (lambda - y)
-            Rr = comp.row_arm(st)
-            Sw = comp.row_motion_wrench(w - g * sw, g, cg, Rr)
+            Rr = comp.arm(st)
+            Sw = comp.motion_wrench(w, g * sw, projector(g, cg), Rr)
             y += Sw
             if self._filtered:
                 b = st.mass_solve(A)  # D^-1 A'
@@ -242,11 +253,6 @@ class RowLaw(LawBase):
         """The :class:`ControlOutput` of the step ``s``: its terms recorded by the array
         law's :meth:`~motionforce._python_law.PythonLaw.record`."""
         ms = s.ms
-        g, c = s.g, s.cg
-
-        def proj(x: FloatArray) -> FloatArray:
-            return g * (float(g.dot(x)) * c)
-
         fs = None
         if self._measured is not None:
             if s.AbT is None:
@@ -256,7 +262,7 @@ class RowLaw(LawBase):
                 fs = FrictionStep(s.alpha, y_prev, s.Rr, np.array([[s.AbT]]), s.jb[None, :])  # type: ignore[index]
                 fs.lam = None if s.lam is None else np.array([s.lam])
         step = LawStep(
-            s.t, s.D, s.H, s.J_E, ms, s.err, s.err_dot, s.Z, s.U, s.rate, s.w_raw, s.w_des,
-            s.f0, fs, proj,
+            s.t, s.D, s.H, s.row.J_E, ms, s.err, s.err_dot, s.Z, s.U, s.rate, s.w_raw,
+            s.w_des, s.f0, fs, projector(s.row.G_w, s.cg),
         )  # fmt: skip
         return self._law.record(step, limits)

@@ -472,7 +472,7 @@ class MeasuredCompensation:
     def step(self, state: RobotState, A: FloatArray, t: float) -> FrictionStep:
         """The factors of a step at ``t`` with ``state`` (updated) and ``A = dh/dq`` (m, nv):
         ``b = D^-1 A'``, ``A D^-1 A'`` and ``J_E D^-1 A'`` (filtered only), ``R r``."""
-        Rr = state.rotation @ self._r if self._moment else None
+        Rr = self.arm(state)
         if self._rate is None:
             return FrictionStep(1.0, None, Rr, None, None)
         J_E = state.J_E
@@ -502,35 +502,20 @@ class MeasuredCompensation:
         out: FloatArray = x - Pi_f(x)
         return out
 
-    # the m = 1 step of the Python law in floats (motionforce._row_law): the same terms
-    def row_arm(self, state: RobotState) -> FloatArray | None:
+    def arm(self, state: RobotState) -> FloatArray | None:
         """``R r``, the contact point in world axes (3,), m, or None (not used)."""
         return state.rotation @ self._r if self._moment else None
 
+    # the m = 1 step of the Python law (motionforce._row_law): its filter state as floats
     def row_filter(self, t: float) -> tuple[float, float | None]:
         """``(alpha, y_{k-1})`` of a step at ``t`` for ``m = 1`` (y None: no sample yet)."""
         y = self._y
         return self.alpha(t), None if y is None else float(y[0])
 
-    def row_motion_wrench(
-        self, x: FloatArray, g: FloatArray, cg: float, Rr: FloatArray | None
-    ) -> FloatArray:
-        """:meth:`motion_wrench` for ``m = 1``: ``x = Pi_m omega_c`` (k,; changed in place),
-        ``Pi_f y = g (g . y) cg`` with ``cg = 1 / (g . g)``."""
-        if not self._contact:
-            return x
-        if self._moment:
-            f3 = np.zeros(3)
-            f3[self._axes_lin] = x[self._lin]
-            x[self._ang_rows] = np.cross(Rr, f3)[self._axes_ang]  # type: ignore[arg-type]
-        elif self._ang.size:
-            x[self._ang_rows] = 0.0
-        x -= g * (float(g.dot(x)) * cg)
-        return x
-
     def row_commit(self, t: float, alpha: float, lam: float) -> None:
-        """Advance ``y`` after a successful ``m = 1`` step with its ``lambda`` (filtered
-        compensation only; as :meth:`commit`)."""
+        """Advance ``y`` (m = 1) with a successful step's ``lambda``: ``y = lambda`` on the
+        first sample, then ``y + alpha (lambda - y)`` (filtered compensation only; what
+        :meth:`commit` does for one equation)."""
         y = self._y
         if y is None:
             self._y = np.array([lam])
@@ -583,14 +568,11 @@ class MeasuredCompensation:
         if lam is None:
             P = ms.Pi_f
             lam = fs.constraint_force(self.motion_wrench(wrench, P.dot(wrench), P.dot, fs.Rr))
+        if lam.shape[0] == 1:
+            self.row_commit(t, fs.alpha, float(lam[0]))
+            return
         y = self._y
-        if y is None:
-            self._y = lam
-        elif lam.shape[0] == 1:
-            y0 = float(y[0])
-            self._y = np.array([y0 + fs.alpha * (float(lam[0]) - y0)])
-        else:
-            self._y = y + fs.alpha * (lam - y)
+        self._y = lam if y is None else y + fs.alpha * (lam - y)
         self._t = t
 
     def kernel_options(self) -> tuple[int, FloatArray, float | None]:

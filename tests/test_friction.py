@@ -14,6 +14,7 @@ import pinocchio as pin
 import pytest
 
 from motionforce import ConstraintForce, FixedJoint, Gains, MotionForceController, Robot
+from motionforce._row_law import projector
 from motionforce.constraints import Plane
 from motionforce.errors import FrictionModelError
 from motionforce.friction import (
@@ -302,7 +303,7 @@ def test_on_mujoco_the_default_adds_no_normal_force_noise() -> None:
 def test_the_one_row_motion_wrench_is_the_projected_one(
     options: MeasuredFriction, rows: list[int]
 ) -> None:
-    # m = 1: Pi_f = g g' / (g'g); the float-form step's wrench equals the matrix form
+    # m = 1: Pi_f = g g' / (g'g); with the float-form step's projector, the matrix form's
     comp = MeasuredCompensation(options, rows)
     rng = np.random.default_rng(14)
     for _ in range(200):
@@ -310,7 +311,7 @@ def test_the_one_row_motion_wrench_is_the_projected_one(
         Rr = rng.standard_normal(3)
         P = np.outer(g, g) / (g @ g)
         ref = comp.motion_wrench(w, P @ w, P.dot, Rr)
-        got = comp.row_motion_wrench(w - g * (g @ w) / (g @ g), g, 1.0 / (g @ g), Rr)
+        got = comp.motion_wrench(w, P @ w, projector(g, 1.0 / (g @ g)), Rr)
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-14 * (1.0 + np.abs(ref).max()))
 
 
