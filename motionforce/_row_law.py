@@ -71,15 +71,17 @@ class RowStep:
             state used (nv,). U: ``J_g u + accel_drift`` (nv,). rate: ``J_g e`` (nv,).
         cg: ``1 / (g . g)``.
         w_raw: ``omega_cD`` (k,). c_des: ``Pi_f omega_cD = c_des g``. f0: the force loop's
-            wrench for a zero measurement (k,).
+            wrench for a zero measurement (k,), ``c0 g`` with a scalar ``K_F``. For a
+            ``ConstraintForce`` (``w_raw = c_des g``) and a scalar ``K_F`` these two are
+            formed when they are read.
         Rr: the contact point in world axes (3,) or None; alpha, y_prev, AbT, jb: the
             filtered friction compensation's factors (``AbT`` None: not filtered); lam:
             its ``lambda`` (None: not filtered).
     """
 
     __slots__ = (
-        "AbT", "D", "H", "Rr", "U", "Z", "alpha", "c_des", "cg", "err", "err_dot", "f0", "jb",
-        "lam", "partition", "rate", "row", "t", "w_raw", "y_prev",
+        "AbT", "D", "H", "Rr", "U", "Z", "_f0", "_w_raw", "alpha", "c0", "c_des", "cg", "err",
+        "err_dot", "jb", "lam", "partition", "rate", "row", "t", "y_prev",
     )  # fmt: skip
 
     def __init__(
@@ -92,9 +94,10 @@ class RowStep:
         Z: FloatArray,
         U: FloatArray,
         rate: FloatArray,
-        w_raw: FloatArray,
+        w_raw: FloatArray | None,
         c_des: float,
-        f0: FloatArray,
+        f0: FloatArray | None,
+        c0: float,
         cg: float,
         Rr: FloatArray | None,
         alpha: float,
@@ -107,7 +110,7 @@ class RowStep:
         self.D, self.H = st.D, st.H
         self.row, self.partition, self.cg = row, row.partition, cg
         self.err, self.err_dot, self.Z, self.U, self.rate = err, err_dot, Z, U, rate
-        self.w_raw, self.c_des, self.f0 = w_raw, c_des, f0
+        self._w_raw, self.c_des, self._f0, self.c0 = w_raw, c_des, f0, c0
         self.Rr, self.alpha, self.y_prev, self.AbT, self.jb, self.lam = (
             Rr, alpha, y_prev, AbT, jb, lam
         )  # fmt: skip
@@ -116,6 +119,22 @@ class RowStep:
     def ms(self) -> ManifoldState:
         """The step's manifold terms as a :class:`~motionforce.partition.ManifoldState`."""
         return self.row.manifold_state()
+
+    @property
+    def w_raw(self) -> FloatArray:
+        """``omega_cD`` (k,)."""
+        if self._w_raw is None:
+            out: FloatArray = self.row.G_w * self.c_des
+            return out
+        return self._w_raw
+
+    @property
+    def f0(self) -> FloatArray:
+        """The force loop's wrench for a zero measurement (k,)."""
+        if self._f0 is None:
+            out: FloatArray = self.row.G_w * self.c0
+            return out
+        return self._f0
 
     @property
     def w_des(self) -> FloatArray:
@@ -190,7 +209,7 @@ class RowLaw(LawBase):
         cg = 1.0 / gg
         if self._cf is not None:  # w_raw = c g: in the force subspace
             c_des = -(self._cf_f * self._cf.scale(t)) / math.sqrt(gg)
-            w_raw = g * c_des
+            w_raw: FloatArray | None = None  # c_des g, formed if it is read
         else:
             w_raw = self._wrench(st, t, g[None, :])
             c_des = float(g.dot(w_raw)) * cg
@@ -198,40 +217,61 @@ class RowLaw(LawBase):
                 self._warned = self._warn(w_raw, g * c_des, t)
         sw = float(g.dot(w)) * cg  # Pi_f omega_c = sw g
         kf = self._kf_scalar
-        if kf is not None:
-            # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
-            c0 = (1.0 + kf) * c_des
-            if self._has_kfi:
-                c0 += float(g.dot(self._integral_term(W, g, cg))) * cg
-            f0 = g * c0
-            y = g * (c0 - kf * sw)
-        else:
-            f0 = (1.0 + self._kf) * (g * c_des)
-            if self._has_kfi:
-                f0 += self._integral_term(W, g, cg)
-            z = f0 - self._kf * (g * sw)
-            y = g * (float(g.dot(z)) * cg)
         tau: FloatArray = st.D.dot(U)
         tau += st.H
         Rr = jb = lam = y_prev = AbT = None
         alpha = 1.0
         comp = self._measured
-        if comp is not None:  # J_E' omega_f - A' (1 - alpha) (lambda - y)
+        if kf is not None:
+            # scalar K_F: Pi_f {(1 + K_F) w_des} = (1 + K_F) w_des, Pi_f K_F Pi_f = K_F Pi_f
+            c0 = (1.0 + kf) * c_des
+            if self._has_kfi:
+                c0 += float(g.dot(self._integral_term(W, g, cg))) * cg
+            f0 = None  # c0 g, formed if it is read
+            coef = c0 - kf * sw  # the force loop's wrench: coef g
+        else:
+            f0 = (1.0 + self._kf) * (g * c_des)
+            if self._has_kfi:
+                f0 += self._integral_term(W, g, cg)
+            z = f0 - self._kf * (g * sw)
+            c0, coef = 0.0, float(g.dot(z)) * cg
+        if comp is None:
+            y = g * coef
+        else:  # + J_E' omega_f - A' (1 - alpha) (lambda - y), with A' x = J_E' g x
             Rr = comp.arm(st)
-            Sw = comp.motion_wrench(w, g * sw, projector(g, cg), Rr)
-            y += Sw
+            six = comp.six
+            if six:  # omega_f in floats
+                gl = g.tolist()
+                Sl = comp.six_motion_wrench(w.tolist(), gl, sw, cg, Rr)
+            else:
+                Sw = comp.motion_wrench(w, g * sw, projector(g, cg), Rr)
             if self._filtered:
                 b = st.mass_solve(A)  # D^-1 A'
                 AbT = float(A.dot(b))
                 jb = row.J_E.dot(b)
                 alpha, y_prev = comp.row_filter(t)
-                lam = float(jb.dot(Sw)) / AbT
+                if six:
+                    j0, j1, j2, j3, j4, j5 = jb.tolist()
+                    s0, s1, s2, s3, s4, s5 = Sl
+                    lam = (j0 * s0 + j1 * s1 + j2 * s2 + j3 * s3 + j4 * s4 + j5 * s5) / AbT
+                else:
+                    lam = float(jb.dot(Sw)) / AbT
                 if alpha < 1.0 and y_prev is not None:
-                    tau += A * ((1.0 - alpha) * (y_prev - lam))
+                    coef += (1.0 - alpha) * (y_prev - lam)
+            if six:
+                g0, g1, g2, g3, g4, g5 = gl
+                s0, s1, s2, s3, s4, s5 = Sl
+                y = np.array((
+                    g0 * coef + s0, g1 * coef + s1, g2 * coef + s2,
+                    g3 * coef + s3, g4 * coef + s4, g5 * coef + s5,
+                ))  # fmt: skip
+            else:
+                y = g * coef
+                y += Sw
         tau += row.J_E.T.dot(y)
         step = RowStep(
-            t, st, row, err, err_dot, Z, U, E, w_raw, c_des, f0, cg, Rr, alpha, y_prev, AbT,
-            jb, lam,
+            t, st, row, err, err_dot, Z, U, E, w_raw, c_des, f0, c0, cg, Rr, alpha, y_prev,
+            AbT, jb, lam,
         )  # fmt: skip
         return tau, g * (c_des - sw), step
 

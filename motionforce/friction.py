@@ -439,10 +439,17 @@ class MeasuredCompensation:
         self._r = np.array(options.contact_point, dtype=float)
         self._contact = options.wrench == "contact"
         self._moment = self._contact and bool(np.any(self._r)) and n_ang > 0
+        # the spatial workspace [linear; angular] in order: the m = 1 law's float form
+        self._six = bool(np.array_equal(rows, np.arange(6)))
         fc = options.force_cutoff
         self._rate = None if fc is None else 2.0 * math.pi * fc  # 1/s
         self._t = 0.0
         self._y: FloatArray | None = None
+
+    @property
+    def six(self) -> bool:
+        """True for the spatial workspace, rows ``[0, ..., 5]`` (:meth:`six_motion_wrench`)."""
+        return self._six
 
     @property
     def filtered(self) -> bool:
@@ -501,6 +508,25 @@ class MeasuredCompensation:
             x[self._ang_rows] = 0.0
         out: FloatArray = x - Pi_f(x)
         return out
+
+    def six_motion_wrench(
+        self, w: list[float], g: list[float], sw: float, cg: float, Rr: FloatArray | None
+    ) -> tuple[float, float, float, float, float, float]:
+        """:meth:`motion_wrench` of one equation on the spatial workspace (:attr:`six`), in
+        Python floats: ``omega_f`` (6 floats) from ``w = omega_c`` and the workspace gradient
+        ``g`` (6 floats each), ``sw = g . omega_c / (g . g)`` (so ``Pi_f omega_c = sw g``),
+        ``cg = 1 / (g . g)`` and ``Rr`` (the contact point in world axes (3,), or None)."""
+        g0, g1, g2, g3, g4, g5 = g
+        x0, x1, x2 = w[0] - sw * g0, w[1] - sw * g1, w[2] - sw * g2  # Pi_m omega_c
+        if not self._contact:
+            return x0, x1, x2, w[3] - sw * g3, w[4] - sw * g4, w[5] - sw * g5
+        if self._moment:  # [f_m; r x f_m]
+            rx, ry, rz = Rr.tolist()  # type: ignore[union-attr]
+            x3, x4, x5 = ry * x2 - rz * x1, rz * x0 - rx * x2, rx * x1 - ry * x0
+        else:
+            x3 = x4 = x5 = 0.0
+        p = (g0 * x0 + g1 * x1 + g2 * x2 + g3 * x3 + g4 * x4 + g5 * x5) * cg
+        return x0 - p * g0, x1 - p * g1, x2 - p * g2, x3 - p * g3, x4 - p * g4, x5 - p * g5
 
     def arm(self, state: RobotState) -> FloatArray | None:
         """``R r``, the contact point in world axes (3,), m, or None (not used)."""

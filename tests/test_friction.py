@@ -315,6 +315,29 @@ def test_the_one_row_motion_wrench_is_the_projected_one(
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-14 * (1.0 + np.abs(ref).max()))
 
 
+@pytest.mark.parametrize(
+    "options",
+    [
+        MeasuredFriction("all"),
+        MeasuredFriction(),
+        MeasuredFriction(contact_point=(0.01, -0.02, 0.05)),
+    ],
+    ids=["all", "contact", "contact point"],
+)
+def test_the_six_row_float_motion_wrench_is_the_matrix_form(options: MeasuredFriction) -> None:
+    # the spatial workspace's float form against motion_wrench with the projector matrix
+    comp = MeasuredCompensation(options, [0, 1, 2, 3, 4, 5])
+    assert comp.six and not MeasuredCompensation(options, [0, 1, 5]).six
+    rng = np.random.default_rng(16)
+    for _ in range(200):
+        g, w, Rr = rng.standard_normal(6), rng.standard_normal(6), rng.standard_normal(3)
+        P = np.outer(g, g) / (g @ g)
+        ref = comp.motion_wrench(w, P @ w, P.dot, Rr)
+        sw = float(g @ w) / float(g @ g)
+        got = comp.six_motion_wrench(w.tolist(), g.tolist(), sw, 1.0 / float(g @ g), Rr)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-14 * (1.0 + np.abs(ref).max()))
+
+
 def test_the_one_row_filter_advances_as_the_array_filter() -> None:
     # y_k = y_{k-1} + alpha (lambda_k - y_{k-1}), alpha = 1 - exp(-2 pi fc dt): both forms
     rows = [0, 1, 2, 3, 4, 5]
