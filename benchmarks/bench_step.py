@@ -22,9 +22,11 @@ UR5 and the Panda, with a :class:`~motionforce.references.ConstraintForce` and w
 :class:`~motionforce.references.WrenchFunction`, each next to the floor timed just before
 it. The bound table times :class:`InlineSphereLaw`, the Panda-on-a-sphere law written
 out as the fewest numpy calls, and :class:`ScalarSphereLaw`, the same law with its small
-vectors in Python floats (both checked against ``compute()`` to round-off in the same run,
-column "agree"), next to the package's Python law: what a case-specific Python law reaches;
-the parts table times the package law's public parts alone (robot state, the sphere's terms
+vectors in Python floats, and the scalar law with the package's state contract (its own
+read-only copies of the state, the manifold's conditioning and record; column
+"+contract"), all three checked against ``compute()`` to round-off in the same run (column
+"agree"), next to the package's Python law: what a case-specific Python law reaches; the
+parts table times the package law's public parts alone (robot state, the sphere's terms
 as floats, the manifold's one-equation evaluation, and its array evaluation) next to the
 whole call. The
 tail table gives p50 / p99 / p99.9 of single ``compute()`` calls over ``--calls`` calls
@@ -69,6 +71,7 @@ from motionforce.constraints import (
     Sphere,
     Stack,
 )
+from motionforce.partition import ManifoldRow
 from motionforce.paths import circle_on_plane
 
 PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
@@ -255,6 +258,8 @@ class InlineSphereLaw:
         self.data = self.model.createData()
         self.oMf = self.data.oMf[self.fid]
         self.zero = np.zeros(robot.nv)
+        if sphere.side != "outside":
+            raise ValueError("the inline laws hold a sphere's outside")
         self.center, self.radius = sphere.center, sphere.radius
         self.force = force
         self.qD = np.array(ctrl.motion.sample(0.0).q)
@@ -346,15 +351,29 @@ class ScalarSphereLaw(InlineSphereLaw):
     friction compensation (3 nonzero entries each) cost less as floats. Same case, same
     checks, same integral and filter states (the joint integral is a list of floats);
     :func:`check_inline_law` holds it to ``compute()``.
+
+    With ``contract``, it also does what the package's state and manifold guarantee and
+    no more: :meth:`~motionforce.RobotState.update`'s own copies of ``q`` and ``v``, its
+    6-vector twist and drift, all seven arrays read-only, and the manifold's conditioning
+    ``|A| / |A_d|`` with its :class:`~motionforce.partition.ManifoldRow` record. That is the
+    bound of a Python law that keeps the package's state contract (and none of its
+    options, records of the law or transactional state).
     """
 
-    def __init__(self, case: Case, sphere: Sphere, force: float, friction: bool) -> None:
+    def __init__(
+        self, case: Case, sphere: Sphere, force: float, friction: bool, contract: bool = False
+    ) -> None:
         super().__init__(case, sphere, force, friction)
         gains = case.controller.gains
         self.kp, self.kd, self.ki = float(gains.kp[0]), float(gains.kd[0]), float(gains.ki[0])
         self.cx, self.cy, self.cz = self.center.tolist()
         if np.any(self.vD) or np.any(self.aD):
             raise ValueError("ScalarSphereLaw holds a fixed joint reference")
+        self.contract = contract
+        man = case.controller.manifold
+        assert man is not None and man.partition is not None
+        self.part, self.layout = man.partition, man.layout(man.partition)
+        self.row: ManifoldRow | None = None
 
     def reset(self) -> None:
         super().reset()
@@ -368,15 +387,25 @@ class ScalarSphereLaw(InlineSphereLaw):
         vl, wl = v.tolist(), w.tolist()
         if not math.isfinite(sum(q.tolist()) + sum(vl) + sum(wl)):
             raise ValueError("bad input")
+        contract = self.contract
+        if contract:  # the state's own copies
+            q, v = q.copy(), v.copy()
         Z = self.Zs
         if self.rate_s is not None:
             t0, rate = self.rate_s
             dt = t - t0
             Z = [z + dt * r for z, r in zip(Z, rate, strict=True)]
         D, H, J6, acc = _floor_terms(model, data, fid, q, v, self.zero)
-        ax, ay, az = acc.linear.tolist()
         J3 = J6[:3]
-        vx, vy, vz = J3.dot(v).tolist()  # the linear twist
+        if contract:  # RobotState.update's 6-vector drift and twist, all seven read-only
+            drift6, twist6 = acc.vector, J6.dot(v)
+            for arr in (q, v, D, H, J6, drift6, twist6):
+                arr.setflags(write=False)
+            ax, ay, az = drift6[:3].tolist()
+            vx, vy, vz = twist6[:3].tolist()
+        else:
+            ax, ay, az = acc.linear.tolist()
+            vx, vy, vz = J3.dot(v).tolist()  # the linear twist
         err = pin.difference(model, q, self.qD).tolist()
         px, py, pz = self.oMf.translation.tolist()
         dx, dy, dz = px - self.cx, py - self.cy, pz - self.cz
@@ -390,6 +419,13 @@ class ScalarSphereLaw(InlineSphereLaw):
         a = al[dep]
         if not math.sqrt(float(np.vdot(J6, J6))) / abs(a) <= 1e10:
             raise ValueError("singular partition")
+        if contract:  # the manifold's conditioning and its record of the step
+            cond = math.sqrt(float(a0.dot(a0))) / abs(a)
+            G = np.array((ux, uy, uz, 0.0, 0.0, 0.0))  # the case's sphere is "outside"
+            self.row = ManifoldRow(
+                t, dist - self.radius, G, G, 0.0, a0, gamma, 1.0, self.part, cond, False,
+                self.layout, J6,
+            )  # fmt: skip
         kp, kd, ki = self.kp, self.kd, self.ki
         U = [kp * e - kd * x + ki * z for e, x, z in zip(err, vl, Z, strict=True)]
         E = list(err)
@@ -426,10 +462,10 @@ class ScalarSphereLaw(InlineSphereLaw):
 
 
 def inline_pair(
-    panda: mf.Robot, friction: bool, scalar: bool = False
+    panda: mf.Robot, friction: bool, scalar: bool = False, contract: bool = False
 ) -> tuple[Case, InlineSphereLaw]:
     """The Panda on a sphere with ``compiled=False`` and its :class:`InlineSphereLaw` (its
-    :class:`ScalarSphereLaw` with ``scalar``)."""
+    :class:`ScalarSphereLaw` with ``scalar``, with the state contract with ``contract``)."""
     sphere = dict(_kinds(panda))["Sphere"]
     assert isinstance(sphere, Sphere)
     first = _kind_case("Sphere", panda, sphere, "ConstraintForce", False)
@@ -441,8 +477,11 @@ def inline_pair(
         "Sphere", panda, sphere, "ConstraintForce", False,
         "measured" if friction else None, partition=[int(i) for i in dep],
     )  # fmt: skip
-    law = (ScalarSphereLaw if scalar else InlineSphereLaw)(case, sphere, 10.0, friction)
-    return case, law
+    if scalar:
+        return case, ScalarSphereLaw(case, sphere, 10.0, friction, contract)
+    if contract:
+        raise ValueError("the state contract is an option of the scalar law")
+    return case, InlineSphereLaw(case, sphere, 10.0, friction)
 
 
 def check_inline_law(case: Case, law: InlineSphereLaw, steps: int, seed: int = 0) -> float:
@@ -463,22 +502,29 @@ def check_inline_law(case: Case, law: InlineSphereLaw, steps: int, seed: int = 0
 
 
 def _bound_table(panda: mf.Robot, repeat: int, number: int) -> None:
+    """The inline laws (numpy style, scalar style, scalar with the state contract) next to
+    the floor and the package's Python law, interleaved; ``agree``: the largest relative
+    torque difference of the three to ``compute()`` over 200 steps."""
     print(f"\n{'Python-law bound, Panda sphere':<24}{'floor [us]':>11}{'numpy':>8}{'ratio':>7}"
-          f"{'scalar':>8}{'ratio':>7}{'package':>9}{'ratio':>7}{'agree':>10}")  # fmt: skip
+          f"{'scalar':>8}{'ratio':>7}{'+contract':>10}{'ratio':>7}{'package':>9}{'ratio':>7}"
+          f"{'agree':>10}")  # fmt: skip
     for friction in (True, False):
         case, law = inline_pair(panda, friction)
         scalar = inline_pair(panda, friction, scalar=True)[1]
-        agree = max(check_inline_law(case, x, 200) for x in (law, scalar))
-        for x in (law, scalar):
+        contract = inline_pair(panda, friction, scalar=True, contract=True)[1]
+        agree = max(check_inline_law(case, x, 200) for x in (law, scalar, contract))
+        for x in (law, scalar, contract):
             x.reset()
         case.controller.reset()
-        floor, cost, cost_s, pkg = _interleaved(
+        floor, cost, cost_s, cost_c, pkg = _interleaved(
             [_floor(case.robot, case.q, case.v), _law_stepper(case, law),
-             _law_stepper(case, scalar), _stepper(case)], repeat, number,
+             _law_stepper(case, scalar), _law_stepper(case, contract), _stepper(case)],
+            repeat, number,
         )  # fmt: skip
         label = "MeasuredFriction()" if friction else "friction=None"
         print(f"{label:<24}{floor:>11.2f}{cost:>8.1f}{cost / floor:>7.1f}{cost_s:>8.1f}"
-              f"{cost_s / floor:>7.1f}{pkg:>9.1f}{pkg / floor:>7.1f}{agree:>10.1e}")  # fmt: skip
+              f"{cost_s / floor:>7.1f}{cost_c:>10.1f}{cost_c / floor:>7.1f}{pkg:>9.1f}"
+              f"{pkg / floor:>7.1f}{agree:>10.1e}")  # fmt: skip
 
 
 def parts_table(panda: mf.Robot, repeat: int, number: int) -> None:
