@@ -31,6 +31,7 @@ from .errors import MotionForceError, NonFiniteError, ShapeError
 FloatArray = npt.NDArray[np.float64]
 
 _REAL_KINDS = ("i", "u", "f")
+_F64 = np.dtype(np.float64)
 
 
 def all_finite(arr: FloatArray) -> bool:
@@ -41,7 +42,9 @@ def all_finite(arr: FloatArray) -> bool:
     overflows (entries adding past 1e308), and only then is the array scanned entry by
     entry, so a huge but finite array is never reported as non-finite.
     """
-    if arr.size <= 64 and math.isfinite(sum(arr.ravel().tolist())):
+    if arr.size <= 64 and math.isfinite(
+        sum(arr.tolist() if arr.ndim == 1 else arr.ravel().tolist())
+    ):
         return True
     return bool(np.isfinite(arr).all())
 
@@ -229,9 +232,10 @@ def as_vector(
         ShapeError: not a real numeric 1-D array of ``size`` entries (or ``error``).
         NonFiniteError: it contains NaN or inf (or ``error``).
     """
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        # fast path for the control loop: already a float vector of the right size
-        if all_finite(value):
+    if type(value) is np.ndarray and value.dtype is _F64 and value.shape == (size,):
+        # fast path for the control loop: already a float vector of the right size, its
+        # sum finite (a sum that overflows gets as_array's entry-wise check)
+        if math.isfinite(sum(value.tolist())):
             return value
     return as_array(value, (size,), name, error=error, hint=hint, what="vector")
 

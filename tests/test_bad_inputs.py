@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 
 import motionforce as mf
 from motionforce.constraints import Circle, Plane, Sphere
-from motionforce.errors import MotionForceError
+from motionforce.errors import MotionForceError, NonFiniteError
 
 PANDA_LOCK = ["panda_finger_joint1", "panda_finger_joint2"]
 DT = 1e-3
@@ -343,6 +343,19 @@ def test_the_overflow_safe_finiteness_test_accepts_huge_finite_torques() -> None
         assert all_finite(huge)  # the sum overflows; the entries are finite
     assert not all_finite(np.array([1.0, math.nan]))
     assert not all_finite(np.array([math.inf, -math.inf]))
+    assert all_finite(np.full((2, 3), 1e308)) and not all_finite(np.array([[1.0], [math.nan]]))
+
+
+def test_the_vector_fast_path_accepts_huge_finite_entries_and_names_a_nan() -> None:
+    from motionforce._validation import as_vector
+
+    huge = np.array([1.5e308, 1.5e308, -1e308])
+    with np.errstate(over="raise"):
+        assert as_vector(huge, 3, "w") is huge  # the sum overflows; the entries are finite
+    with pytest.raises(NonFiniteError, match=r"w contains a non-finite value .*index 2"):
+        as_vector(np.array([1.0, 2.0, math.inf]), 3, "w")
+    big_endian = np.array([1.0, 2.0], dtype=">f8")  # float64, not the native dtype object
+    np.testing.assert_array_equal(as_vector(big_endian, 2, "w"), [1.0, 2.0])
 
 
 # ---------------------------------------------------------------------- constructors
