@@ -9,6 +9,7 @@ without editing the docs, and a docstring that does not render fails the build (
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 from pathlib import Path
 
@@ -51,14 +52,27 @@ def public_modules() -> list[str]:
 
 
 def write_api_pages() -> None:
-    """Write ``docs/api/NAME.md`` (an ``automodule`` page) for each public module."""
+    """Write ``docs/api/NAME.md`` (an ``automodule`` page) for each public module, and
+    remove the pages of modules that are gone.
+
+    Each page is replaced atomically (written to a temporary file, then renamed) and only
+    stale pages are removed, so two builds at once (test workers) never see a missing or
+    half-written page.
+    """
     out = Path(__file__).parent / "api"
     out.mkdir(exist_ok=True)
+    pages = {f"{name}.md": name for name in public_modules()}
     for stale in out.glob("*.md"):
-        stale.unlink()
-    for name in public_modules():
+        if stale.name not in pages:
+            stale.unlink(missing_ok=True)
+    for page, name in pages.items():
         text = f"# `{name}`\n\n```{{eval-rst}}\n.. automodule:: {name}\n```\n"
-        (out / f"{name}.md").write_text(text, encoding="utf-8")
+        target = out / page
+        if target.is_file() and target.read_text(encoding="utf-8") == text:
+            continue  # unchanged: not rewritten (Sphinx's incremental build keeps it)
+        tmp = out / f".{page}.{os.getpid()}.tmp"
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, target)
 
 
 write_api_pages()  # before Sphinx looks for the source files

@@ -78,3 +78,30 @@ def test_the_corrected_equations_are_in_the_repository(site: Path) -> None:
     for path in (ROOT / "motionforce").rglob("*.py"):
         if "apps" in path.parts:
             assert "shared/paper" not in path.read_text(), path
+
+
+def test_a_second_build_at_once_never_sees_a_missing_api_page() -> None:
+    # test workers may build the site at the same time: conf.py rewrites docs/api while the
+    # other build reads it, so a page must never be missing or half-written
+    sys.path.insert(0, str(DOCS))
+    try:
+        import conf
+    finally:
+        sys.path.remove(str(DOCS))
+    expected = {f"{name}.md" for name in conf.public_modules()}
+    writer = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            f"import sys; sys.path.insert(0, {str(DOCS)!r}); import conf\n"
+            "for _ in range(300): conf.write_api_pages()",
+        ],
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    seen_incomplete = 0
+    while writer.poll() is None:
+        pages = {p.name: p for p in (DOCS / "api").glob("*.md")}
+        seen_incomplete += not expected <= set(pages)
+        seen_incomplete += any(not p.read_text().endswith("```\n") for p in pages.values())
+    assert writer.returncode == 0
+    assert seen_incomplete == 0
