@@ -18,8 +18,10 @@ matrices scalars, so:
 * the force subspace is the span of the workspace gradient ``g`` (k,):
   ``Pi_f x = g (g . x) / (g . g)`` (eqn 3.9), so the desired wrench, the force loop's
   wrench and the force integral's term are multiples of ``g``, formed as their
-  coefficients; only the friction compensation's wrench ``omega_f`` is a general vector,
-  and its constraint force ``lambda = (J_E D^-1 A') . omega_f / (A D^-1 A')`` a float.
+  coefficients; only the friction compensation's wrench ``omega_f`` is a general vector
+  (6 floats on the spatial workspace,
+  :meth:`~motionforce.friction.MeasuredCompensation.six_motion_wrench`), and its
+  constraint force ``lambda = (J_E D^-1 A') . omega_f / (A D^-1 A')`` a float.
 
 ``tests/test_row_law.py`` holds it to :class:`~motionforce._python_law.PythonLaw` on
 random states for every option; the controller's ``last_output`` is built by the array
@@ -237,7 +239,7 @@ class RowLaw(LawBase):
             c0, coef = 0.0, float(g.dot(z)) * cg
         if comp is None:
             y = g * coef
-        else:  # + J_E' omega_f - A' (1 - alpha) (lambda - y), with A' x = J_E' g x
+        else:  # + J_E' omega_f - A' (1 - alpha) (lambda - y)
             Rr = comp.arm(st)
             six = comp.six
             if six:  # omega_f in floats
@@ -257,7 +259,10 @@ class RowLaw(LawBase):
                 else:
                     lam = float(jb.dot(Sw)) / AbT
                 if alpha < 1.0 and y_prev is not None:
-                    coef += (1.0 - alpha) * (y_prev - lam)
+                    if six:  # A = G J6 = g J_E: the term joins the coefficient of g
+                        coef += (1.0 - alpha) * (y_prev - lam)
+                    else:
+                        tau += A * ((1.0 - alpha) * (y_prev - lam))
             if six:
                 g0, g1, g2, g3, g4, g5 = gl
                 s0, s1, s2, s3, s4, s5 = Sl
