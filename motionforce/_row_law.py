@@ -242,9 +242,10 @@ class RowLaw(LawBase):
         else:  # + J_E' omega_f - A' (1 - alpha) (lambda - y)
             Rr = comp.arm(st)
             six = comp.six
-            if six:  # omega_f in floats
+            if six:  # g and omega_f in floats
                 gl = g.tolist()
-                Sl = comp.six_motion_wrench(w.tolist(), gl, sw, cg, Rr)
+                g0, g1, g2, g3, g4, g5 = gl
+                s0, s1, s2, s3, s4, s5 = comp.six_motion_wrench(w.tolist(), gl, sw, cg, Rr)
             else:
                 Sw = comp.motion_wrench(w, g * sw, projector(g, cg), Rr)
             if self._filtered:
@@ -254,7 +255,6 @@ class RowLaw(LawBase):
                 alpha, y_prev = comp.row_filter(t)
                 if six:
                     j0, j1, j2, j3, j4, j5 = jb.tolist()
-                    s0, s1, s2, s3, s4, s5 = Sl
                     lam = (j0 * s0 + j1 * s1 + j2 * s2 + j3 * s3 + j4 * s4 + j5 * s5) / AbT
                 else:
                     lam = float(jb.dot(Sw)) / AbT
@@ -264,8 +264,6 @@ class RowLaw(LawBase):
                     else:
                         tau += A * ((1.0 - alpha) * (y_prev - lam))
             if six:
-                g0, g1, g2, g3, g4, g5 = gl
-                s0, s1, s2, s3, s4, s5 = Sl
                 y = np.array((
                     g0 * coef + s0, g1 * coef + s1, g2 * coef + s2,
                     g3 * coef + s3, g4 * coef + s4, g5 * coef + s5,
